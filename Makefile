@@ -1,0 +1,115 @@
+# dhpsf — plain GNU make build.
+# Variables a vendor sets: CC, CROSS_COMPILE, CFLAGS, PREFIX, KISSFFT_DIR, B (build dir).
+#   make            library + tools
+#   make check      every test (installs what is missing when root)
+#   make demo       simulated scene -> calibrate -> depth + restored image in out/demo
+#   make bench      timing figures, one "name value unit" per line
+#   make install    headers, libdhpsf.a, libdhpsf.so, dhpsf.pc under $(PREFIX)
+
+CROSS_COMPILE ?=
+CC := $(CROSS_COMPILE)$(if $(filter default,$(origin CC)),gcc,$(CC))
+AR := $(CROSS_COMPILE)ar
+PREFIX ?= /usr/local
+B ?= build
+CFLAGS ?= -O2 -g
+KISSFFT_DIR ?= $(B)/kissfft
+
+STRICT := -std=c99 -Wall -Wextra -Wpedantic -Werror
+CPPFLAGS_CORE := -Iinclude -Isrc -I$(KISSFFT_DIR) -D_DEFAULT_SOURCE
+PIC := -fPIC
+
+CORE_SRC := $(wildcard src/*.c)
+CORE_OBJ := $(CORE_SRC:src/%.c=$(B)/core/%.o)
+KISS_OBJ := $(B)/kiss/kiss_fft.o $(B)/kiss/kiss_fftr.o
+LIB := $(B)/libdhpsf.a
+SOLIB := $(B)/libdhpsf.so
+
+TOOL_COMMON_SRC := tools/imgio.c tools/preview.c tools/toolutil.c
+TOOL_COMMON_OBJ := $(TOOL_COMMON_SRC:tools/%.c=$(B)/tools/%.o)
+TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim
+TOOL_LIBS := $(LIB) -lpng -lm
+
+TEST_NAMES := $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
+TESTS := $(TEST_NAMES:%=$(B)/tests/%)
+
+.PHONY: all lib tools check test demo bench install clean deps-build deps-test kissfft
+
+all: lib tools
+
+lib: $(LIB) $(SOLIB)
+tools: $(TOOLS)
+
+deps-build:
+	@sh scripts/deps.sh gcc make libpng-dev pkg-config dpkg-dev
+
+deps-test: deps-build
+	@sh scripts/deps.sh libcmocka-dev binutils
+
+$(KISSFFT_DIR)/kiss_fft.c:
+	@sh scripts/fetch-kissfft.sh $(KISSFFT_DIR)
+
+kissfft: $(KISSFFT_DIR)/kiss_fft.c
+
+$(B)/kiss/%.o: $(KISSFFT_DIR)/%.c src/kiss_config.h
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(PIC) -std=c99 -w -include src/kiss_config.h -I$(KISSFFT_DIR) -c $< -o $@
+
+$(B)/core/%.o: src/%.c $(wildcard src/*.h) include/dhpsf/dhpsf.h $(KISSFFT_DIR)/kiss_fft.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(PIC) $(STRICT) $(CPPFLAGS_CORE) -c $< -o $@
+
+$(LIB): $(CORE_OBJ) $(KISS_OBJ)
+	@rm -f $@
+	$(AR) rcs $@ $^
+
+$(SOLIB): $(CORE_OBJ) $(KISS_OBJ)
+	$(CC) -shared -o $@ $^ -lm
+
+$(B)/tools/%.o: tools/%.c $(wildcard tools/*.h) include/dhpsf/dhpsf.h | deps-build
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools -c $< -o $@
+
+$(B)/dhpsf: $(B)/tools/dhpsf.o $(TOOL_COMMON_OBJ) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
+$(B)/dhpsf-calib: $(B)/tools/dhpsf-calib.o $(TOOL_COMMON_OBJ) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
+$(B)/dhpsf-sim: $(B)/tools/dhpsf-sim.o $(TOOL_COMMON_OBJ) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
+$(B)/dhpsf-bench: $(B)/tools/dhpsf-bench.o $(TOOL_COMMON_OBJ) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
+
+# ------------------------------------------------------------------ tests
+$(B)/tests/%.o: tests/%.c $(wildcard tests/*.h) include/dhpsf/dhpsf.h | deps-test
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -Itests -c $< -o $@
+
+$(B)/tests/test_%: $(B)/tests/test_%.o $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(TOOL_LIBS) -lcmocka
+
+# A libc malloc that aborts: the processing runs under it (tests/noalloc.c).
+$(B)/tests/noalloc.so: tests/noalloc.c
+	@mkdir -p $(@D)
+	$(CC) -O2 -shared -fPIC -o $@ $< -ldl
+
+check: deps-test all $(TESTS) $(B)/tests/noalloc.so
+	@B=$(B) sh tests/run.sh $(TESTS)
+
+test: check
+
+demo: deps-build all
+	@B=$(B) sh scripts/demo.sh
+
+bench: deps-build $(LIB) $(B)/dhpsf-bench
+	@$(B)/dhpsf-bench
+
+# ---------------------------------------------------------------- install
+install: $(LIB) $(SOLIB)
+	install -d $(DESTDIR)$(PREFIX)/include/dhpsf $(DESTDIR)$(PREFIX)/lib/pkgconfig
+	install -m 644 include/dhpsf/*.h $(DESTDIR)$(PREFIX)/include/dhpsf/
+	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/
+	install -m 755 $(SOLIB) $(DESTDIR)$(PREFIX)/lib/
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|0.1.0|' dhpsf.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/dhpsf.pc
+	@for t in $(TOOLS); do [ -f $$t ] && install -D -m 755 $$t $(DESTDIR)$(PREFIX)/bin/$$(basename $$t) || true; done
+
+clean:
+	rm -rf $(B)/core $(B)/kiss $(B)/tools $(B)/tests $(LIB) $(SOLIB) $(TOOLS) $(B)/dhpsf-bench out

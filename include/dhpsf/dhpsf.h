@@ -1,0 +1,276 @@
+/*
+ * dhpsf — single-shot depth and image restoration for a double-helix PSF camera.
+ *
+ * Public API of the core library (float build). The core never allocates,
+ * never prints and keeps no mutable global state: every byte it touches is
+ * either the caller's workspace (see dhpsf_workspace_size / dhpsf_init), the
+ * caller's input, or the caller's output sink. One context per thread.
+ *
+ * Conventions used throughout:
+ *  - image coordinates: x = column (to the right), y = row (down);
+ *  - angles θ in degrees, measured from +x towards +y, in [0, 180);
+ *  - p = half the separation of the two PSF lobes, in pixels;
+ *  - z = object distance in millimetres;
+ *  - every function returning dhpsf_err returns DHPSF_OK (0) or a negative code.
+ */
+#ifndef DHPSF_DHPSF_H
+#define DHPSF_DHPSF_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define DHPSF_VERSION_MAJOR 0
+#define DHPSF_VERSION_MINOR 1
+#define DHPSF_VERSION_PATCH 0
+
+/* ---------------------------------------------------------------- errors */
+
+/* Frozen values: never renumber, only append. */
+typedef enum {
+    DHPSF_OK = 0,
+    DHPSF_ERR_ARG = -1,            /* NULL pointer or a value out of its documented range */
+    DHPSF_ERR_SIZE = -2,           /* workspace or output buffer too small */
+    DHPSF_ERR_ALIGN = -3,          /* workspace not aligned to DHPSF_WORKSPACE_ALIGN */
+    DHPSF_ERR_FORMAT = -4,         /* unsupported sample type / pixel format / plane count */
+    DHPSF_ERR_CAL_VERSION = -5,    /* calibration: missing or unsupported version line */
+    DHPSF_ERR_CAL_SYNTAX = -6,     /* calibration: a line that does not parse */
+    DHPSF_ERR_CAL_TRUNCATED = -7,  /* calibration: ends before its declared content */
+    DHPSF_ERR_CAL_NONFINITE = -8,  /* calibration: NaN or infinity */
+    DHPSF_ERR_CAL_RANGE = -9,      /* calibration: absurd count, size or value */
+    DHPSF_ERR_CAL_MONOTONE = -10,  /* calibration: z(θ) not strictly monotone */
+    DHPSF_ERR_STATE = -11,         /* call out of order (e.g. rows past the frame end) */
+    DHPSF_ERR_IO = -12,            /* reserved for ports and tools */
+    DHPSF_ERR_DEVICE_LOST = -13,   /* reserved for ports: device vanished mid-stream */
+    DHPSF_ERR_FRAME_SIZE = -14     /* frame smaller than one tile, or wider than configured */
+} dhpsf_err;
+
+/* A static, human-readable string for any value (unknown codes included). */
+const char *dhpsf_strerror(int err);
+
+/* "float" or "fixed": the arithmetic this build of the library uses. */
+const char *dhpsf_arithmetic(void);
+
+/* ----------------------------------------------------------- calibration */
+
+#define DHPSF_CAL_MAX_SAMPLES 1024
+#define DHPSF_CAL_VERSION 1
+
+/*
+ * A calibration is a table of samples z_mm[i], theta_deg[i], p_px[i], sorted
+ * by increasing z. theta_deg is *unwrapped*: strictly monotone in z (either
+ * direction), its total span below 180°, values may leave [0, 180).
+ * The struct only points at the arrays: whoever filled it owns them, and they
+ * must outlive every context initialised with it.
+ */
+typedef struct {
+    int n;                    /* samples, 2 .. DHPSF_CAL_MAX_SAMPLES */
+    const float *z_mm;        /* n values, strictly increasing, (0, 1e6] mm */
+    const float *theta_deg;   /* n values, strictly monotone, span < 180° */
+    const float *p_px;        /* n values, (0, 256] px */
+    float sigma_px;           /* lobe width σ of one PSF lobe (Gaussian sd), px, (0, 64] */
+    float theta_min_deg;      /* valid θ range (unwrapped, = table ends unless narrowed) */
+    float theta_max_deg;
+    float p_min_px;           /* observed range of p over the table */
+    float p_max_px;
+    /* Suggested processing parameters (0 = no suggestion). */
+    int tile;                 /* suggested tile size M = N (power of two) */
+    int q;                    /* suggested sampling factor */
+    float annulus_lo_px;      /* suggested annulus, in p units (half-separation) */
+    float annulus_hi_px;
+    float smooth_px;          /* suggested cepstrum smoothing s */
+    float wiener_snr;         /* suggested Wiener SNR */
+    float conf_min;           /* suggested confidence threshold */
+} dhpsf_calib;
+
+/* Storage for a parsed text calibration: the view `cal` points into it. */
+typedef struct {
+    dhpsf_calib cal;
+    float z_mm[DHPSF_CAL_MAX_SAMPLES];
+    float theta_deg[DHPSF_CAL_MAX_SAMPLES];
+    float p_px[DHPSF_CAL_MAX_SAMPLES];
+} dhpsf_calib_buf;
+
+/*
+ * Parses the text format of docs/calibration.md from `text` (len bytes, need
+ * not be NUL-terminated). On success buf->cal is a validated view into buf.
+ * If line_out is not NULL it receives the 1-based line of the first error
+ * (0 when the error is not tied to a line). Never reads past text+len.
+ */
+dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out);
+
+/* Checks every invariant listed at dhpsf_calib; parse calls it too. */
+dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
+
+/*
+ * Writes `cal` in the text format into out[0..cap), NUL-terminated. Returns
+ * the length written (excluding NUL), or DHPSF_ERR_SIZE if cap is too small,
+ * or the validation error. Values are written with enough digits to
+ * round-trip float exactly.
+ */
+int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
+
+/*
+ * z for a measured orientation theta_deg in [0, 180): the unique unwrapped
+ * θ + k·180° inside [theta_min, theta_max] is interpolated linearly between
+ * table samples (monotone). Returns NaN when no such θ exists: outside the
+ * calibrated range is invalid, never clamped. p_out (may be NULL) receives
+ * the calibrated p at that θ (NaN when invalid).
+ */
+float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
+
+/* ------------------------------------------------------------ processing */
+
+/*
+ * Configuration. Every field left 0 takes a default; dhpsf_config_resolve
+ * shows the values actually used. Defaults come from the calibration where it
+ * has an opinion, otherwise from the paper (ALGORITHM.md §2–3, §5).
+ */
+typedef struct {
+    int width;            /* frame width in px, required; the workspace scales with it */
+    int planes;           /* 1 (grey/luma) or 3 (RGB; depth from plane 1 = green); 0 → 1 */
+    int depth_only;       /* 1: no restoration (smaller workspace, less work) */
+    int tile_w, tile_h;   /* N, M: powers of two in [32, 1024]; 0 → calib.tile or 256 */
+    int q;                /* sampling factor: tiles every M/q rows, N/q columns; [1, 8]; 0 → calib.q or 4 */
+    float annulus_lo_px;  /* annulus, in p units (half the lobe separation); 0 → calib */
+    float annulus_hi_px;  /*   defaults: 0.85·p_min and 1.15·p_max of the table */
+    float smooth_px;      /* Gaussian smoothing s of the cepstrum (sd, px); 0 → 0.75·σ_lobe, ≥ 0.5 */
+    float wiener_sigma;   /* σ̂ of Ĥ0 in frequency-index units of max(M,N); 0 → 1.2·max(M,N)/(2πσ) */
+    float wiener_snr;     /* SNR of the Wiener filter, (0, 1e6]; 0 → calib or 33 */
+    int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 */
+    float conf_min;       /* tiles with confidence below are invalid; 0 → calib or 6 */
+} dhpsf_config;
+
+/* Fills every 0 field of *cfg with its default; validates the result. */
+dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);
+
+/* Bytes of workspace the configuration needs (0 if cfg or cal is invalid). */
+size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal);
+
+#define DHPSF_WORKSPACE_ALIGN 16
+
+typedef struct dhpsf_ctx dhpsf_ctx;
+
+/*
+ * Places a context in ws[0..size) (caller-owned, aligned to
+ * DHPSF_WORKSPACE_ALIGN, at least dhpsf_workspace_size bytes). On success
+ * *ctx points into ws; nothing is allocated, now or later. The calibration
+ * arrays are referenced, not copied. Errors: DHPSF_ERR_ARG, _SIZE, _ALIGN,
+ * or the calibration/config validation error.
+ */
+dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg,
+                     const dhpsf_calib *cal, dhpsf_ctx **ctx);
+
+/* The resolved configuration a context runs with. */
+const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx);
+
+/* Sample types of input bands. Values are used as they are (no scaling):
+ * the restored output comes back in the same units, as float. */
+typedef enum {
+    DHPSF_SAMPLE_U8 = 1,
+    DHPSF_SAMPLE_U16 = 2,
+    DHPSF_SAMPLE_F32 = 3
+} dhpsf_sample;
+
+/*
+ * A horizontal band of `rows` consecutive rows of the frame, all planes.
+ * plane[c] points at the first sample of the band's first row of plane c;
+ * samples of one row are pixel_stride samples apart (1 = planar, 3 =
+ * interleaved RGB with plane[c] = base + c); rows are row_stride bytes apart.
+ * The band is only read during the call.
+ */
+typedef struct {
+    int width;
+    int rows;
+    int planes;               /* must equal the context's planes */
+    dhpsf_sample type;
+    const void *plane[3];
+    size_t pixel_stride;      /* in samples, >= 1 */
+    size_t row_stride;        /* in bytes */
+} dhpsf_band;
+
+/* One estimate per tile of the depth grid. */
+typedef struct {
+    float theta_deg;      /* raw estimate, [0, 180); NaN if no peak */
+    float p_px;           /* raw estimate; NaN if no peak */
+    float conf;           /* (peak − median)/(1.4826·MAD) of the smoothed annulus; ≥ 0 */
+    float z_mm;           /* after the median filter; NaN when invalid */
+    int32_t valid;        /* 1 when conf ≥ conf_min and θ is inside the calibrated range */
+} dhpsf_tile;
+
+/* What a sink receives. Rows arrive once each, in increasing y per kind. */
+typedef enum {
+    DHPSF_ROW_DEPTH = 0,     /* width floats, mm, NaN invalid (bilinear between tile centres) */
+    DHPSF_ROW_CONF = 1,      /* width floats, confidence interpolated like depth */
+    DHPSF_ROW_RESTORED = 2   /* width floats of plane `plane`, input units */
+} dhpsf_row_kind;
+
+/*
+ * Output sink. Called from inside dhpsf_push_rows / dhpsf_frame_end, on the
+ * caller's thread; data is valid only during the call (copy it out).
+ * Either callback may be NULL.
+ */
+typedef struct {
+    void *user;
+    void (*row)(void *user, dhpsf_row_kind kind, int plane, int y, const float *data, int width);
+    /* One row of the depth grid, final (after the median filter). */
+    void (*tiles)(void *user, int grid_row, const dhpsf_tile *tiles, int grid_cols);
+} dhpsf_sink;
+
+/* Geometry of the depth grid for a frame height (the width is the context's). */
+typedef struct {
+    int cols, rows;          /* depth tiles: those whose M×N window lies inside the frame */
+    int step_x, step_y;      /* N/q, M/q */
+    int x0, y0;              /* centre of tile (0,0): (N/2, M/2) */
+    int restore_cols, restore_rows;  /* tiles of the restoration grid (depth grid + border) */
+} dhpsf_grid;
+
+dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);
+
+/*
+ * Streaming: frame_begin, then push_rows with bands in order until `height`
+ * rows are in, then frame_end. Outputs are emitted through the sink as soon
+ * as they are final. height must be >= tile_h; the band width must equal the
+ * configured width (>= tile_w).
+ */
+dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink);
+dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *band);
+dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx);
+
+/* The three calls above with the whole frame as one band (band->rows = height). */
+dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink *sink);
+
+/*
+ * A ready-made sink that writes into caller-owned full-frame buffers.
+ * Any pointer may be NULL. Strides are in floats (elements).
+ */
+typedef struct {
+    int width, height;
+    float *depth_mm;   size_t depth_stride;
+    float *conf;       size_t conf_stride;
+    float *restored[3]; size_t restored_stride;
+    dhpsf_tile *tiles; int tiles_cols; int tiles_rows;   /* capacity of the grid buffer */
+    int overflow;      /* set to 1 if anything did not fit (rows or grid) */
+} dhpsf_framebuf;
+
+/* Fills *sink so that it writes into *fb. */
+void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
+
+/* -------------------------------------------------------- tile estimator */
+
+/*
+ * The per-tile estimator on its own, for calibration tools and tests: the
+ * cepstrum of one M×N tile (tile_w × tile_h from the context) given as floats
+ * (row stride in floats) → θ, p, confidence; valid by the context's conf_min
+ * only (no calibration range check, z left NaN). Uses the context's
+ * workspace, so it must not run concurrently with streaming on the same ctx.
+ */
+dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* DHPSF_DHPSF_H */
