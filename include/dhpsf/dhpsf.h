@@ -142,7 +142,11 @@ typedef struct {
     float wiener_snr;     /* SNR of the Wiener filter, (0, 1e6]; 0 → calib or 33 */
     int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 */
     float conf_min;       /* tiles with confidence below are invalid; 0 → calib or 6 */
+    int peak;             /* sub-pixel peak: DHPSF_PEAK_FIT (ours, default) or DHPSF_PEAK_COG
+                             (the paper: centre of gravity of the s-neighbourhood); 0 → FIT */
 } dhpsf_config;
+
+enum { DHPSF_PEAK_FIT = 1, DHPSF_PEAK_COG = 2 };
 
 /* Fills every 0 field of *cfg with its default; validates the result. */
 dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);

@@ -1,0 +1,306 @@
+/* Calibration table: strict text parser, writer, validation and θ -> z.
+ * The format is documented in docs/calibration.md. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "dhpsf/dhpsf.h"
+#include "fmt.h"
+
+#define LINE_MAX_LEN 256
+
+static int finite_f(float v) { return v == v && v - v == 0.0f; }
+
+dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
+{
+    int i, dir;
+    float span;
+    if (!cal || !cal->z_mm || !cal->theta_deg || !cal->p_px) return DHPSF_ERR_ARG;
+    if (cal->n < 2 || cal->n > DHPSF_CAL_MAX_SAMPLES) return DHPSF_ERR_CAL_RANGE;
+    for (i = 0; i < cal->n; i++)
+        if (!finite_f(cal->z_mm[i]) || !finite_f(cal->theta_deg[i]) || !finite_f(cal->p_px[i]))
+            return DHPSF_ERR_CAL_NONFINITE;
+    if (!finite_f(cal->sigma_px) || !finite_f(cal->theta_min_deg) || !finite_f(cal->theta_max_deg) ||
+        !finite_f(cal->p_min_px) || !finite_f(cal->p_max_px) || !finite_f(cal->annulus_lo_px) ||
+        !finite_f(cal->annulus_hi_px) || !finite_f(cal->smooth_px) || !finite_f(cal->wiener_snr) ||
+        !finite_f(cal->conf_min))
+        return DHPSF_ERR_CAL_NONFINITE;
+    for (i = 0; i < cal->n; i++) {
+        if (!(cal->z_mm[i] > 0.0f && cal->z_mm[i] <= 1e6f)) return DHPSF_ERR_CAL_RANGE;
+        if (!(cal->p_px[i] > 0.0f && cal->p_px[i] <= 256.0f)) return DHPSF_ERR_CAL_RANGE;
+        if (fabsf(cal->theta_deg[i]) > 3600.0f) return DHPSF_ERR_CAL_RANGE;
+    }
+    for (i = 1; i < cal->n; i++)
+        if (!(cal->z_mm[i] > cal->z_mm[i - 1])) return DHPSF_ERR_CAL_MONOTONE;
+    dir = cal->theta_deg[1] > cal->theta_deg[0] ? 1 : -1;
+    for (i = 1; i < cal->n; i++) {
+        float d = cal->theta_deg[i] - cal->theta_deg[i - 1];
+        if (!(dir > 0 ? d > 0.0f : d < 0.0f)) return DHPSF_ERR_CAL_MONOTONE;
+    }
+    span = fabsf(cal->theta_deg[cal->n - 1] - cal->theta_deg[0]);
+    if (!(span < 180.0f)) return DHPSF_ERR_CAL_RANGE;
+    if (!(cal->sigma_px > 0.0f && cal->sigma_px <= 64.0f)) return DHPSF_ERR_CAL_RANGE;
+    {
+        float lo = dir > 0 ? cal->theta_deg[0] : cal->theta_deg[cal->n - 1];
+        float hi = dir > 0 ? cal->theta_deg[cal->n - 1] : cal->theta_deg[0];
+        if (!(cal->theta_min_deg < cal->theta_max_deg) || cal->theta_min_deg < lo - 1e-3f ||
+            cal->theta_max_deg > hi + 1e-3f)
+            return DHPSF_ERR_CAL_RANGE;
+    }
+    if (!(cal->p_min_px > 0.0f && cal->p_min_px <= cal->p_max_px && cal->p_max_px <= 256.0f))
+        return DHPSF_ERR_CAL_RANGE;
+    if (cal->tile != 0 && (cal->tile < 32 || cal->tile > 1024 || (cal->tile & (cal->tile - 1))))
+        return DHPSF_ERR_CAL_RANGE;
+    if (cal->q < 0 || cal->q > 8) return DHPSF_ERR_CAL_RANGE;
+    if (cal->annulus_lo_px < 0.0f || cal->annulus_hi_px < 0.0f || cal->annulus_hi_px > 256.0f ||
+        (cal->annulus_hi_px > 0.0f && cal->annulus_lo_px >= cal->annulus_hi_px))
+        return DHPSF_ERR_CAL_RANGE;
+    if (cal->smooth_px < 0.0f || cal->smooth_px > 64.0f) return DHPSF_ERR_CAL_RANGE;
+    if (cal->wiener_snr < 0.0f || cal->wiener_snr > 1e6f) return DHPSF_ERR_CAL_RANGE;
+    if (cal->conf_min < 0.0f || cal->conf_min > 1e6f) return DHPSF_ERR_CAL_RANGE;
+    return DHPSF_OK;
+}
+
+/* ------------------------------------------------------------- parsing */
+
+typedef struct {
+    const char *p, *end;
+    int line;
+    char buf[LINE_MAX_LEN + 1];
+} reader;
+
+/* Next non-empty, non-comment line into r->buf (trimmed). 1 = got one,
+ * 0 = end of text, -1 = line too long or contains a NUL. */
+static int next_line(reader *r)
+{
+    while (r->p < r->end) {
+        const char *s = r->p, *e;
+        size_t len;
+        while (r->p < r->end && *r->p != '\n') r->p++;
+        e = r->p;
+        if (r->p < r->end) r->p++;
+        r->line++;
+        if (memchr(s, '\0', (size_t)(e - s))) return -1;
+        while (s < e && (*s == ' ' || *s == '\t' || *s == '\r')) s++;
+        while (e > s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r')) e--;
+        if (s == e || *s == '#') continue;
+        len = (size_t)(e - s);
+        if (len > LINE_MAX_LEN) return -1;
+        memcpy(r->buf, s, len);
+        r->buf[len] = '\0';
+        return 1;
+    }
+    return 0;
+}
+
+/* Splits buf in place into at most max words; returns the count. */
+static int split(char *buf, char **w, int max)
+{
+    int n = 0;
+    char *s = buf;
+    while (*s) {
+        while (*s == ' ' || *s == '\t') *s++ = '\0';
+        if (!*s) break;
+        if (n == max) return max + 1;
+        w[n++] = s;
+        while (*s && *s != ' ' && *s != '\t') s++;
+    }
+    return n;
+}
+
+/* 0 ok, DHPSF_ERR_CAL_SYNTAX if not a number, _NONFINITE for nan/inf. */
+static int num(const char *s, float *out)
+{
+    char *end;
+    double v;
+    const char *c;
+    for (c = s; *c; c++)
+        if (!((*c >= '0' && *c <= '9') || *c == '.' || *c == '-' || *c == '+' || *c == 'e' || *c == 'E')) {
+            if (*c == 'n' || *c == 'N' || *c == 'i' || *c == 'I') return DHPSF_ERR_CAL_NONFINITE;
+            return DHPSF_ERR_CAL_SYNTAX;
+        }
+    v = strtod(s, &end);
+    if (end == s || *end) return DHPSF_ERR_CAL_SYNTAX;
+    if (!(v == v) || v > 3.0e38 || v < -3.0e38) return DHPSF_ERR_CAL_NONFINITE;
+    *out = (float)v;
+    return 0;
+}
+
+static int inum(const char *s, long lo, long hi, int *out)
+{
+    char *end;
+    long v;
+    const char *c = s;
+    if (*c == '-' || *c == '+') c++;
+    if (!*c) return DHPSF_ERR_CAL_SYNTAX;
+    for (; *c; c++) if (*c < '0' || *c > '9') return DHPSF_ERR_CAL_SYNTAX;
+    if (strlen(s) > 9) return DHPSF_ERR_CAL_RANGE;
+    v = strtol(s, &end, 10);
+    if (v < lo || v > hi) return DHPSF_ERR_CAL_RANGE;
+    *out = (int)v;
+    return 0;
+}
+
+#define FAIL(code) do { rc = (code); goto fail; } while (0)
+#define TRY(expr) do { int t_ = (expr); if (t_) FAIL(t_); } while (0)
+
+dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out)
+{
+    reader r;
+    char *w[8];
+    int nw, got, rc = DHPSF_OK, n = -1, rows = 0, have_sigma = 0, have_trange = 0, have_prange = 0;
+    int version;
+    dhpsf_calib *c;
+    if (line_out) *line_out = 0;
+    if (!text || !buf) return DHPSF_ERR_ARG;
+    memset(buf, 0, sizeof *buf);
+    c = &buf->cal;
+    r.p = text; r.end = text + len; r.line = 0;
+
+    got = next_line(&r);
+    if (got < 0) FAIL(DHPSF_ERR_CAL_SYNTAX);
+    if (got == 0) FAIL(DHPSF_ERR_CAL_VERSION);
+    nw = split(r.buf, w, 8);
+    if (nw != 2 || strcmp(w[0], "dhpsf-calibration") != 0) FAIL(DHPSF_ERR_CAL_VERSION);
+    if (inum(w[1], 0, 1000000, &version) || version != DHPSF_CAL_VERSION) FAIL(DHPSF_ERR_CAL_VERSION);
+
+    for (;;) {
+        got = next_line(&r);
+        if (got < 0) FAIL(DHPSF_ERR_CAL_SYNTAX);
+        if (got == 0) FAIL(DHPSF_ERR_CAL_TRUNCATED);
+        nw = split(r.buf, w, 8);
+        if (nw > 8) FAIL(DHPSF_ERR_CAL_SYNTAX);
+        if (n >= 0 && rows < n) {          /* inside the sample block */
+            float z, t, p;
+            if (nw == 1 && strcmp(w[0], "end") == 0) FAIL(DHPSF_ERR_CAL_TRUNCATED);
+            if (nw != 3) FAIL(DHPSF_ERR_CAL_SYNTAX);
+            TRY(num(w[0], &z)); TRY(num(w[1], &t)); TRY(num(w[2], &p));
+            buf->z_mm[rows] = z; buf->theta_deg[rows] = t; buf->p_px[rows] = p;
+            rows++;
+            continue;
+        }
+        if (nw == 1 && strcmp(w[0], "end") == 0) {
+            if (n < 0) FAIL(DHPSF_ERR_CAL_TRUNCATED);
+            break;
+        }
+        if (n >= 0) FAIL(DHPSF_ERR_CAL_SYNTAX);   /* only "end" may follow the samples */
+        if (strcmp(w[0], "units") == 0) {
+            if (nw != 4 || strcmp(w[1], "z_mm") || strcmp(w[2], "theta_deg") || strcmp(w[3], "p_px"))
+                FAIL(DHPSF_ERR_CAL_SYNTAX);
+        } else if (strcmp(w[0], "sigma_px") == 0 && nw == 2) {
+            TRY(num(w[1], &c->sigma_px)); have_sigma = 1;
+        } else if (strcmp(w[0], "theta_range") == 0 && nw == 3) {
+            TRY(num(w[1], &c->theta_min_deg)); TRY(num(w[2], &c->theta_max_deg)); have_trange = 1;
+        } else if (strcmp(w[0], "p_range") == 0 && nw == 3) {
+            TRY(num(w[1], &c->p_min_px)); TRY(num(w[2], &c->p_max_px)); have_prange = 1;
+        } else if (strcmp(w[0], "suggest") == 0 && nw >= 3) {
+            if (strcmp(w[1], "tile") == 0 && nw == 3) TRY(inum(w[2], 0, 1024, &c->tile));
+            else if (strcmp(w[1], "q") == 0 && nw == 3) TRY(inum(w[2], 0, 8, &c->q));
+            else if (strcmp(w[1], "annulus") == 0 && nw == 4) {
+                TRY(num(w[2], &c->annulus_lo_px)); TRY(num(w[3], &c->annulus_hi_px));
+            } else if (strcmp(w[1], "smooth") == 0 && nw == 3) TRY(num(w[2], &c->smooth_px));
+            else if (strcmp(w[1], "wiener_snr") == 0 && nw == 3) TRY(num(w[2], &c->wiener_snr));
+            else if (strcmp(w[1], "conf_min") == 0 && nw == 3) TRY(num(w[2], &c->conf_min));
+            else FAIL(DHPSF_ERR_CAL_SYNTAX);
+        } else if (strcmp(w[0], "samples") == 0 && nw == 2) {
+            TRY(inum(w[1], 0, 1000000000L, &n));
+            if (n < 2 || n > DHPSF_CAL_MAX_SAMPLES) FAIL(DHPSF_ERR_CAL_RANGE);
+        } else {
+            FAIL(DHPSF_ERR_CAL_SYNTAX);
+        }
+    }
+    r.line = 0;   /* what follows is not tied to one line */
+    if (!have_sigma || !have_trange || !have_prange) FAIL(DHPSF_ERR_CAL_TRUNCATED);
+    if (next_line(&r) != 0) { FAIL(DHPSF_ERR_CAL_SYNTAX); }
+    c->n = n;
+    c->z_mm = buf->z_mm; c->theta_deg = buf->theta_deg; c->p_px = buf->p_px;
+    rc = dhpsf_calib_validate(c);
+    if (rc) goto fail;
+    return DHPSF_OK;
+fail:
+    if (line_out) *line_out = r.line;
+    memset(&buf->cal, 0, sizeof buf->cal);
+    return (dhpsf_err)rc;
+}
+
+/* ------------------------------------------------------------- writing */
+
+typedef struct { char *out; size_t cap, len; int overflow; } writer;
+
+static void put(writer *w, const char *s)
+{
+    size_t l = strlen(s);
+    if (w->overflow || w->len + l + 1 > w->cap) { w->overflow = 1; return; }
+    memcpy(w->out + w->len, s, l + 1);
+    w->len += l;
+}
+static void putf(writer *w, float v)
+{
+    char b[40];
+    dhpsf_fmt_float(b, sizeof b, v);
+    put(w, b);
+}
+static void puti(writer *w, long v)
+{
+    char b[24];
+    dhpsf_fmt_int(b, sizeof b, v);
+    put(w, b);
+}
+
+int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap)
+{
+    writer w;
+    int i, rc;
+    if (!out || cap == 0) return DHPSF_ERR_ARG;
+    rc = dhpsf_calib_validate(cal);
+    if (rc) return rc;
+    w.out = out; w.cap = cap; w.len = 0; w.overflow = 0;
+    out[0] = '\0';
+    put(&w, "dhpsf-calibration 1\n");
+    put(&w, "# double-helix PSF calibration: theta(z), p(z) of the lobe pair\n");
+    put(&w, "units z_mm theta_deg p_px\n");
+    put(&w, "sigma_px "); putf(&w, cal->sigma_px); put(&w, "\n");
+    put(&w, "theta_range "); putf(&w, cal->theta_min_deg); put(&w, " "); putf(&w, cal->theta_max_deg); put(&w, "\n");
+    put(&w, "p_range "); putf(&w, cal->p_min_px); put(&w, " "); putf(&w, cal->p_max_px); put(&w, "\n");
+    if (cal->tile) { put(&w, "suggest tile "); puti(&w, cal->tile); put(&w, "\n"); }
+    if (cal->q) { put(&w, "suggest q "); puti(&w, cal->q); put(&w, "\n"); }
+    if (cal->annulus_hi_px > 0.0f) {
+        put(&w, "suggest annulus "); putf(&w, cal->annulus_lo_px); put(&w, " "); putf(&w, cal->annulus_hi_px); put(&w, "\n");
+    }
+    if (cal->smooth_px > 0.0f) { put(&w, "suggest smooth "); putf(&w, cal->smooth_px); put(&w, "\n"); }
+    if (cal->wiener_snr > 0.0f) { put(&w, "suggest wiener_snr "); putf(&w, cal->wiener_snr); put(&w, "\n"); }
+    if (cal->conf_min > 0.0f) { put(&w, "suggest conf_min "); putf(&w, cal->conf_min); put(&w, "\n"); }
+    put(&w, "samples "); puti(&w, cal->n); put(&w, "\n");
+    for (i = 0; i < cal->n; i++) {
+        putf(&w, cal->z_mm[i]); put(&w, " "); putf(&w, cal->theta_deg[i]); put(&w, " "); putf(&w, cal->p_px[i]); put(&w, "\n");
+    }
+    put(&w, "end\n");
+    if (w.overflow) return DHPSF_ERR_SIZE;
+    return (int)w.len;
+}
+
+/* ------------------------------------------------------------- lookup */
+
+float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out)
+{
+    const float nan = NAN;
+    int lo, hi, n, inc;
+    float t, f;
+    if (p_out) *p_out = nan;
+    if (!cal || cal->n < 2 || !(theta_deg == theta_deg)) return nan;
+    /* the one unwrapped θ + k·180 inside the calibrated range (span < 180) */
+    t = theta_deg + 180.0f * floorf((cal->theta_min_deg - theta_deg) / 180.0f);
+    if (t < cal->theta_min_deg) t += 180.0f;
+    if (t > cal->theta_max_deg) return nan;
+    n = cal->n;
+    inc = cal->theta_deg[n - 1] > cal->theta_deg[0];
+    lo = 0; hi = n - 1;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if ((cal->theta_deg[mid] <= t) == (inc != 0)) lo = mid; else hi = mid;
+    }
+    f = (t - cal->theta_deg[lo]) / (cal->theta_deg[hi] - cal->theta_deg[lo]);
+    if (f < 0.0f) f = 0.0f;
+    if (f > 1.0f) f = 1.0f;
+    if (p_out) *p_out = cal->p_px[lo] + f * (cal->p_px[hi] - cal->p_px[lo]);
+    return cal->z_mm[lo] + f * (cal->z_mm[hi] - cal->z_mm[lo]);
+}

@@ -1,0 +1,39 @@
+/* The library's FFT wrapper over KissFFT: 2-D real transforms of one M×N tile
+ * laid out for what the pipeline needs, always out of place, always into
+ * memory the workspace owns. */
+#ifndef DHPSF_FFT_H
+#define DHPSF_FFT_H
+#include <stddef.h>
+
+typedef struct { float r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft_cpx */
+
+typedef struct {
+    int m, n, nh;          /* rows, columns, n/2+1 */
+    void *row_fwd, *row_inv, *col_fwd, *col_inv;   /* KissFFT plans */
+} dhpsf_fft2;
+
+/* Bytes of plan memory for an m×n tile (0 if a size is unsupported). */
+size_t dhpsf_fft2_plan_bytes(int m, int n);
+
+/* Builds the plans in mem (dhpsf_fft2_plan_bytes long). 0 ok, -1 bad size. */
+int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes);
+
+/* Forward 2-D FFT of a real m×n tile (row stride n): row real FFTs into
+ * rowspec[m][nh], then column FFTs into spec[nh][m] ("transposed half
+ * spectrum": spec[c*m + k] is frequency (row k, column c)). Unnormalised. */
+void dhpsf_fft2_forward_f32(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *rowspec, dhpsf_cpx *spec);
+
+/* Inverse of a Hermitian spectrum given as spec[nh][m] back to a real m×n
+ * tile (row stride n); rowspec is scratch. Unnormalised (result × m·n). */
+void dhpsf_fft2_inverse_f32(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *rowspec, float *tile);
+
+/* Inverse of a real, point-symmetric spectrum L[nh][m] (e.g. a log power
+ * spectrum), evaluated only at row lags -r..r and column lags -r..r:
+ * out[(v+r)*(2r+1) + (u+r)] = C(v, u). Column inverses run two real columns
+ * per complex FFT. colbuf: 2*m complex scratch; rows: (2r+1)*nh complex
+ * scratch; rowout: n floats scratch. Unnormalised. */
+void dhpsf_fft2_inverse_sym_partial_f32(const dhpsf_fft2 *f, const float *L, int r,
+                                        dhpsf_cpx *colbuf, dhpsf_cpx *rows, float *rowout, float *out);
+
+/* Counts of 1-D transforms each call above performs (for benchmarks). */
+#endif

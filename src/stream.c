@@ -1,0 +1,447 @@
+/* Context set-up and band-by-band frame processing.
+ *
+ * Two tile grids share one step (M/q, N/q):
+ *  - the depth grid: tiles whose window lies inside the frame, tile (k, j)
+ *    at origin (k·Sy, j·Sx); each gets θ, p, confidence, z;
+ *  - the restoration grid: the depth grid plus border tiles reaching past the
+ *    frame edge (content mirrored) until the outermost centre is within M/4
+ *    (N/4) of the edge, so that every pixel has at least half a window's
+ *    weight. Border tiles restore with the parameters of the nearest depth tile.
+ * Inner tiles compute their forward FFT once, for cepstrum and Wiener alike.
+ * Rows are kept in a ring of M rows; an inner tile row is processed the
+ * moment its last row arrives, border rows when the depth row they lean on
+ * is known. Outputs leave through the sink as soon as they are final. */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+#include "internal.h"
+
+static void axis_setup(dhpsf_axis *a, int len, int tile, int step)
+{
+    int e;
+    a->len = len; a->tile = tile; a->step = step;
+    a->kd = (len - tile) / step;
+    e = (tile / 4 + step - 1) / step;          /* centres M/2 − e·S ≤ M/4 */
+    a->kr0 = -e;
+    a->kr1 = a->kd;
+    while (tile / 2 + a->kr1 * step < len - 1 - tile / 4) a->kr1++;
+}
+
+static void set_defaults_from_calib(dhpsf_ctx *c)
+{
+    const dhpsf_calib *cal = c->cal;
+    float mid = 0.5f * (cal->theta_min_deg + cal->theta_max_deg), p;
+    (void)dhpsf_calib_z(cal, fmodf(mid + 3600.0f, 180.0f), &p);
+    c->theta_fallback = fmodf(mid + 3600.0f, 180.0f);
+    c->p_fallback = p == p ? p : 0.5f * (cal->p_min_px + cal->p_max_px);
+}
+
+dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_ctx **out)
+{
+    dhpsf_config c;
+    dhpsf_ctx *ctx;
+    dhpsf_err e;
+    size_t need;
+    int i;
+    if (out) *out = NULL;
+    if (!ws || !cfg || !cal || !out) return DHPSF_ERR_ARG;
+    if (((uintptr_t)ws) % DHPSF_WORKSPACE_ALIGN) return DHPSF_ERR_ALIGN;
+    c = *cfg;
+    e = dhpsf_config_resolve(&c, cal);
+    if (e) return e;
+    need = dhpsf_layout(NULL, NULL, &c, cal);
+    if (size < need) return DHPSF_ERR_SIZE;
+    dhpsf_layout((dhpsf_ctx *)ws, (char *)ws, &c, cal);
+    ctx = (dhpsf_ctx *)ws;
+    {
+        float lo = 2.0f * c.annulus_lo_px, hi = 2.0f * c.annulus_hi_px, sd = c.smooth_px;
+        ctx->ann_lo2 = lo * lo;
+        ctx->ann_hi2 = hi * hi;
+        for (i = -ctx->ks; i <= ctx->ks; i++) ctx->gauss[i + ctx->ks] = expf(-(float)(i * i) / (2.0f * sd * sd));
+        {
+            float sum = 0.0f;
+            for (i = 0; i < 2 * ctx->ks + 1; i++) sum += ctx->gauss[i];
+            for (i = 0; i < 2 * ctx->ks + 1; i++) ctx->gauss[i] /= sum;
+        }
+    }
+    dhpsf_hann_f32(ctx->win_m, ctx->m);
+    dhpsf_hann_f32(ctx->win_n, ctx->n);
+    set_defaults_from_calib(ctx);
+    axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
+    if (!c.depth_only) {
+        int big = ctx->m > ctx->n ? ctx->m : ctx->n, j, x;
+        dhpsf_gauss_freq_f32(ctx->g_m, ctx->m, ctx->m, big, c.wiener_sigma, 1);
+        dhpsf_gauss_freq_f32(ctx->g_n, ctx->n, ctx->nh, big, c.wiener_sigma, 0);
+        for (x = 0; x < c.width; x++) ctx->wx[x] = 0.0f;
+        for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) {
+            int x0 = j * ctx->ax.step;
+            for (x = x0 < 0 ? 0 : x0; x < x0 + ctx->n && x < c.width; x++) ctx->wx[x] += ctx->win_n[x - x0];
+        }
+    }
+    {
+        const dhpsf_axis *a = &ctx->ax;
+        int x;
+        for (x = 0; x < c.width; x++) {
+            float pos = (float)(x - a->tile / 2) / (float)a->step;
+            int j0 = (int)floorf(pos);
+            float f = pos - (float)j0;
+            if (pos <= 0.0f) { j0 = 0; f = 0.0f; }
+            if (j0 >= a->kd) { j0 = a->kd; f = 0.0f; }
+            ctx->col_j0[x] = j0;
+            ctx->col_f[x] = f;
+        }
+    }
+    *out = ctx;
+    return DHPSF_OK;
+}
+
+const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx) { return ctx ? &ctx->cfg : NULL; }
+
+dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
+{
+    dhpsf_axis ay;
+    if (!ctx || !g) return DHPSF_ERR_ARG;
+    if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
+    axis_setup(&ay, height, ctx->m, ctx->m / ctx->cfg.q);
+    g->cols = ctx->ax.kd + 1; g->rows = ay.kd + 1;
+    g->step_x = ctx->ax.step; g->step_y = ay.step;
+    g->x0 = ctx->n / 2; g->y0 = ctx->m / 2;
+    g->restore_cols = ctx->cfg.depth_only ? 0 : ctx->ax.kr1 - ctx->ax.kr0 + 1;
+    g->restore_rows = ctx->cfg.depth_only ? 0 : ay.kr1 - ay.kr0 + 1;
+    return DHPSF_OK;
+}
+
+/* ------------------------------------------------------------ per tile */
+
+static float eps_for(double energy)
+{
+    /* mean |F|² is Σ I'² (Parseval); ε only keeps log() finite */
+    float e = (float)(1e-6 * energy);
+    return e > 1e-20f ? e : 1e-20f;
+}
+
+static void restore_spectrum_and_add(dhpsf_ctx *ctx, int plane, int y0, int x0, float theta, float p)
+{
+    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
+    const float norm = 1.0f / ((float)m * (float)n);
+    int r, c;
+    dhpsf_wiener_apply_f32(ctx, theta, p);
+    dhpsf_fft2_inverse_f32(&ctx->fft, ctx->s.spec2, ctx->s.rowspec, ctx->s.tile);
+    for (r = 0; r < m; r++) {
+        int y = y0 + r, c0, c1;
+        float *acc;
+        const float *t = ctx->s.tile + (size_t)r * n;
+        if (y < 0 || y >= h) continue;
+        acc = ctx->acc + ((size_t)plane * m + (size_t)(y % m)) * w;
+        c0 = x0 < 0 ? -x0 : 0;
+        c1 = x0 + n > w ? w - x0 : n;
+        for (c = c0; c < c1; c++) acc[x0 + c] += t[c] * norm;
+    }
+}
+
+static void restore_tile(dhpsf_ctx *ctx, int plane, int y0, int x0, float theta, float p)
+{
+    dhpsf_tile_extract_f32(ctx, plane, y0, x0, ctx->s.tile, NULL);
+    dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
+    restore_spectrum_and_add(ctx, plane, y0, x0, theta, p);
+}
+
+/* A restoration-only tile row k (border rows, or border columns of an inner row). */
+static void restore_cols(dhpsf_ctx *ctx, int k, int j0, int j1)
+{
+    int j, pl;
+    for (j = j0; j <= j1; j++) {
+        int jd = j < 0 ? 0 : (j > ctx->ax.kd ? ctx->ax.kd : j);
+        for (pl = 0; pl < ctx->cfg.planes; pl++)
+            restore_tile(ctx, pl, k * ctx->ay.step, j * ctx->ax.step, ctx->res_theta[jd], ctx->res_p[jd]);
+    }
+}
+
+/* Inner tile row k: estimate every depth tile, restore it with its own
+ * parameters (or a neighbour's when invalid), then the border columns. */
+static void process_depth_row(dhpsf_ctx *ctx, int k)
+{
+    const int y0 = k * ctx->ay.step;
+    dhpsf_tile *raw = ctx->raw + (size_t)(k % ctx->raw_rows) * ctx->cols_cap;
+    int j, pl;
+    for (j = 0; j <= ctx->ax.kd; j++) {
+        const int x0 = j * ctx->ax.step;
+        double energy;
+        dhpsf_tile t;
+        float pc = NAN;
+        dhpsf_tile_extract_f32(ctx, ctx->depth_plane, y0, x0, ctx->s.tile, &energy);
+        dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
+        dhpsf_cepstrum_estimate_f32(ctx, eps_for(energy), &t);
+        if (t.valid) {
+            t.z_mm = dhpsf_calib_z(ctx->cal, t.theta_deg, &pc);
+            if (!(t.z_mm == t.z_mm)) t.valid = 0;
+        }
+        raw[j] = t;
+        if (t.valid) {
+            /* the table's p at this θ is steadier than the tile's own p */
+            ctx->res_theta[j] = t.theta_deg;
+            ctx->res_p[j] = pc;
+        } else if (k == 0) {
+            ctx->res_theta[j] = j > 0 ? ctx->res_theta[j - 1] : ctx->theta_fallback;
+            ctx->res_p[j] = j > 0 ? ctx->res_p[j - 1] : ctx->p_fallback;
+        } /* else: keep the previous row's parameters for this column */
+        if (ctx->cfg.depth_only) continue;
+        restore_spectrum_and_add(ctx, ctx->depth_plane, y0, x0, ctx->res_theta[j], ctx->res_p[j]);
+        for (pl = 0; pl < ctx->cfg.planes; pl++)
+            if (pl != ctx->depth_plane) restore_tile(ctx, pl, y0, x0, ctx->res_theta[j], ctx->res_p[j]);
+    }
+    if (!ctx->cfg.depth_only) {
+        restore_cols(ctx, k, ctx->ax.kr0, -1);
+        restore_cols(ctx, k, ctx->ax.kd + 1, ctx->ax.kr1);
+    }
+}
+
+/* -------------------------------------------------------- depth output */
+
+static void finalize_depth_row(dhpsf_ctx *ctx, int r)
+{
+    const int h = ctx->cfg.median / 2, cols = ctx->ax.kd + 1, last = ctx->depth_rows_est - 1;
+    const dhpsf_tile *src = ctx->raw + (size_t)(r % ctx->raw_rows) * ctx->cols_cap;
+    dhpsf_tile *dst = ctx->fin + (size_t)(r % 2) * ctx->cols_cap;
+    int j, rr, jj;
+    for (j = 0; j < cols; j++) {
+        dst[j] = src[j];
+        if (!src[j].valid) { dst[j].z_mm = NAN; continue; }
+        {
+            int cnt = 0;
+            for (rr = r - h; rr <= r + h; rr++) {
+                const dhpsf_tile *row;
+                if (rr < 0 || rr > last) continue;
+                row = ctx->raw + (size_t)(rr % ctx->raw_rows) * ctx->cols_cap;
+                for (jj = j - h; jj <= j + h; jj++)
+                    if (jj >= 0 && jj < cols && row[jj].valid) ctx->zsel[cnt++] = row[jj].z_mm;
+            }
+            dst[j].z_mm = dhpsf_median_f32(ctx->zsel, cnt);
+        }
+    }
+    if (ctx->sink.tiles) ctx->sink.tiles(ctx->sink.user, r, dst, cols);
+}
+
+/* Grid row whose final values pixel row y needs last. */
+static int depth_row_needed(const dhpsf_ctx *ctx, int y)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    int k;
+    if (y <= a->tile / 2) return 0;
+    k = (y - a->tile / 2 + a->step - 1) / a->step;
+    return k > a->kd ? a->kd : k;
+}
+
+static void emit_depth_row(dhpsf_ctx *ctx, int y)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    float pos = (float)(y - a->tile / 2) / (float)a->step, fy;
+    int r0 = (int)floorf(pos), r1, x;
+    const dhpsf_tile *t0, *t1;
+    if (pos <= 0.0f) { r0 = 0; pos = 0.0f; }
+    if (r0 >= a->kd) { r0 = a->kd; pos = (float)r0; }
+    fy = pos - (float)r0;
+    r1 = r0 + (fy > 0.0f ? 1 : 0);
+    t0 = ctx->fin + (size_t)(r0 % 2) * ctx->cols_cap;
+    t1 = ctx->fin + (size_t)(r1 % 2) * ctx->cols_cap;
+    for (x = 0; x < ctx->cfg.width; x++) {
+        const int j0 = ctx->col_j0[x], j1 = j0 + (ctx->col_f[x] > 0.0f ? 1 : 0);
+        const float fx = ctx->col_f[x];
+        const float wgt[4] = { (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy };
+        const dhpsf_tile *q[4];
+        float zs = 0.0f, ws = 0.0f, cs = 0.0f;
+        int i;
+        q[0] = &t0[j0]; q[1] = &t0[j1]; q[2] = &t1[j0]; q[3] = &t1[j1];
+        for (i = 0; i < 4; i++) {
+            cs += wgt[i] * q[i]->conf;
+            if (q[i]->valid && wgt[i] > 0.0f) { zs += wgt[i] * q[i]->z_mm; ws += wgt[i]; }
+        }
+        /* invalid stays invalid: a pixel needs most of its weight from valid tiles */
+        ctx->row_depth[x] = ws >= 0.5f ? zs / ws : NAN;
+        ctx->row_conf[x] = cs;
+    }
+    if (ctx->sink.row) {
+        ctx->sink.row(ctx->sink.user, DHPSF_ROW_DEPTH, 0, y, ctx->row_depth, ctx->cfg.width);
+        ctx->sink.row(ctx->sink.user, DHPSF_ROW_CONF, 0, y, ctx->row_conf, ctx->cfg.width);
+    }
+}
+
+static void advance_depth(dhpsf_ctx *ctx, int all)
+{
+    const int h = ctx->cfg.median / 2;
+    while (ctx->depth_rows_fin < ctx->depth_rows_est &&
+           (all || ctx->depth_rows_fin + h < ctx->depth_rows_est)) {
+        int r = ctx->depth_rows_fin;
+        finalize_depth_row(ctx, r);
+        ctx->depth_rows_fin++;
+        while (ctx->emitted_depth < ctx->ay.len &&
+               (depth_row_needed(ctx, ctx->emitted_depth) <= r || (all && ctx->depth_rows_fin == ctx->depth_rows_est)))
+            emit_depth_row(ctx, ctx->emitted_depth++);
+    }
+}
+
+/* ----------------------------------------------------- restored output */
+
+static void emit_restored_until(dhpsf_ctx *ctx, int y_end)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    const int m = ctx->m, w = ctx->cfg.width;
+    int pl, x, k;
+    if (ctx->cfg.depth_only) return;
+    for (; ctx->emitted_restored < y_end; ctx->emitted_restored++) {
+        const int y = ctx->emitted_restored;
+        float wy = 0.0f;
+        for (k = a->kr0; k <= a->kr1; k++) {
+            int off = y - k * a->step;
+            if (off >= 0 && off < m) wy += ctx->win_m[off];
+        }
+        for (pl = 0; pl < ctx->cfg.planes; pl++) {
+            float *acc = ctx->acc + ((size_t)pl * m + (size_t)(y % m)) * w;
+            for (x = 0; x < w; x++) acc[x] /= wy * ctx->wx[x];
+            if (ctx->sink.row) ctx->sink.row(ctx->sink.user, DHPSF_ROW_RESTORED, pl, y, acc, w);
+            memset(acc, 0, sizeof(float) * (size_t)w);
+        }
+    }
+}
+
+/* --------------------------------------------------------- frame calls */
+
+dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink)
+{
+    if (!ctx) return DHPSF_ERR_ARG;
+    if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
+    axis_setup(&ctx->ay, height, ctx->m, ctx->m / ctx->cfg.q);
+    if (sink) ctx->sink = *sink; else memset(&ctx->sink, 0, sizeof ctx->sink);
+    ctx->rows_in = 0;
+    ctx->next_rrow = 0;
+    ctx->top_done = 0;
+    ctx->depth_rows_est = ctx->depth_rows_fin = 0;
+    ctx->emitted_restored = ctx->emitted_depth = 0;
+    if (!ctx->cfg.depth_only)
+        memset(ctx->acc, 0, sizeof(float) * (size_t)ctx->cfg.planes * ctx->m * ctx->cfg.width);
+    ctx->in_frame = 1;
+    return DHPSF_OK;
+}
+
+static void store_row(dhpsf_ctx *ctx, const dhpsf_band *b, int i, int y)
+{
+    const int w = ctx->cfg.width;
+    int pl, x;
+    for (pl = 0; pl < ctx->cfg.planes; pl++) {
+        float *dst = ctx->ring + ((size_t)pl * ctx->m + (size_t)(y % ctx->m)) * w;
+        const char *row = (const char *)b->plane[pl] + (size_t)i * b->row_stride;
+        const size_t ps = b->pixel_stride;
+        switch (b->type) {
+        case DHPSF_SAMPLE_U8: {
+            const uint8_t *s = (const uint8_t *)row;
+            for (x = 0; x < w; x++) dst[x] = (float)s[(size_t)x * ps];
+        } break;
+        case DHPSF_SAMPLE_U16: {
+            const uint16_t *s = (const uint16_t *)(const void *)row;
+            for (x = 0; x < w; x++) dst[x] = (float)s[(size_t)x * ps];
+        } break;
+        default: {
+            const float *s = (const float *)(const void *)row;
+            for (x = 0; x < w; x++) dst[x] = s[(size_t)x * ps];
+        } break;
+        }
+    }
+}
+
+static void process_ready(dhpsf_ctx *ctx)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    while (ctx->next_rrow <= a->kd && ctx->next_rrow * a->step + ctx->m <= ctx->rows_in) {
+        int k = ctx->next_rrow;
+        process_depth_row(ctx, k);
+        ctx->depth_rows_est = k + 1;
+        if (k == 0 && !ctx->cfg.depth_only) {
+            int kk;
+            for (kk = a->kr0; kk < 0; kk++) restore_cols(ctx, kk, ctx->ax.kr0, ctx->ax.kr1);
+        }
+        ctx->next_rrow++;
+        emit_restored_until(ctx, ctx->next_rrow * a->step < a->len ? ctx->next_rrow * a->step : a->len);
+        advance_depth(ctx, 0);
+    }
+}
+
+static dhpsf_err check_band(const dhpsf_ctx *ctx, const dhpsf_band *b)
+{
+    int pl;
+    if (!b) return DHPSF_ERR_ARG;
+    if (b->width != ctx->cfg.width) return DHPSF_ERR_FRAME_SIZE;
+    if (b->planes != ctx->cfg.planes) return DHPSF_ERR_FORMAT;
+    if (b->type != DHPSF_SAMPLE_U8 && b->type != DHPSF_SAMPLE_U16 && b->type != DHPSF_SAMPLE_F32)
+        return DHPSF_ERR_FORMAT;
+    if (b->rows < 0 || b->pixel_stride < 1) return DHPSF_ERR_ARG;
+    if (b->rows > 0) {
+        size_t bps = b->type == DHPSF_SAMPLE_U8 ? 1 : (b->type == DHPSF_SAMPLE_U16 ? 2 : 4);
+        if (b->row_stride < bps * ((size_t)(b->width - 1) * b->pixel_stride + 1) && b->rows > 1) return DHPSF_ERR_ARG;
+        for (pl = 0; pl < b->planes; pl++) {
+            if (!b->plane[pl]) return DHPSF_ERR_ARG;
+            if (((uintptr_t)b->plane[pl]) % bps || b->row_stride % bps) return DHPSF_ERR_ALIGN;
+        }
+    }
+    return DHPSF_OK;
+}
+
+dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *b)
+{
+    dhpsf_err e;
+    int i;
+    if (!ctx) return DHPSF_ERR_ARG;
+    if (!ctx->in_frame) return DHPSF_ERR_STATE;
+    e = check_band(ctx, b);
+    if (e) return e;
+    if (b->rows > ctx->ay.len - ctx->rows_in) return DHPSF_ERR_STATE;
+    for (i = 0; i < b->rows; i++) {
+        store_row(ctx, b, i, ctx->rows_in);
+        ctx->rows_in++;
+        process_ready(ctx);
+    }
+    return DHPSF_OK;
+}
+
+dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx)
+{
+    const dhpsf_axis *a;
+    int k;
+    if (!ctx) return DHPSF_ERR_ARG;
+    if (!ctx->in_frame || ctx->rows_in != ctx->ay.len) return DHPSF_ERR_STATE;
+    a = &ctx->ay;
+    process_ready(ctx);
+    if (!ctx->cfg.depth_only)
+        for (k = a->kd + 1; k <= a->kr1; k++) restore_cols(ctx, k, ctx->ax.kr0, ctx->ax.kr1);
+    emit_restored_until(ctx, a->len);
+    advance_depth(ctx, 1);
+    ctx->in_frame = 0;
+    return DHPSF_OK;
+}
+
+dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink *sink)
+{
+    dhpsf_err e;
+    if (!ctx || !frame) return DHPSF_ERR_ARG;
+    e = dhpsf_frame_begin(ctx, frame->rows, sink);
+    if (e) return e;
+    e = dhpsf_push_rows(ctx, frame);
+    if (e) { ctx->in_frame = 0; return e; }
+    return dhpsf_frame_end(ctx);
+}
+
+dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out)
+{
+    int r, c;
+    double e = 0.0;
+    if (!ctx || !tile || !out || stride < (size_t)ctx->n) return DHPSF_ERR_ARG;
+    if (ctx->in_frame) return DHPSF_ERR_STATE;
+    for (r = 0; r < ctx->m; r++)
+        for (c = 0; c < ctx->n; c++) {
+            float v = tile[(size_t)r * stride + c] * ctx->win_m[r] * ctx->win_n[c];
+            ctx->s.tile[(size_t)r * ctx->n + c] = v;
+            e += (double)v * v;
+        }
+    dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
+    dhpsf_cepstrum_estimate_f32(ctx, eps_for(e), out);
+    return DHPSF_OK;
+}

@@ -1,0 +1,752 @@
+/* dhpsf: depth map (and restored image) from one coded frame.
+ *
+ *   dhpsf --calib CAL.txt --in CODED.pgm [--depth D.pfm] [--conf C.pfm]
+ *         [--restored OUT.pgm|.ppm] [--grid G.pfm] [--depth-png P.png] [options]
+ *   dhpsf --calib CAL.txt --out-dir DIR [options] A.pgm B.ppm ...
+ *
+ * Every failure is one line "dhpsf: ..." on stderr: exit 1 for bad input,
+ * 2 for bad usage. */
+#include <errno.h>
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "dhpsf/dhpsf.h"
+#include "imgio.h"
+#include "preview.h"
+#include "toolutil.h"
+
+#define PROG "dhpsf"
+#define CAL_MAX_BYTES (4u << 20)
+#define ERRLEN 1024
+#define PATHLEN 4096
+
+typedef struct {
+    const char *calib;
+    const char **inputs;
+    int n_inputs;
+    const char *depth, *conf, *restored, *grid, *depth_png, *out_dir;
+    int verbose;
+    dhpsf_config cfg; /* only what the user set; 0 = default */
+} options;
+
+/* One context, reused while frames keep the same width and plane count. */
+typedef struct {
+    void *ws;
+    size_t ws_size;
+    dhpsf_ctx *ctx;
+    dhpsf_config cfg;
+    int valid;
+} engine;
+
+typedef struct {
+    const char *depth, *conf, *restored, *grid, *depth_png;
+    int restored_add_ext; /* batch: restored is a stem, .pgm/.ppm follows the planes */
+} out_paths;
+
+static int progress_shown;
+
+/* One error line; clears a pending progress line first so it stays readable. */
+static void report(const char *fmt, ...)
+{
+    va_list ap;
+    if (progress_shown) {
+        fputs("\r\033[K", stderr);
+        progress_shown = 0;
+    }
+    fputs(PROG ": ", stderr);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+static void usage(FILE *f)
+{
+    fputs("usage: dhpsf --calib CAL.txt --in CODED.pgm|.ppm [outputs] [options]\n"
+          "       dhpsf --calib CAL.txt --out-dir DIR [options] IMAGE...\n"
+          "outputs (one input):\n"
+          "  --depth FILE.pfm          depth, float32 mm at input resolution, NaN = invalid\n"
+          "  --conf FILE.pfm           confidence, same grid\n"
+          "  --restored FILE.pgm|.ppm  restored image with the input's maxval\n"
+          "  --grid FILE.pfm           per depth tile (z_mm, theta_deg, conf), 3 channels\n"
+          "  --depth-png FILE.png      depth preview: near red .. far blue, invalid black\n"
+          "batch:\n"
+          "  --out-dir DIR             writes DIR/<stem>.depth.pfm, .depth.png, .restored.pgm|.ppm\n"
+          "processing (absent = the calibration's suggestion or the built-in default):\n"
+          "  --tile N | --tile-w N --tile-h M   tile size, power of two 32..1024\n"
+          "  --q Q                     tiles every tile/Q pixels, 1..8 (2..8 with restoration)\n"
+          "  --annulus LO,HI           cepstrum annulus in p units (half lobe separation, px)\n"
+          "  --smooth S                cepstrum smoothing sd, px\n"
+          "  --wiener-sigma S          width of the lobe spectrum H0, frequency indices\n"
+          "  --snr X                   Wiener SNR, (0, 1e6]\n"
+          "  --median N                median over the tile grid: 1 (off), 3, 5\n"
+          "  --conf-min C              tiles below this confidence are invalid (> 0)\n"
+          "  --depth-only              no restoration\n"
+          "  -v, --verbose             time of each stage on stderr\n"
+          "  --version, --help\n",
+          f);
+}
+
+/* ------------------------------------------------------------ arguments */
+
+static int bad_value(const char *opt, const char *val, const char *want)
+{
+    report("%s: invalid value '%s' (expected %s)", opt, val, want);
+    return -1;
+}
+
+static int is_pow2(long v)
+{
+    return v > 0 && (v & (v - 1)) == 0;
+}
+
+static int parse_tile(const char *opt, const char *val, int *out)
+{
+    long v;
+    if (tool_parse_int(val, 32, 1024, &v) != 0 || !is_pow2(v))
+        return bad_value(opt, val, "a power of two in 32..1024");
+    *out = (int)v;
+    return 0;
+}
+
+/* A positive real: the config treats 0 as "default", so 0 is not accepted. */
+static int parse_pos(const char *opt, const char *val, double hi, float *out)
+{
+    double v;
+    if (tool_parse_float(val, FLT_MIN, hi, &v) != 0) {
+        char want[64];
+        snprintf(want, sizeof want, "a number in (0, %g]", hi);
+        return bad_value(opt, val, want);
+    }
+    *out = (float)v;
+    return 0;
+}
+
+static int parse_annulus(const char *opt, const char *val, dhpsf_config *c)
+{
+    char buf[128];
+    char *comma;
+    double lo, hi;
+    if (strlen(val) >= sizeof buf)
+        return bad_value(opt, "...", "LO,HI");
+    strcpy(buf, val);
+    comma = strchr(buf, ',');
+    if (comma == NULL)
+        return bad_value(opt, val, "LO,HI");
+    *comma = '\0';
+    if (tool_parse_float(buf, FLT_MIN, 512, &lo) != 0 ||
+        tool_parse_float(comma + 1, FLT_MIN, 512, &hi) != 0 || !(lo < hi))
+        return bad_value(opt, val, "LO,HI with 0 < LO < HI <= 512");
+    c->annulus_lo_px = (float)lo;
+    c->annulus_hi_px = (float)hi;
+    return 0;
+}
+
+/* Applies one option that takes a value. 0 ok, -1 bad value, 1 unknown. */
+static int apply_valued(options *o, const char *opt, const char *val)
+{
+    dhpsf_config *c = &o->cfg;
+    long v;
+    if (strcmp(opt, "--calib") == 0)
+        o->calib = val;
+    else if (strcmp(opt, "--in") == 0)
+        o->inputs[o->n_inputs++] = val;
+    else if (strcmp(opt, "--depth") == 0)
+        o->depth = val;
+    else if (strcmp(opt, "--conf") == 0)
+        o->conf = val;
+    else if (strcmp(opt, "--restored") == 0)
+        o->restored = val;
+    else if (strcmp(opt, "--grid") == 0)
+        o->grid = val;
+    else if (strcmp(opt, "--depth-png") == 0)
+        o->depth_png = val;
+    else if (strcmp(opt, "--out-dir") == 0)
+        o->out_dir = val;
+    else if (strcmp(opt, "--tile") == 0) {
+        if (parse_tile(opt, val, &c->tile_w) != 0)
+            return -1;
+        c->tile_h = c->tile_w;
+    } else if (strcmp(opt, "--tile-w") == 0)
+        return parse_tile(opt, val, &c->tile_w);
+    else if (strcmp(opt, "--tile-h") == 0)
+        return parse_tile(opt, val, &c->tile_h);
+    else if (strcmp(opt, "--q") == 0) {
+        if (tool_parse_int(val, 1, 8, &v) != 0)
+            return bad_value(opt, val, "an integer in 1..8");
+        c->q = (int)v;
+    } else if (strcmp(opt, "--annulus") == 0)
+        return parse_annulus(opt, val, c);
+    else if (strcmp(opt, "--smooth") == 0)
+        return parse_pos(opt, val, 64, &c->smooth_px);
+    else if (strcmp(opt, "--wiener-sigma") == 0)
+        return parse_pos(opt, val, 1e4, &c->wiener_sigma);
+    else if (strcmp(opt, "--snr") == 0)
+        return parse_pos(opt, val, 1e6, &c->wiener_snr);
+    else if (strcmp(opt, "--conf-min") == 0)
+        return parse_pos(opt, val, 1e6, &c->conf_min);
+    else if (strcmp(opt, "--median") == 0) {
+        if (tool_parse_int(val, 1, 5, &v) != 0 || v % 2 == 0)
+            return bad_value(opt, val, "1, 3 or 5");
+        c->median = (int)v;
+    } else
+        return 1;
+    return 0;
+}
+
+static int is_valued(const char *opt)
+{
+    static const char *const names[] = {
+        "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir",
+        "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
+        "--snr", "--median", "--conf-min"};
+    size_t i;
+    for (i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (strcmp(opt, names[i]) == 0)
+            return 1;
+    return 0;
+}
+
+/* 0 = run, 1 = done (help/version printed), 2 = usage error (reported). */
+static int parse_args(int argc, char **argv, options *o)
+{
+    int i;
+    memset(o, 0, sizeof *o);
+    o->inputs = calloc((size_t)argc + 1, sizeof *o->inputs);
+    if (o->inputs == NULL) {
+        report("out of memory");
+        return 2;
+    }
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        char opt[64];
+        const char *val = NULL, *eq;
+        if (a[0] != '-' || strcmp(a, "-") == 0) {
+            o->inputs[o->n_inputs++] = a;
+            continue;
+        }
+        if (strcmp(a, "--") == 0) {
+            while (++i < argc)
+                o->inputs[o->n_inputs++] = argv[i];
+            break;
+        }
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 1;
+        }
+        if (strcmp(a, "--version") == 0) {
+            printf("dhpsf %d.%d.%d (%s)\n", DHPSF_VERSION_MAJOR, DHPSF_VERSION_MINOR,
+                   DHPSF_VERSION_PATCH, dhpsf_arithmetic());
+            return 1;
+        }
+        if (strcmp(a, "-v") == 0 || strcmp(a, "--verbose") == 0) {
+            o->verbose = 1;
+            continue;
+        }
+        if (strcmp(a, "--depth-only") == 0) {
+            o->cfg.depth_only = 1;
+            continue;
+        }
+        /* --opt=value as well as --opt value */
+        eq = strchr(a, '=');
+        if (eq != NULL && (size_t)(eq - a) < sizeof opt) {
+            memcpy(opt, a, (size_t)(eq - a));
+            opt[eq - a] = '\0';
+            val = eq + 1;
+        } else {
+            snprintf(opt, sizeof opt, "%s", a);
+        }
+        if (!is_valued(opt)) {
+            report("unknown option '%s' (see --help)", a);
+            return 2;
+        }
+        if (val == NULL) {
+            if (i + 1 >= argc) {
+                report("%s needs a value", opt);
+                return 2;
+            }
+            val = argv[++i];
+        }
+        if (apply_valued(o, opt, val) != 0)
+            return 2;
+    }
+    if (o->calib == NULL) {
+        report("--calib CAL.txt is required (see --help)");
+        return 2;
+    }
+    if (o->n_inputs == 0) {
+        report("no input image (--in CODED.pgm, see --help)");
+        return 2;
+    }
+    if ((o->n_inputs > 1 || o->out_dir) &&
+        (o->depth || o->conf || o->restored || o->grid || o->depth_png)) {
+        report("--depth/--conf/--restored/--grid/--depth-png name one file; "
+               "with --out-dir or several inputs drop them");
+        return 2;
+    }
+    if (o->restored && o->cfg.depth_only) {
+        report("--restored needs restoration: drop --depth-only");
+        return 2;
+    }
+    return 0;
+}
+
+/* ----------------------------------------------------------- processing */
+
+static int load_calib(const char *path, dhpsf_calib_buf *cb)
+{
+    char err[ERRLEN];
+    char *text;
+    size_t len;
+    int line = 0;
+    dhpsf_err e;
+    if (tool_read_file(path, CAL_MAX_BYTES, &text, &len, err, sizeof err) != 0) {
+        report("%s", err);
+        return -1;
+    }
+    e = dhpsf_calib_parse(text, len, cb, &line);
+    free(text);
+    if (e != DHPSF_OK) {
+        if (line > 0)
+            report("%s:%d: %s", path, line, dhpsf_strerror(e));
+        else
+            report("%s: %s", path, dhpsf_strerror(e));
+        return -1;
+    }
+    return 0;
+}
+
+static void engine_free(engine *en)
+{
+    free(en->ws);
+    memset(en, 0, sizeof *en);
+}
+
+static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_calib *cal,
+                          const char *in, int height)
+{
+    dhpsf_config cfg = *want;
+    dhpsf_err e = dhpsf_config_resolve(&cfg, cal);
+    size_t size;
+    if (e == DHPSF_OK && height < cfg.tile_h)
+        e = DHPSF_ERR_FRAME_SIZE;
+    if (e == DHPSF_ERR_FRAME_SIZE) {
+        report("%s: frame %dx%d is smaller than the %dx%d tile (choose a smaller --tile)", in,
+               want->width, height, cfg.tile_w, cfg.tile_h);
+        return -1;
+    }
+    if (e != DHPSF_OK) {
+        report("%s: configuration rejected (tile %dx%d, q %d, annulus %g..%g px, smooth %g px, "
+               "wiener-sigma %g, snr %g, median %d, conf-min %g): %s",
+               in, cfg.tile_w, cfg.tile_h, cfg.q, cfg.annulus_lo_px, cfg.annulus_hi_px,
+               cfg.smooth_px, cfg.wiener_sigma, cfg.wiener_snr, cfg.median, cfg.conf_min,
+               dhpsf_strerror(e));
+        return -1;
+    }
+    if (en->valid && memcmp(&en->cfg, &cfg, sizeof cfg) == 0)
+        return 0;
+    en->valid = 0;
+    size = dhpsf_workspace_size(&cfg, cal);
+    if (size == 0) {
+        report("%s: no workspace size for this configuration", in);
+        return -1;
+    }
+    if (size > en->ws_size) {
+        void *p = NULL;
+        free(en->ws);
+        en->ws = NULL;
+        en->ws_size = 0;
+        if (posix_memalign(&p, DHPSF_WORKSPACE_ALIGN, size) != 0) {
+            report("%s: cannot allocate %zu bytes of workspace", in, size);
+            return -1;
+        }
+        en->ws = p;
+        en->ws_size = size;
+    }
+    e = dhpsf_init(en->ws, en->ws_size, &cfg, cal, &en->ctx);
+    if (e != DHPSF_OK) {
+        report("%s: init failed: %s", in, dhpsf_strerror(e));
+        return -1;
+    }
+    en->cfg = cfg;
+    en->valid = 1;
+    return 0;
+}
+
+static int cmp_float(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+static void print_summary(const char *in, int w, int h, const dhpsf_tile *t, int n)
+{
+    float *z = malloc(((size_t)n + 1) * sizeof *z);
+    int i, k = 0;
+    if (z == NULL) {
+        printf("%s: %dx%d, %d tiles\n", in, w, h, n);
+        return;
+    }
+    /* Valid = a depth the map actually shows (after the median filter). */
+    for (i = 0; i < n; i++)
+        if (isfinite(t[i].z_mm))
+            z[k++] = t[i].z_mm;
+    printf("%s: %dx%d, %d tiles, %.1f%% valid", in, w, h, n, n > 0 ? 100.0 * k / n : 0.0);
+    if (k > 0) {
+        qsort(z, (size_t)k, sizeof *z, cmp_float);
+        printf(", median z %.1f mm\n", k % 2 ? z[k / 2] : 0.5 * (z[k / 2 - 1] + z[k / 2]));
+    } else {
+        printf(", median z n/a\n");
+    }
+    fflush(stdout);
+    free(z);
+}
+
+/* Extension of path, or "" when it has none. */
+static const char *ext_of(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    const char *dot = strrchr(path, '.');
+    return (dot != NULL && (slash == NULL || dot > slash + 1)) ? dot : "";
+}
+
+static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_framebuf *fb,
+                         const dhpsf_grid *g, const dhpsf_calib *cal)
+{
+    char err[ERRLEN];
+    size_t npix = (size_t)img->width * (size_t)img->height;
+    int w = img->width, h = img->height;
+    if (op->depth && pfm_write(op->depth, fb->depth_mm, w, h, 1, err, sizeof err) != 0)
+        goto fail;
+    if (op->conf && pfm_write(op->conf, fb->conf, w, h, 1, err, sizeof err) != 0)
+        goto fail;
+    /* The calibration's z range, so previews of different frames compare. */
+    if (op->depth_png && preview_depth_png(op->depth_png, fb->depth_mm, w, h, cal->z_mm[0],
+                                           cal->z_mm[cal->n - 1], err, sizeof err) != 0)
+        goto fail;
+    if (op->grid) {
+        size_t n = (size_t)g->cols * (size_t)g->rows, i;
+        float *cells = malloc(n * 3 * sizeof *cells);
+        int rc;
+        if (cells == NULL) {
+            report("%s: out of memory", op->grid);
+            return -1;
+        }
+        for (i = 0; i < n; i++) {
+            cells[3 * i] = fb->tiles[i].z_mm;
+            cells[3 * i + 1] = fb->tiles[i].theta_deg;
+            cells[3 * i + 2] = fb->tiles[i].conf;
+        }
+        rc = pfm_write(op->grid, cells, g->cols, g->rows, 3, err, sizeof err);
+        free(cells);
+        if (rc != 0)
+            goto fail;
+    }
+    if (op->restored) {
+        int ch = img->channels, c;
+        size_t i;
+        float *pix = malloc(npix * (size_t)ch * sizeof *pix);
+        int rc;
+        if (pix == NULL) {
+            report("%s: out of memory", op->restored);
+            return -1;
+        }
+        for (c = 0; c < ch; c++)
+            for (i = 0; i < npix; i++)
+                pix[i * (size_t)ch + (size_t)c] = fb->restored[c][i];
+        /* Identity map onto the input's range: the restoration keeps input units. */
+        rc = img_write_pnm_float(op->restored, pix, w, h, ch, 0.0f, (float)img->maxval,
+                                 img->maxval, err, sizeof err);
+        free(pix);
+        if (rc != 0)
+            goto fail;
+    }
+    return 0;
+fail:
+    report("%s", err);
+    return -1;
+}
+
+typedef struct {
+    float *depth, *conf, *restored[3];
+    dhpsf_tile *tiles;
+} frame_bufs;
+
+static void bufs_free(frame_bufs *b)
+{
+    free(b->depth);
+    free(b->conf);
+    free(b->restored[0]);
+    free(b->restored[1]);
+    free(b->restored[2]);
+    free(b->tiles);
+}
+
+static int process_one(const char *in, const out_paths *op, const options *o, const dhpsf_calib *cal,
+                       engine *en)
+{
+    char err[ERRLEN], restored[PATHLEN];
+    out_paths op_img = *op;
+    img_t img;
+    dhpsf_config want = o->cfg;
+    dhpsf_grid g;
+    dhpsf_framebuf fb;
+    dhpsf_sink sink;
+    dhpsf_band band;
+    frame_bufs b;
+    dhpsf_err e;
+    size_t npix;
+    int c, rc = -1;
+    double t0 = tool_now(), t1, t2, t3;
+
+    memset(&b, 0, sizeof b);
+    if (img_read_pnm(in, &img, err, sizeof err) != 0) {
+        report("%s", err);
+        return -1;
+    }
+    if (op->restored && op->restored_add_ext) {
+        snprintf(restored, sizeof restored, "%s.%s", op->restored, img.channels == 3 ? "ppm" : "pgm");
+        op_img.restored = restored;
+    } else if (op->restored) {
+        const char *x = ext_of(op->restored);
+        if ((img.channels == 3 && strcmp(x, ".pgm") == 0) ||
+            (img.channels == 1 && strcmp(x, ".ppm") == 0)) {
+            report("%s: input has %d plane%s; name the restored file .%s", op->restored,
+                   img.channels, img.channels == 1 ? "" : "s", img.channels == 1 ? "pgm" : "ppm");
+            goto out;
+        }
+    }
+    t1 = tool_now();
+    want.width = img.width;
+    want.planes = img.channels;
+    /* Nothing would read the restoration: skip its cost. */
+    if (op->restored == NULL)
+        want.depth_only = 1;
+    if (engine_prepare(en, &want, cal, in, img.height) != 0)
+        goto out;
+    e = dhpsf_grid_for(en->ctx, img.height, &g);
+    if (e != DHPSF_OK) {
+        report("%s: %s", in, dhpsf_strerror(e));
+        goto out;
+    }
+    npix = (size_t)img.width * (size_t)img.height;
+    b.tiles = calloc((size_t)g.cols * (size_t)g.rows + 1, sizeof *b.tiles);
+    if (op->depth || op->depth_png)
+        b.depth = malloc(npix * sizeof(float));
+    if (op->conf)
+        b.conf = malloc(npix * sizeof(float));
+    for (c = 0; op->restored && c < img.channels; c++)
+        b.restored[c] = malloc(npix * sizeof(float));
+    if (b.tiles == NULL || ((op->depth || op->depth_png) && !b.depth) || (op->conf && !b.conf) ||
+        (op->restored && !b.restored[img.channels - 1])) {
+        report("%s: out of memory for the outputs", in);
+        goto out;
+    }
+    memset(&fb, 0, sizeof fb);
+    fb.width = img.width;
+    fb.height = img.height;
+    fb.depth_mm = b.depth;
+    fb.depth_stride = (size_t)img.width;
+    fb.conf = b.conf;
+    fb.conf_stride = (size_t)img.width;
+    for (c = 0; c < 3; c++)
+        fb.restored[c] = b.restored[c];
+    fb.restored_stride = (size_t)img.width;
+    fb.tiles = b.tiles;
+    fb.tiles_cols = g.cols;
+    fb.tiles_rows = g.rows;
+    dhpsf_framebuf_sink(&fb, &sink);
+
+    memset(&band, 0, sizeof band);
+    band.width = img.width;
+    band.rows = img.height;
+    band.planes = img.channels;
+    band.type = img.bytes == 2 ? DHPSF_SAMPLE_U16 : DHPSF_SAMPLE_U8;
+    for (c = 0; c < img.channels; c++)
+        band.plane[c] = (const char *)img.data + (size_t)c * (size_t)img.bytes;
+    band.pixel_stride = (size_t)img.channels;
+    band.row_stride = (size_t)img.width * (size_t)img.channels * (size_t)img.bytes;
+    t2 = tool_now();
+    e = dhpsf_process_frame(en->ctx, &band, &sink);
+    if (e != DHPSF_OK) {
+        report("%s: processing failed: %s", in, dhpsf_strerror(e));
+        goto out;
+    }
+    if (fb.overflow) {
+        report("%s: internal error: output did not fit the frame buffers", in);
+        goto out;
+    }
+    t3 = tool_now();
+    if (write_outputs(&op_img, &img, &fb, &g, cal) != 0)
+        goto out;
+    if (progress_shown) {
+        fputs("\r\033[K", stderr);
+        progress_shown = 0;
+    }
+    print_summary(in, img.width, img.height, b.tiles, g.cols * g.rows);
+    if (o->verbose)
+        fprintf(stderr, PROG ": %s: read %.1f ms, init %.1f ms, process %.1f ms, write %.1f ms\n", in,
+                1e3 * (t1 - t0), 1e3 * (t2 - t1), 1e3 * (t3 - t2), 1e3 * (tool_now() - t3));
+    rc = 0;
+out:
+    bufs_free(&b);
+    img_free(&img);
+    return rc;
+}
+
+/* ---------------------------------------------------------------- batch */
+
+/* File name without directory and last extension. */
+static void stem_of(const char *path, char *out, size_t cap)
+{
+    const char *base = strrchr(path, '/');
+    const char *dot;
+    size_t n;
+    base = base ? base + 1 : path;
+    dot = strrchr(base, '.');
+    n = (dot != NULL && dot != base) ? (size_t)(dot - base) : strlen(base);
+    if (n >= cap)
+        n = cap - 1;
+    memcpy(out, base, n);
+    out[n] = '\0';
+}
+
+static int ensure_dir(const char *dir)
+{
+    struct stat st;
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        report("%s: cannot create directory: %s", dir, strerror(errno));
+        return -1;
+    }
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        report("%s: not a directory", dir);
+        return -1;
+    }
+    return 0;
+}
+
+static int check_stems(const options *o)
+{
+    char a[PATHLEN], b[PATHLEN];
+    int i, j;
+    for (i = 0; i < o->n_inputs; i++) {
+        stem_of(o->inputs[i], a, sizeof a);
+        for (j = 0; j < i; j++) {
+            stem_of(o->inputs[j], b, sizeof b);
+            if (strcmp(a, b) == 0) {
+                report("%s and %s would both write %s/%s.*", o->inputs[j], o->inputs[i],
+                       o->out_dir, a);
+                return -1;
+            }
+        }
+    }
+    return 0;
+}
+
+/* DIR/<stem><suffix>; -1 when it does not fit. */
+static int out_name(char *out, const char *dir, const char *stem, const char *suffix)
+{
+    char name[PATHLEN];
+    int n = snprintf(name, sizeof name, "%s%s", stem, suffix);
+    if (n < 0 || (size_t)n >= sizeof name)
+        return -1;
+    return tool_path_join(out, PATHLEN, dir, name);
+}
+
+static int batch_paths(const options *o, const char *in, char p[3][PATHLEN], out_paths *op)
+{
+    char stem[PATHLEN];
+    memset(op, 0, sizeof *op);
+    stem_of(in, stem, sizeof stem);
+    /* ".restored" leaves room for the ".pgm"/".ppm" process_one appends */
+    if (out_name(p[0], o->out_dir, stem, ".depth.pfm") != 0 ||
+        out_name(p[1], o->out_dir, stem, ".depth.png") != 0 ||
+        out_name(p[2], o->out_dir, stem, ".restored....") != 0)
+        return -1;
+    p[2][strlen(p[2]) - 4] = '\0';
+    op->depth = p[0];
+    op->depth_png = p[1];
+    if (!o->cfg.depth_only) {
+        op->restored = p[2];
+        op->restored_add_ext = 1;
+    }
+    return 0;
+}
+
+static int run_batch(const options *o, const dhpsf_calib *cal, engine *en)
+{
+    char p[3][PATHLEN];
+    int i, failed = 0, tty = tool_stderr_is_tty();
+    if (ensure_dir(o->out_dir) != 0 || check_stems(o) != 0)
+        return 1;
+    for (i = 0; i < o->n_inputs; i++) {
+        out_paths op;
+        if (tty) {
+            fprintf(stderr, "\r\033[K[%d/%d] %s", i + 1, o->n_inputs, o->inputs[i]);
+            progress_shown = 1;
+        }
+        if (batch_paths(o, o->inputs[i], p, &op) != 0) {
+            report("%s: output path too long", o->inputs[i]);
+            failed = 1;
+            continue;
+        }
+        if (process_one(o->inputs[i], &op, o, cal, en) != 0)
+            failed = 1;
+    }
+    if (progress_shown) {
+        fputs("\r\033[K", stderr);
+        progress_shown = 0;
+    }
+    return failed;
+}
+
+int main(int argc, char **argv)
+{
+    options o;
+    engine en;
+    dhpsf_calib_buf *cb = NULL;
+    int rc = parse_args(argc, argv, &o);
+
+    memset(&en, 0, sizeof en);
+    if (rc != 0) {
+        free(o.inputs);
+        return rc == 1 ? 0 : 2;
+    }
+    cb = malloc(sizeof *cb);
+    if (cb == NULL) {
+        report("out of memory");
+        rc = 1;
+    } else if (load_calib(o.calib, cb) != 0) {
+        rc = 1;
+    } else if (o.out_dir != NULL || o.n_inputs > 1) {
+        if (o.out_dir == NULL) {
+            /* Several inputs and nowhere to write: summaries only. */
+            out_paths none;
+            int i;
+            memset(&none, 0, sizeof none);
+            for (i = 0; i < o.n_inputs; i++)
+                if (process_one(o.inputs[i], &none, &o, &cb->cal, &en) != 0)
+                    rc = 1;
+        } else {
+            rc = run_batch(&o, &cb->cal, &en);
+        }
+    } else {
+        out_paths op;
+        memset(&op, 0, sizeof op);
+        op.depth = o.depth;
+        op.conf = o.conf;
+        op.restored = o.restored;
+        op.grid = o.grid;
+        op.depth_png = o.depth_png;
+        rc = process_one(o.inputs[0], &op, &o, &cb->cal, &en) != 0;
+    }
+    engine_free(&en);
+    free(cb);
+    free(o.inputs);
+    return rc;
+}

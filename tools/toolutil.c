@@ -1,0 +1,167 @@
+/* Small helpers shared by the command-line tools. */
+#include "toolutil.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+void tool_die(const char *prog, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "%s: ", prog);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+    exit(1);
+}
+
+/* strtol/strtod accept leading blanks; a command-line value with them is
+ * almost certainly a quoting mistake, so refuse it. */
+static int starts_clean(const char *s)
+{
+    return s != NULL && s[0] != '\0' && !isspace((unsigned char)s[0]);
+}
+
+int tool_parse_int(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    long v;
+    if (!starts_clean(s))
+        return -1;
+    errno = 0;
+    v = strtol(s, &end, 10);
+    if (errno != 0 || *end != '\0' || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int tool_parse_float(const char *s, double lo, double hi, double *out)
+{
+    char *end;
+    double v;
+    if (!starts_clean(s))
+        return -1;
+    errno = 0;
+    v = strtod(s, &end);
+    if (errno != 0 || *end != '\0' || !isfinite(v) || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int tool_read_file(const char *path, size_t maxbytes, char **buf, size_t *len, char *err, size_t errlen)
+{
+    FILE *f;
+    char *data = NULL;
+    size_t cap = 0, n = 0;
+
+    *buf = NULL;
+    *len = 0;
+    f = fopen(path, "rb");
+    if (f == NULL) {
+        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        return -1;
+    }
+    /* Read in growing chunks rather than trusting a size from stat: works
+     * for pipes and never allocates more than maxbytes + one chunk. */
+    for (;;) {
+        size_t got;
+        if (n == cap) {
+            size_t ncap = cap ? cap * 2 : 4096;
+            char *p;
+            if (ncap > maxbytes + 1)
+                ncap = maxbytes + 1;
+            if (ncap <= n) {
+                snprintf(err, errlen, "%s: larger than %zu bytes", path, maxbytes);
+                goto fail;
+            }
+            p = realloc(data, ncap + 1);
+            if (p == NULL) {
+                snprintf(err, errlen, "%s: out of memory", path);
+                goto fail;
+            }
+            data = p;
+            cap = ncap;
+        }
+        got = fread(data + n, 1, cap - n, f);
+        n += got;
+        if (n > maxbytes) {
+            snprintf(err, errlen, "%s: larger than %zu bytes", path, maxbytes);
+            goto fail;
+        }
+        if (got == 0) {
+            if (ferror(f)) {
+                snprintf(err, errlen, "%s: read error: %s", path, strerror(errno));
+                goto fail;
+            }
+            break;
+        }
+    }
+    fclose(f);
+    if (data == NULL) {
+        data = malloc(1);
+        if (data == NULL) {
+            snprintf(err, errlen, "%s: out of memory", path);
+            return -1;
+        }
+    }
+    data[n] = '\0';
+    *buf = data;
+    *len = n;
+    return 0;
+fail:
+    free(data);
+    fclose(f);
+    return -1;
+}
+
+int tool_path_join(char *out, size_t cap, const char *dir, const char *name)
+{
+    int n;
+    if (name[0] == '/' || dir == NULL || dir[0] == '\0' || strcmp(dir, ".") == 0)
+        n = snprintf(out, cap, "%s", name);
+    else if (dir[strlen(dir) - 1] == '/')
+        n = snprintf(out, cap, "%s%s", dir, name);
+    else
+        n = snprintf(out, cap, "%s/%s", dir, name);
+    return (n < 0 || (size_t)n >= cap) ? -1 : 0;
+}
+
+void tool_dirname(char *out, size_t cap, const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    size_t n;
+    if (cap == 0)
+        return;
+    if (slash == NULL) {
+        snprintf(out, cap, ".");
+        return;
+    }
+    n = (size_t)(slash - path);
+    if (n == 0)
+        n = 1; /* "/file" lives in "/" */
+    if (n >= cap)
+        n = cap - 1;
+    memcpy(out, path, n);
+    out[n] = '\0';
+}
+
+double tool_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int tool_stderr_is_tty(void)
+{
+    return isatty(STDERR_FILENO);
+}
