@@ -43,6 +43,7 @@ struct dhpsf_ctx {
     dhpsf_scratch s;
     float *win_m, *win_n;      /* Hann windows */
     float *g_m, *g_n;          /* Gaussian Ĥ0 factors over row (signed) / column frequency */
+    dhpsf_cpx *what_m, *what_n; /* DFT of the Hann windows (m, and nh bins) */
     float *gauss;              /* smoothing kernel, 2*ks+1 */
     /* streaming state */
     float *ring;               /* planes × m rows × width: input rows, slot y % m */
@@ -79,6 +80,7 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px);
 
 /* window.c */
 void dhpsf_hann_f32(float *w, int len);
+void dhpsf_window_dft_f32(const float *w, int len, int count, dhpsf_cpx *out);
 void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_hat, int signed_index);
 
 /* median.c */

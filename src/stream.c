@@ -72,6 +72,8 @@ dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf
         int big = ctx->m > ctx->n ? ctx->m : ctx->n, j, x;
         dhpsf_gauss_freq_f32(ctx->g_m, ctx->m, ctx->m, big, c.wiener_sigma, 1);
         dhpsf_gauss_freq_f32(ctx->g_n, ctx->n, ctx->nh, big, c.wiener_sigma, 0);
+        dhpsf_window_dft_f32(ctx->win_m, ctx->m, ctx->m, ctx->what_m);
+        dhpsf_window_dft_f32(ctx->win_n, ctx->n, ctx->nh, ctx->what_n);
         for (x = 0; x < c.width; x++) ctx->wx[x] = 0.0f;
         for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) {
             int x0 = j * ctx->ax.step;

@@ -1,6 +1,10 @@
 /* Wiener restoration filter for one tile (ALGORITHM.md §3). The lobe-pair
  * transfer D̂ = cos(α·k + β·l) is separable through the angle-addition rule,
- * so per tile only m + n/2 + 1 sines and cosines are evaluated, not m·n. */
+ * so per tile only m + n/2 + 1 sines and cosines are evaluated, not m·n.
+ * The tile's weighted mean times the window (μ·w, spectrum μ·Ŵ) passes
+ * unfiltered: Ô = W·(Î − μŴ) + μŴ. A flat region then restores exactly to
+ * itself, which the bare filter (W(0) = 1/(1+1/SNR), W ≠ 1 next to DC)
+ * does not. */
 #include <math.h>
 #include "internal.h"
 
@@ -12,6 +16,7 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
     const double a = 6.283185307179586 * (double)p_px * sin(th) / (double)m;   /* per row-frequency index */
     const double b = 6.283185307179586 * (double)p_px * cos(th) / (double)ctx->n; /* per column index */
     const float inv_snr = 1.0f / ctx->cfg.wiener_snr;
+    const float mu = s->spec[0].r / (ctx->what_m[0].r * ctx->what_n[0].r);
     int k, c;
     for (k = 0; k < m; k++) {
         int ks = k < m / 2 ? k : k - m;
@@ -24,13 +29,15 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
     }
     for (c = 0; c < nh; c++) {
         const float cb = s->cos_b[c], sb = s->sin_b[c], gn = ctx->g_n[c];
+        const dhpsf_cpx wn = ctx->what_n[c];
         const dhpsf_cpx *in = s->spec + (size_t)c * m;
         dhpsf_cpx *o = s->spec2 + (size_t)c * m;
         for (k = 0; k < m; k++) {
             float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-            float f = h / (h * h + inv_snr);
-            o[k].r = in[k].r * f;
-            o[k].i = in[k].i * f;
+            float f = h / (h * h + inv_snr), g = mu * (1.0f - f);
+            const dhpsf_cpx wm = ctx->what_m[k];
+            o[k].r = in[k].r * f + g * (wm.r * wn.r - wm.i * wn.i);
+            o[k].i = in[k].i * f + g * (wm.r * wn.i + wm.i * wn.r);
         }
     }
 }
