@@ -56,7 +56,8 @@ $(B)/kiss/%.o: $(KISSFFT_DIR)/%.c src/kiss_config.h
 
 $(B)/core/%.o: src/%.c $(wildcard src/*.h) include/dhpsf/dhpsf.h $(KISSFFT_DIR)/kiss_fft.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(PIC) $(STRICT) $(CPPFLAGS_CORE) -c $< -o $@
+	@echo "  CC      $<"
+	@$(CC) $(CFLAGS) $(PIC) $(STRICT) $(CPPFLAGS_CORE) -c $< -o $@
 
 $(LIB): $(CORE_OBJ) $(KISS_OBJ)
 	@rm -f $@
@@ -75,6 +76,11 @@ $(B)/dhpsf-calib: $(B)/tools/dhpsf-calib.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 $(B)/dhpsf-sim: $(B)/tools/dhpsf-sim.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
+# the benchmark replays the pipeline's transforms, so it sees the internals
+$(B)/tools/dhpsf-bench.o: tools/dhpsf-bench.c src/internal.h src/fft.h include/dhpsf/dhpsf.h
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -c $< -o $@
+
 $(B)/dhpsf-bench: $(B)/tools/dhpsf-bench.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 

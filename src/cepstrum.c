@@ -38,7 +38,7 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, float eps, dhpsf_tile *out)
 
     for (i = 0; i < total; i++) {
         const dhpsf_cpx z = s->spec[i];
-        s->logp[i] = dhpsf_fast_logf(z.r * z.r + z.i * z.i + eps);
+        s->logp[i] = logf(z.r * z.r + z.i * z.i + eps);
     }
     dhpsf_fft2_inverse_sym_partial_f32(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
 

@@ -20,6 +20,7 @@ typedef struct {
     float *sel;           /* (2r+1)^2 selection scratch */
     float *cos_a, *sin_a; /* m: per-tile Wiener phase tables */
     float *cos_b, *sin_b; /* nh */
+    float *wf;            /* m: one column of the real Wiener filter */
 } dhpsf_scratch;
 
 /* Geometry of one axis of the tile grid for one frame. */
@@ -48,7 +49,7 @@ struct dhpsf_ctx {
     /* streaming state */
     float *ring;               /* planes × m rows × width: input rows, slot y % m */
     float *acc;                /* planes × m rows × width: overlap-add accumulator */
-    float *wx;                 /* width: overlap-added window weight per column */
+    float *wx;                 /* width: 1 / overlap-added window weight per column */
     int *col_j0; float *col_f; /* width: depth-map interpolation per column */
     dhpsf_tile *raw;           /* raw_rows × cols_cap depth tiles (ring) */
     dhpsf_tile *fin;           /* 2 × cols_cap final depth rows (ring) */

@@ -79,6 +79,7 @@ dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf
             int x0 = j * ctx->ax.step;
             for (x = x0 < 0 ? 0 : x0; x < x0 + ctx->n && x < c.width; x++) ctx->wx[x] += ctx->win_n[x - x0];
         }
+        for (x = 0; x < c.width; x++) ctx->wx[x] = 1.0f / ctx->wx[x];
     }
     {
         const dhpsf_axis *a = &ctx->ax;
@@ -297,9 +298,10 @@ static void emit_restored_until(dhpsf_ctx *ctx, int y_end)
             int off = y - k * a->step;
             if (off >= 0 && off < m) wy += ctx->win_m[off];
         }
+        wy = 1.0f / wy;
         for (pl = 0; pl < ctx->cfg.planes; pl++) {
             float *acc = ctx->acc + ((size_t)pl * m + (size_t)(y % m)) * w;
-            for (x = 0; x < w; x++) acc[x] /= wy * ctx->wx[x];
+            for (x = 0; x < w; x++) acc[x] *= wy * ctx->wx[x];
             if (ctx->sink.row) ctx->sink.row(ctx->sink.user, DHPSF_ROW_RESTORED, pl, y, acc, w);
             memset(acc, 0, sizeof(float) * (size_t)w);
         }

@@ -32,12 +32,17 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
         const dhpsf_cpx wn = ctx->what_n[c];
         const dhpsf_cpx *in = s->spec + (size_t)c * m;
         dhpsf_cpx *o = s->spec2 + (size_t)c * m;
+        float *f = s->wf;
+        /* real filter first, in a loop simple enough to vectorise */
         for (k = 0; k < m; k++) {
             float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-            float f = h / (h * h + inv_snr), g = mu * (1.0f - f);
+            f[k] = h / (h * h + inv_snr);
+        }
+        for (k = 0; k < m; k++) {
+            const float g = mu * (1.0f - f[k]);
             const dhpsf_cpx wm = ctx->what_m[k];
-            o[k].r = in[k].r * f + g * (wm.r * wn.r - wm.i * wn.i);
-            o[k].i = in[k].i * f + g * (wm.r * wn.i + wm.i * wn.r);
+            o[k].r = in[k].r * f[k] + g * (wm.r * wn.r - wm.i * wn.i);
+            o[k].i = in[k].i * f[k] + g * (wm.r * wn.i + wm.i * wn.r);
         }
     }
 }
