@@ -3,7 +3,6 @@
  * cepstral peaks at lag ±2d; we search one half-plane of the annulus. */
 #include <math.h>
 #include "internal.h"
-#include "fastmath.h"
 
 /* In-place separable Gaussian over the w×w region (zero outside). */
 static void smooth(const dhpsf_ctx *ctx, float *a, float *tmp, int w)
