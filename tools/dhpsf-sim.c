@@ -425,17 +425,31 @@ static void xfclose(FILE *f, const char *path)
         die("error writing '%s'", path);
 }
 
-/* Progress on stderr, only for a terminal. done == total ends the line. */
+/* Progress on stderr, only for a terminal and only once a step has run for
+ * half a second (short steps stay quiet). done == total ends the step. */
 static void progress(const char *what, long done, long total)
 {
-    static int tty = -1;
+    static int tty = -1, shown = 0;
+    static const char *step = NULL;
+    static double t0 = 0.0;
     if (tty < 0)
         tty = tool_stderr_is_tty();
     if (!tty || total <= 0)
         return;
-    fprintf(stderr, "\r%s: %3ld%%", what, done * 100 / total);
-    if (done >= total)
-        fprintf(stderr, "\r%*s\r", (int)strlen(what) + 6, "");
+    if (what != step) {
+        step = what;
+        t0 = tool_now();
+        shown = 0;
+    }
+    if (done >= total) {
+        if (shown)
+            fprintf(stderr, "\r%*s\r", (int)strlen(what) + 6, "");
+        step = NULL;
+        shown = 0;
+    } else if (tool_now() - t0 >= 0.5) {
+        fprintf(stderr, "\r%s: %3ld%%", what, done * 100 / total);
+        shown = 1;
+    }
     fflush(stderr);
 }
 
@@ -523,7 +537,7 @@ static int cmd_stack(int argc, char **argv)
     opt_add(&t, "background", OPT_DBL, &background, 0.0, 1e9);
     opt_add(&t, "read-noise", OPT_DBL, &read_noise, 0.0, 1e6);
     opt_add(&t, "jitter", OPT_DBL, &jitter, 0.0, 1000.0);
-    opt_add(&t, "seed", OPT_INT, &seed, 0, 4294967295.0);
+    opt_add(&t, "seed", OPT_INT, &seed, 0, 2147483647.0);
     opt_add_psf(&t, &m);
     opt_parse(&t, argc, argv, 2, NULL, 0);
     if (!out)
@@ -789,7 +803,7 @@ static void form_image(const float *o, const int32_t *kidx, int w, int h, float 
                        float *out, const char *what)
 {
     int K = 2 * R + 1, pw = w + 2 * R, ph = h + 2 * R, aw = w + 4 * R, ah = h + 4 * R;
-    float *acc = xcalloc((size_t)aw * ah, sizeof(float));
+    float *acc = xcalloc((size_t)aw * (size_t)ah, sizeof(float));
     for (int sy = 0; sy < ph; sy++) {
         int yy = mirror(sy - R, h);
         for (int sx = 0; sx < pw; sx++) {
@@ -811,7 +825,6 @@ static void form_image(const float *o, const int32_t *kidx, int w, int h, float 
     }
     for (int y = 0; y < h; y++)
         memcpy(out + (size_t)y * w, acc + (size_t)(y + 2 * R) * aw + 2 * R, sizeof(float) * (size_t)w);
-    (void)ah;
     free(acc);
 }
 
@@ -838,7 +851,7 @@ static int cmd_scene(int argc, char **argv)
     opt_add(&t, "contrast-hi", OPT_DBL, &hi, 0.0, 1.0);
     opt_add(&t, "hurst", OPT_DBL, &hurst, 0.0, 2.0);
     opt_add(&t, "bits", OPT_INT, &bits, 8, 16);
-    opt_add(&t, "seed", OPT_INT, &seed, 0, 4294967295.0);
+    opt_add(&t, "seed", OPT_INT, &seed, 0, 2147483647.0);
     opt_add_psf(&t, &m);
     opt_parse(&t, argc, argv, 2, NULL, 0);
     if (!out)
@@ -944,7 +957,7 @@ static int cmd_scene(int argc, char **argv)
     fprintf(pf, "kernel %dx%d\n", K, K);
     psf_describe(pf, &m);
     xfclose(pf, path);
-    if (tool_stderr_is_tty())
+    if (tool_stderr_is_tty() && tool_now() - t0 >= 0.5)
         fprintf(stderr, "scene: %dx%d in %.2f s\n", w, h, tool_now() - t0);
 
     for (long q = 0; q < nk; q++)
@@ -1031,7 +1044,8 @@ static void compare_depth(const char *tpath, const char *dpath, long margin, dou
         nb = nd;
     } else {
         b0 = floor(tmin / band_mm) * band_mm;
-        nb = (int)floor((tmax - b0) / band_mm) + 1;
+        nb = (int)ceil((tmax - b0) / band_mm); /* the top depth joins the last bin */
+        nb = nb < 1 ? 1 : nb;
         if (nb > 10000)
             die("compare: --band-mm %g gives too many bands", band_mm);
     }
@@ -1339,10 +1353,8 @@ static const char usage[] =
 
 int main(int argc, char **argv)
 {
-    if (argc < 2) {
-        fputs(usage, stderr);
-        return 1;
-    }
+    if (argc < 2)
+        die("missing command (stack, scene, compare, png; see %s --help)", PROG);
     const char *cmd = argv[1];
     if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
         fputs(usage, stdout);

@@ -340,6 +340,10 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
                want->width, height, cfg.tile_w, cfg.tile_h);
         return -1;
     }
+    if (e != DHPSF_OK && cfg.q < 2 && !cfg.depth_only) {
+        report("%s: restoration needs overlapping tiles: --q 2..8 (or --depth-only)", in);
+        return -1;
+    }
     if (e != DHPSF_OK) {
         report("%s: configuration rejected (tile %dx%d, q %d, annulus %g..%g px, smooth %g px, "
                "wiener-sigma %g, snr %g, median %d, conf-min %g): %s",

@@ -72,6 +72,10 @@ static int read_field(FILE *f, const char *path, const char *what, int comments,
             snprintf(err, errlen, "%s: %s in header is not a number", path, what);
         return -1;
     }
+    if (c == EOF) {
+        snprintf(err, errlen, "%s: header ends inside the %s", path, what);
+        return -1;
+    }
     if (!(is_ws(c) || (comments && c == '#'))) {
         snprintf(err, errlen, "%s: %s in header is not a number (stray character after digits)", path,
                  what);
@@ -196,7 +200,7 @@ static int read_pnm_stream(FILE *f, const char *path, img_t *img, char *err, siz
         return -1;
     }
     if (!is_ws(getc(f))) {
-        snprintf(err, errlen, "%s: no whitespace after the magic number", path);
+        snprintf(err, errlen, "%s: header ends or is malformed after the magic number", path);
         return -1;
     }
     if (read_field(f, path, "width", 1, &w, err, errlen) != 0 ||
@@ -464,7 +468,7 @@ static int read_pfm_stream(FILE *f, const char *path, float **data, int *width, 
     }
     ch = m[1] == 'F' ? 3 : 1;
     if (!is_ws(getc(f))) {
-        snprintf(err, errlen, "%s: no whitespace after the magic number", path);
+        snprintf(err, errlen, "%s: header ends or is malformed after the magic number", path);
         return -1;
     }
     if (read_field(f, path, "width", 0, &w, err, errlen) != 0 ||
@@ -478,12 +482,25 @@ static int read_pfm_stream(FILE *f, const char *path, float **data, int *width, 
         snprintf(err, errlen, "%s: %ldx%ld PFM: out of memory", path, w, h);
         return -1;
     }
-    /* File rows run bottom to top; fill memory from the last row upwards. */
-    for (y = (int)h - 1; y >= 0; y--) {
-        if (read_data(f, path, buf + (size_t)y * rowlen, rowlen * 4, err, errlen) != 0) {
+    if (read_data(f, path, buf, rowlen * (size_t)h * 4, err, errlen) != 0) {
+        free(buf);
+        return -1;
+    }
+    /* File rows run bottom to top; memory runs top to bottom. */
+    {
+        float *tmp = malloc(rowlen * sizeof *tmp);
+        if (tmp == NULL) {
             free(buf);
+            snprintf(err, errlen, "%s: out of memory", path);
             return -1;
         }
+        for (y = 0; y < (int)h / 2; y++) {
+            float *a = buf + (size_t)y * rowlen, *b = buf + (size_t)(h - 1 - y) * rowlen;
+            memcpy(tmp, a, rowlen * sizeof *tmp);
+            memcpy(a, b, rowlen * sizeof *tmp);
+            memcpy(b, tmp, rowlen * sizeof *tmp);
+        }
+        free(tmp);
     }
     swap = (scale < 0.0) != host_is_le();
     if (swap) {

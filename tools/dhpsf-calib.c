@@ -1,0 +1,756 @@
+/* dhpsf-calib: calibration table from a focus stack of point-source images.
+ *
+ *   dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N]
+ *
+ * STACK.csv starts with the line "file,z_mm"; each further row names one
+ * PGM (path relative to the CSV) and the source's distance. θ and p come
+ * from dhpsf_estimate_tile, the estimator the processing itself runs, so the
+ * table and the depth maps cannot disagree about conventions or biases. */
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dhpsf/dhpsf.h"
+#include "imgio.h"
+#include "toolutil.h"
+
+#define PROG "dhpsf-calib"
+#define CSV_MAX_BYTES (4u << 20)
+#define ERRLEN 1024
+#define PATHLEN 4096
+/* Same as the processing's default threshold: a calibration point must be
+ * at least as clear as a tile the processing would accept. */
+#define MIN_CONF 6.0
+#define RAD_PER_DEG (3.14159265358979323846 / 180.0)
+
+typedef struct {
+    char file[PATHLEN]; /* as written in the CSV */
+    int line;
+    float z;
+    float theta, p, conf, sigma; /* measured; theta raw in [0, 180) */
+} sample;
+
+/* The bootstrap estimator: a context that knows nothing of the optics. */
+typedef struct {
+    int m;
+    dhpsf_calib cal;
+    float z[2], theta[2], p[2];
+    void *ws;
+    dhpsf_ctx *ctx;
+    float *tile;
+} probe;
+
+static void fail(const char *fmt, ...)
+{
+    va_list ap;
+    fputs(PROG ": ", stderr);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+static void usage(FILE *f)
+{
+    fputs("usage: dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N]\n"
+          "  STACK.csv: header 'file,z_mm', then one row per point-source PGM (8/16 bit),\n"
+          "             path relative to the CSV's directory, z in mm\n"
+          "  --tile N   measurement tile, power of two 32..1024 (default 128);\n"
+          "             the lobe half-separation p must stay below about N/5\n"
+          "  -v         per-image measurements on stderr\n",
+          f);
+}
+
+/* ------------------------------------------------------------------ CSV */
+
+static char *trim(char *s)
+{
+    char *e;
+    while (isspace((unsigned char)*s))
+        s++;
+    e = s + strlen(s);
+    while (e > s && isspace((unsigned char)e[-1]))
+        *--e = '\0';
+    return s;
+}
+
+static int cmp_z(const void *a, const void *b)
+{
+    const sample *x = a, *y = b;
+    if (x->z != y->z)
+        return x->z < y->z ? -1 : 1;
+    return x->line - y->line;
+}
+
+/* Reads the CSV into *out (malloc'd), sorted by z. 0 or -1 (reported). */
+static int read_stack(const char *csv, sample **out, int *count)
+{
+    char err[ERRLEN];
+    char *text, *line, *next;
+    size_t len;
+    sample *s;
+    int n = 0, lineno = 0, have_header = 0, i;
+
+    if (tool_read_file(csv, CSV_MAX_BYTES, &text, &len, err, sizeof err) != 0) {
+        fail("%s", err);
+        return -1;
+    }
+    if (memchr(text, '\0', len) != NULL) {
+        fail("%s: not a text file", csv);
+        free(text);
+        return -1;
+    }
+    s = calloc(DHPSF_CAL_MAX_SAMPLES, sizeof *s);
+    if (s == NULL) {
+        fail("out of memory");
+        free(text);
+        return -1;
+    }
+    line = text;
+    /* A UTF-8 byte order mark from spreadsheet exports is harmless. */
+    if (len >= 3 && memcmp(line, "\xef\xbb\xbf", 3) == 0)
+        line += 3;
+    for (; line != NULL; line = next) {
+        char *comma, *file, *zs;
+        double z;
+        next = strchr(line, '\n');
+        if (next != NULL)
+            *next++ = '\0';
+        lineno++;
+        line = trim(line);
+        if (*line == '\0' || *line == '#')
+            continue;
+        comma = strrchr(line, ',');
+        if (comma == NULL) {
+            if (!have_header)
+                fail("%s:%d: header must be 'file,z_mm'", csv, lineno);
+            else
+                fail("%s:%d: expected 'file,z_mm', got '%s'", csv, lineno, line);
+            goto bad;
+        }
+        *comma = '\0';
+        file = trim(line);
+        zs = trim(comma + 1);
+        if (!have_header) {
+            if (strcmp(file, "file") != 0 || strcmp(zs, "z_mm") != 0) {
+                fail("%s:%d: header must be 'file,z_mm'", csv, lineno);
+                goto bad;
+            }
+            have_header = 1;
+            continue;
+        }
+        if (*file == '\0') {
+            fail("%s:%d: empty file name", csv, lineno);
+            goto bad;
+        }
+        if (tool_parse_float(zs, 1e-6, 1e6, &z) != 0) {
+            fail("%s:%d: z_mm '%s' is not a distance in (0, 1e6] mm", csv, lineno, zs);
+            goto bad;
+        }
+        if (n == DHPSF_CAL_MAX_SAMPLES) {
+            fail("%s:%d: more than %d images", csv, lineno, DHPSF_CAL_MAX_SAMPLES);
+            goto bad;
+        }
+        if (strlen(file) >= PATHLEN) {
+            fail("%s:%d: file name too long", csv, lineno);
+            goto bad;
+        }
+        strcpy(s[n].file, file);
+        s[n].line = lineno;
+        s[n].z = (float)z;
+        n++;
+    }
+    if (!have_header) {
+        fail("%s: empty (expected the header 'file,z_mm')", csv);
+        goto bad;
+    }
+    if (n < 2) {
+        fail("%s: %d image%s; a calibration needs at least 2", csv, n, n == 1 ? "" : "s");
+        goto bad;
+    }
+    qsort(s, (size_t)n, sizeof *s, cmp_z);
+    for (i = 1; i < n; i++) {
+        if (s[i].z == s[i - 1].z) {
+            fail("%s:%d: z_mm %g already given on line %d", csv, s[i].line, s[i].z,
+                 s[i - 1].line);
+            goto bad;
+        }
+    }
+    free(text);
+    *out = s;
+    *count = n;
+    return 0;
+bad:
+    free(text);
+    free(s);
+    return -1;
+}
+
+/* -------------------------------------------------------- the estimator */
+
+static int probe_init(probe *pr, int m)
+{
+    dhpsf_config cfg;
+    size_t size;
+    dhpsf_err e;
+    void *ws = NULL;
+    float smooth = 1.0f;
+    /* The annulus must cover any plausible p yet (radius 2p plus the
+     * smoothing) stay inside the tile, as config validation demands. */
+    float hi = fminf((float)m / 5.0f, 0.49f * (0.5f * (float)m - 2.0f - 3.0f * smooth));
+
+    memset(pr, 0, sizeof *pr);
+    pr->m = m;
+    pr->z[0] = 1.0f;
+    pr->z[1] = 2.0f;
+    pr->theta[0] = 0.0f;
+    pr->theta[1] = 1.0f;
+    pr->p[0] = 2.0f;
+    pr->p[1] = hi;
+    pr->cal.n = 2;
+    pr->cal.z_mm = pr->z;
+    pr->cal.theta_deg = pr->theta;
+    pr->cal.p_px = pr->p;
+    pr->cal.sigma_px = 1.5f;
+    pr->cal.theta_min_deg = 0.0f;
+    pr->cal.theta_max_deg = 1.0f;
+    pr->cal.p_min_px = 2.0f;
+    pr->cal.p_max_px = hi;
+
+    memset(&cfg, 0, sizeof cfg);
+    cfg.width = m;
+    cfg.planes = 1;
+    cfg.depth_only = 1;
+    cfg.tile_w = cfg.tile_h = m;
+    cfg.q = 1;
+    cfg.annulus_lo_px = 2.0f;
+    cfg.annulus_hi_px = hi;
+    cfg.smooth_px = smooth;
+    cfg.median = 1;
+    cfg.conf_min = 1.0f;
+    e = dhpsf_config_resolve(&cfg, &pr->cal);
+    size = e == DHPSF_OK ? dhpsf_workspace_size(&cfg, &pr->cal) : 0;
+    if (size == 0) {
+        fail("tile %d: the estimator rejects this size: %s", m,
+             dhpsf_strerror(e != DHPSF_OK ? e : DHPSF_ERR_ARG));
+        return -1;
+    }
+    pr->tile = malloc((size_t)m * (size_t)m * sizeof *pr->tile);
+    if (pr->tile == NULL || posix_memalign(&ws, DHPSF_WORKSPACE_ALIGN, size) != 0) {
+        fail("out of memory");
+        free(pr->tile);
+        return -1;
+    }
+    pr->ws = ws;
+    e = dhpsf_init(ws, size, &cfg, &pr->cal, &pr->ctx);
+    if (e != DHPSF_OK) {
+        fail("estimator init failed: %s", dhpsf_strerror(e));
+        free(pr->tile);
+        free(ws);
+        return -1;
+    }
+    return 0;
+}
+
+static void probe_free(probe *pr)
+{
+    free(pr->ws);
+    free(pr->tile);
+}
+
+/* ------------------------------------------------------- image analysis */
+
+typedef struct {
+    int w, h;
+    float *v; /* background-subtracted samples */
+    float noise;
+} plane;
+
+static unsigned sample_at(const img_t *img, size_t i)
+{
+    return img->bytes == 2 ? ((const uint16_t *)img->data)[i] : ((const unsigned char *)img->data)[i];
+}
+
+/* Median of a histogram with `total` counts. */
+static unsigned hist_median(const unsigned *hist, unsigned bins, size_t total)
+{
+    size_t acc = 0;
+    unsigned k;
+    for (k = 0; k < bins; k++) {
+        acc += hist[k];
+        if (2 * acc >= total)
+            return k;
+    }
+    return bins - 1;
+}
+
+/* Background = median, noise = 1.4826·MAD: both robust to the PSF itself,
+ * which covers few pixels. Integer samples make histograms exact and O(n). */
+static int make_plane(const img_t *img, plane *pl)
+{
+    size_t n = (size_t)img->width * (size_t)img->height, i;
+    int ch = img->channels, c = ch == 3 ? 1 : 0; /* colour: green, as the processing */
+    unsigned bins = (unsigned)img->maxval + 1, med, mad;
+    unsigned *hist = calloc(bins, sizeof *hist);
+    pl->v = malloc(n * sizeof *pl->v);
+    if (hist == NULL || pl->v == NULL) {
+        free(hist);
+        free(pl->v);
+        pl->v = NULL;
+        return -1;
+    }
+    for (i = 0; i < n; i++)
+        hist[sample_at(img, i * (size_t)ch + (size_t)c)]++;
+    med = hist_median(hist, bins, n);
+    memset(hist, 0, bins * sizeof *hist);
+    for (i = 0; i < n; i++) {
+        unsigned s = sample_at(img, i * (size_t)ch + (size_t)c);
+        hist[s > med ? s - med : med - s]++;
+        pl->v[i] = (float)s - (float)med;
+    }
+    mad = hist_median(hist, bins, n);
+    free(hist);
+    pl->w = img->width;
+    pl->h = img->height;
+    pl->noise = 1.4826f * (float)mad;
+    return 0;
+}
+
+/* Start: the brightest 5×5 block (one lobe); then centroids of the
+ * thresholded excess in a window that holds both lobes, which walk to the
+ * midpoint of the pair: the PSF centre. */
+static int find_centre(const plane *pl, int m, float *cx, float *cy)
+{
+    size_t n = (size_t)pl->w * (size_t)pl->h, k;
+    float *h5 = malloc(n * sizeof *h5);
+    double best = -1e300, x, y;
+    float peak = 0, thr;
+    int bx = 0, by = 0, i, j, it;
+    if (h5 == NULL)
+        return -1;
+    for (k = 0; k < n; k++)
+        peak = fmaxf(peak, pl->v[k]);
+    /* 5×5 block sums, separably: horizontal 5-sums, then vertical. */
+    for (i = 0; i < pl->h; i++)
+        for (j = 0; j < pl->w; j++) {
+            float sum = 0;
+            int b;
+            for (b = j - 2; b <= j + 2; b++)
+                if (b >= 0 && b < pl->w)
+                    sum += pl->v[(size_t)i * (size_t)pl->w + (size_t)b];
+            h5[(size_t)i * (size_t)pl->w + (size_t)j] = sum;
+        }
+    for (i = 0; i < pl->h; i++)
+        for (j = 0; j < pl->w; j++) {
+            double sum = 0;
+            int a;
+            for (a = i - 2; a <= i + 2; a++)
+                if (a >= 0 && a < pl->h)
+                    sum += h5[(size_t)a * (size_t)pl->w + (size_t)j];
+            if (sum > best) {
+                best = sum;
+                bx = j;
+                by = i;
+            }
+        }
+    free(h5);
+    if (!(peak > 0.0f))
+        return -1;
+    thr = fmaxf(5.0f * pl->noise, 0.02f * peak);
+    x = bx;
+    y = by;
+    for (it = 0; it < 8; it++) {
+        double sw = 0, sx = 0, sy = 0, r = 0.5 * m;
+        int i0 = (int)floor(y - r), i1 = (int)ceil(y + r), j0 = (int)floor(x - r), j1 = (int)ceil(x + r);
+        for (i = i0 < 0 ? 0 : i0; i <= i1 && i < pl->h; i++) {
+            for (j = j0 < 0 ? 0 : j0; j <= j1 && j < pl->w; j++) {
+                float v = pl->v[(size_t)i * (size_t)pl->w + (size_t)j] - thr;
+                if (v > 0.0f && (i - y) * (i - y) + (j - x) * (j - x) <= r * r) {
+                    sw += v;
+                    sx += v * j;
+                    sy += v * i;
+                }
+            }
+        }
+        if (!(sw > 0))
+            return -1;
+        x = sx / sw;
+        y = sy / sw;
+    }
+    *cx = (float)x;
+    *cy = (float)y;
+    return 0;
+}
+
+/* E[ρ²] of a 2-D Gaussian of sd s restricted to ρ < r. */
+static double trunc_m2(double s, double r)
+{
+    double a = r * r / (2 * s * s);
+    if (a > 700)
+        return 2 * s * s;
+    return 2 * s * s * (1 - a * exp(-a) / -expm1(-a));
+}
+
+/* Lobe sd from the second moment inside radius r around (x, y), after
+ * re-centring there; corrected for the cut at r. NaN when unmeasurable. */
+static float lobe_sigma(const plane *pl, double x, double y, double r)
+{
+    double sw = 0, s2 = 0, lo = 0.05, hi = 64;
+    int it, i, j;
+    for (it = 0; it < 3; it++) {
+        double sx = 0, sy = 0;
+        sw = s2 = 0;
+        for (i = (int)floor(y - r); i <= (int)ceil(y + r); i++) {
+            for (j = (int)floor(x - r); j <= (int)ceil(x + r); j++) {
+                double d2 = (i - y) * (i - y) + (j - x) * (j - x), v;
+                if (i < 0 || j < 0 || i >= pl->h || j >= pl->w || d2 > r * r)
+                    continue;
+                v = pl->v[(size_t)i * (size_t)pl->w + (size_t)j];
+                sw += v;
+                sx += v * j;
+                sy += v * i;
+                s2 += v * d2;
+            }
+        }
+        if (!(sw > 0))
+            return NAN;
+        if (it < 2) {
+            x = sx / sw;
+            y = sy / sw;
+        }
+    }
+    s2 /= sw;
+    if (!(s2 > 0) || s2 >= trunc_m2(hi, r))
+        return NAN;
+    for (it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (trunc_m2(mid, r) < s2)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return (float)(0.5 * (lo + hi));
+}
+
+/* θ, p, confidence and σ of one image. 0 or -1 (reported). */
+static int measure(probe *pr, const char *csv, const char *dir, sample *s, int verbose)
+{
+    char path[PATHLEN], err[ERRLEN];
+    img_t img;
+    plane pl;
+    dhpsf_tile t;
+    dhpsf_err e;
+    float cx, cy, s1, s2;
+    int m = pr->m, i, j, x0, y0, rc = -1;
+    double c, sn, r;
+
+    if (tool_path_join(path, sizeof path, dir, s->file) != 0) {
+        fail("%s:%d: path too long", csv, s->line);
+        return -1;
+    }
+    if (img_read_pnm(path, &img, err, sizeof err) != 0) {
+        fail("%s:%d: %s", csv, s->line, err);
+        return -1;
+    }
+    memset(&pl, 0, sizeof pl);
+    if (make_plane(&img, &pl) != 0) {
+        fail("%s:%d: %s: out of memory", csv, s->line, path);
+        goto out;
+    }
+    if (find_centre(&pl, m, &cx, &cy) != 0) {
+        fail("%s:%d: %s: no point source found (image is flat)", csv, s->line, path);
+        goto out;
+    }
+    /* Outside the image the tile is background, i.e. 0 after subtraction. */
+    x0 = (int)lrintf(cx) - m / 2;
+    y0 = (int)lrintf(cy) - m / 2;
+    for (i = 0; i < m; i++) {
+        for (j = 0; j < m; j++) {
+            int y = y0 + i, x = x0 + j;
+            pr->tile[(size_t)i * (size_t)m + (size_t)j] =
+                (y >= 0 && y < pl.h && x >= 0 && x < pl.w) ? pl.v[(size_t)y * (size_t)pl.w + (size_t)x] : 0.0f;
+        }
+    }
+    e = dhpsf_estimate_tile(pr->ctx, pr->tile, (size_t)m, &t);
+    if (e != DHPSF_OK) {
+        fail("%s:%d: %s: estimator failed: %s", csv, s->line, path, dhpsf_strerror(e));
+        goto out;
+    }
+    /* A weak peak is noise or a lobe pair the tile cannot hold (p beyond
+     * the annulus): either would poison the table, so refuse it. */
+    if (!isfinite(t.theta_deg) || !isfinite(t.p_px) || !(t.conf >= MIN_CONF)) {
+        fail("%s:%d: %s: no clear lobe pair in the %dx%d tile at (%.0f, %.0f) (confidence %.1f < %g);"
+             " if the lobes are far apart use a larger --tile",
+             csv, s->line, path, m, m, cx, cy, t.conf, MIN_CONF);
+        goto out;
+    }
+    s->theta = t.theta_deg;
+    s->p = t.p_px;
+    s->conf = t.conf;
+    c = cos(t.theta_deg * RAD_PER_DEG);
+    sn = sin(t.theta_deg * RAD_PER_DEG);
+    r = fmax(0.5 * t.p_px, 2.0);
+    s1 = lobe_sigma(&pl, cx + t.p_px * c, cy + t.p_px * sn, r);
+    s2 = lobe_sigma(&pl, cx - t.p_px * c, cy - t.p_px * sn, r);
+    s->sigma = isfinite(s1) && isfinite(s2) ? sqrtf(0.5f * (s1 * s1 + s2 * s2))
+                                            : (isfinite(s1) ? s1 : s2);
+    if (t.p_px > 0.95f * pr->p[1] || t.p_px < 1.05f * pr->p[0])
+        fprintf(stderr, PROG ": warning: %s: p = %.2f px is at the edge of what a %d tile measures"
+                "%s\n", path, t.p_px, m, t.p_px > 0.95f * pr->p[1] ? "; use a larger --tile" : "");
+    if (verbose)
+        fprintf(stderr, PROG ": %s: z %g mm, centre (%.1f, %.1f), theta %.2f deg, p %.2f px, "
+                "sigma %.2f px, confidence %.1f\n", path, s->z, cx, cy, s->theta, s->p, s->sigma,
+                s->conf);
+    rc = 0;
+out:
+    free(pl.v);
+    img_free(&img);
+    return rc;
+}
+
+/* ---------------------------------------------------------- the table */
+
+/* Unwraps θ over z so that each step is the short way round, then
+ * requires one direction of rotation throughout. */
+static int unwrap(const char *csv, sample *s, int n, float *theta)
+{
+    int i, dir = 0;
+    theta[0] = s[0].theta;
+    for (i = 1; i < n; i++) {
+        float d = s[i].theta - s[i - 1].theta;
+        while (d > 90.0f)
+            d -= 180.0f;
+        while (d <= -90.0f)
+            d += 180.0f;
+        if (d == 0.0f || (dir != 0 && (d > 0) != (dir > 0))) {
+            fail("%s:%d: %s (z %g mm): theta %.2f deg after %.2f deg at z %g mm breaks the "
+                 "monotone rotation",
+                 csv, s[i].line, s[i].file, s[i].z, s[i].theta, s[i - 1].theta, s[i - 1].z);
+            return -1;
+        }
+        dir = d > 0 ? 1 : -1;
+        theta[i] = theta[i - 1] + d;
+    }
+    if (!(fabsf(theta[n - 1] - theta[0]) < 180.0f)) {
+        fail("%s: theta turns %.1f deg over %g..%g mm; 180 deg or more is ambiguous, narrow the "
+             "z range",
+             csv, fabsf(theta[n - 1] - theta[0]), s[0].z, s[n - 1].z);
+        return -1;
+    }
+    return 0;
+}
+
+static int cmp_float(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+static int suggested_tile(float p_max)
+{
+    int t = 64;
+    while (t < 512 && (float)t < 16.0f * p_max)
+        t *= 2;
+    return t;
+}
+
+/* Straight-line fit z = a + b·θ: how far a linear model (the paper's) is
+ * from the measured table. */
+static void report_fit(const float *theta, const float *z, int n)
+{
+    double mt = 0, mz = 0, stt = 0, stz = 0, szz = 0, ss = 0, mx = 0, a, b;
+    int i;
+    for (i = 0; i < n; i++) {
+        mt += theta[i];
+        mz += z[i];
+    }
+    mt /= n;
+    mz /= n;
+    for (i = 0; i < n; i++) {
+        stt += (theta[i] - mt) * (theta[i] - mt);
+        stz += (theta[i] - mt) * (z[i] - mz);
+        szz += (z[i] - mz) * (z[i] - mz);
+    }
+    b = stz / stt;
+    a = mz - b * mt;
+    for (i = 0; i < n; i++) {
+        double res = z[i] - (a + b * theta[i]);
+        ss += res * res;
+        mx = fmax(mx, fabs(res));
+    }
+    printf("z(theta) as a straight line (%.4f mm/deg): RMS %.3f mm, max %.3f mm, R^2 %.6f\n", b,
+           sqrt(ss / n), mx, szz > 0 ? 1.0 - ss / szz : 1.0);
+}
+
+static int write_text(const char *path, const char *text, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    int bad;
+    if (f == NULL) {
+        fail("%s: %s", path, strerror(errno));
+        return -1;
+    }
+    bad = fwrite(text, 1, len, f) != len;
+    bad |= ferror(f);
+    if (fclose(f) != 0 || bad) {
+        fail("%s: write error: %s", path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+static int build_and_write(const char *csv, const char *out, sample *s, int n)
+{
+    float *z = malloc((size_t)n * sizeof *z), *th = malloc((size_t)n * sizeof *th);
+    float *p = malloc((size_t)n * sizeof *p), *sig = malloc((size_t)n * sizeof *sig);
+    char *text = NULL;
+    dhpsf_calib cal;
+    dhpsf_config cfg;
+    dhpsf_err e;
+    size_t cap = 4096 + 96 * (size_t)n;
+    int i, ns = 0, rc = -1, len;
+
+    if (!z || !th || !p || !sig || !(text = malloc(cap))) {
+        fail("out of memory");
+        goto out;
+    }
+    if (unwrap(csv, s, n, th) != 0)
+        goto out;
+    memset(&cal, 0, sizeof cal);
+    cal.p_min_px = cal.p_max_px = s[0].p;
+    for (i = 0; i < n; i++) {
+        z[i] = s[i].z;
+        p[i] = s[i].p;
+        cal.p_min_px = fminf(cal.p_min_px, p[i]);
+        cal.p_max_px = fmaxf(cal.p_max_px, p[i]);
+        if (isfinite(s[i].sigma))
+            sig[ns++] = s[i].sigma;
+    }
+    if (ns == 0) {
+        fail("%s: the lobe width could not be measured in any image", csv);
+        goto out;
+    }
+    qsort(sig, (size_t)ns, sizeof *sig, cmp_float);
+    cal.n = n;
+    cal.z_mm = z;
+    cal.theta_deg = th;
+    cal.p_px = p;
+    cal.sigma_px = ns % 2 ? sig[ns / 2] : 0.5f * (sig[ns / 2 - 1] + sig[ns / 2]);
+    cal.theta_min_deg = fminf(th[0], th[n - 1]);
+    cal.theta_max_deg = fmaxf(th[0], th[n - 1]);
+    cal.tile = suggested_tile(cal.p_max_px);
+    cal.q = 4;
+    cal.annulus_lo_px = 0.85f * cal.p_min_px;
+    cal.annulus_hi_px = 1.15f * cal.p_max_px;
+    cal.smooth_px = fmaxf(0.5f, 0.75f * cal.sigma_px);
+    cal.wiener_snr = 33.0f;
+    cal.conf_min = 6.0f;
+    len = dhpsf_calib_format(&cal, text, cap);
+    if (len < 0) {
+        fail("%s: the measured table is not a valid calibration: %s", csv, dhpsf_strerror(len));
+        goto out;
+    }
+    if (write_text(out, text, (size_t)len) != 0)
+        goto out;
+
+    printf("%d images, z %g .. %g mm\n", n, z[0], z[n - 1]);
+    printf("rotation %.1f deg over %g mm (theta %.1f .. %.1f deg unwrapped)\n",
+           th[n - 1] - th[0], z[n - 1] - z[0], th[0], th[n - 1]);
+    printf("p %.2f .. %.2f px, sigma %.2f px (median of %d)\n", cal.p_min_px, cal.p_max_px,
+           cal.sigma_px, ns);
+    report_fit(th, z, n);
+    printf("wrote %s (suggests tile %d, annulus %.2f .. %.2f px, smooth %.2f px)\n", out, cal.tile,
+           cal.annulus_lo_px, cal.annulus_hi_px, cal.smooth_px);
+    /* The suggestions must work as they stand, or the user should know now. */
+    memset(&cfg, 0, sizeof cfg);
+    cfg.width = cal.tile;
+    e = dhpsf_config_resolve(&cfg, &cal);
+    if (e != DHPSF_OK)
+        fprintf(stderr, PROG ": warning: the suggested parameters do not resolve (%s); "
+                "pass --tile/--annulus to dhpsf\n", dhpsf_strerror(e));
+    rc = 0;
+out:
+    free(z);
+    free(th);
+    free(p);
+    free(sig);
+    free(text);
+    return rc;
+}
+
+/* ----------------------------------------------------------------- main */
+
+static int parse_args(int argc, char **argv, const char **stack, const char **out, int *tile,
+                      int *verbose)
+{
+    int i;
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 1;
+        }
+        if (strcmp(a, "-v") == 0 || strcmp(a, "--verbose") == 0) {
+            *verbose = 1;
+            continue;
+        }
+        if (strcmp(a, "--stack") != 0 && strcmp(a, "--out") != 0 && strcmp(a, "--tile") != 0) {
+            fail("unknown option '%s' (see --help)", a);
+            return 2;
+        }
+        if (i + 1 >= argc) {
+            fail("%s needs a value", a);
+            return 2;
+        }
+        if (strcmp(a, "--stack") == 0)
+            *stack = argv[++i];
+        else if (strcmp(a, "--out") == 0)
+            *out = argv[++i];
+        else {
+            long v;
+            if (tool_parse_int(argv[++i], 32, 1024, &v) != 0 || (v & (v - 1)) != 0) {
+                fail("--tile: invalid value '%s' (expected a power of two in 32..1024)", argv[i]);
+                return 2;
+            }
+            *tile = (int)v;
+        }
+    }
+    if (*stack == NULL || *out == NULL) {
+        fail("--stack STACK.csv and --out CAL.txt are required (see --help)");
+        return 2;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *stack = NULL, *out = NULL;
+    char dir[PATHLEN];
+    int tile = 128, n = 0, i, rc, verbose = 0;
+    sample *s = NULL;
+    probe pr;
+
+    rc = parse_args(argc, argv, &stack, &out, &tile, &verbose);
+    if (rc != 0)
+        return rc == 1 ? 0 : 2;
+    if (read_stack(stack, &s, &n) != 0)
+        return 1;
+    if (probe_init(&pr, tile) != 0) {
+        free(s);
+        return 1;
+    }
+    tool_dirname(dir, sizeof dir, stack);
+    rc = 0;
+    for (i = 0; i < n && rc == 0; i++)
+        if (measure(&pr, stack, dir, &s[i], verbose) != 0)
+            rc = 1;
+    if (rc == 0 && build_and_write(stack, out, s, n) != 0)
+        rc = 1;
+    probe_free(&pr);
+    free(s);
+    return rc;
+}
