@@ -226,10 +226,15 @@ fail:
 
 typedef struct { char *out; size_t cap, len; int overflow; } writer;
 
+/* Counts every byte even past cap, so the caller can learn the size. */
 static void put(writer *w, const char *s)
 {
     size_t l = strlen(s);
-    if (w->overflow || w->len + l + 1 > w->cap) { w->overflow = 1; return; }
+    if (!w->out || w->overflow || w->len + l + 1 > w->cap) {
+        if (w->out) w->overflow = 1;
+        w->len += l;
+        return;
+    }
     memcpy(w->out + w->len, s, l + 1);
     w->len += l;
 }
@@ -250,11 +255,11 @@ int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap)
 {
     writer w;
     int i, rc;
-    if (!out || cap == 0) return DHPSF_ERR_ARG;
+    if (out && cap == 0) return DHPSF_ERR_SIZE;
     rc = dhpsf_calib_validate(cal);
     if (rc) return rc;
     w.out = out; w.cap = cap; w.len = 0; w.overflow = 0;
-    out[0] = '\0';
+    if (out) out[0] = '\0';
     put(&w, "dhpsf-calibration 1\n");
     put(&w, "# double-helix PSF calibration: theta(z), p(z) of the lobe pair\n");
     put(&w, "units z_mm theta_deg p_px\n");

@@ -30,6 +30,7 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
     if (c->conf_min == 0.0f) c->conf_min = cal->conf_min > 0.0f ? cal->conf_min : 6.0f;
+    else if (c->conf_min < 0.0f) c->conf_min = 0.0f;
 
     if (c->width < 1 || c->width > 65536) return DHPSF_ERR_ARG;
     if (c->planes != 1 && c->planes != 3) return DHPSF_ERR_FORMAT;

@@ -108,8 +108,9 @@ dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
 /*
  * Writes `cal` in the text format into out[0..cap), NUL-terminated. Returns
  * the length written (excluding NUL), or DHPSF_ERR_SIZE if cap is too small,
- * or the validation error. Values are written with enough digits to
- * round-trip float exactly.
+ * or the validation error. With out == NULL (cap ignored) it only returns the
+ * length the text needs (add 1 for the NUL). Values are written with 9
+ * significant digits, enough to read back every float bit for bit.
  */
 int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
 
@@ -134,21 +135,28 @@ typedef struct {
     int planes;           /* 1 (grey/luma) or 3 (RGB; depth from plane 1 = green); 0 → 1 */
     int depth_only;       /* 1: no restoration (smaller workspace, less work) */
     int tile_w, tile_h;   /* N, M: powers of two in [32, 1024]; 0 → calib.tile or 256 */
-    int q;                /* sampling factor: tiles every M/q rows, N/q columns; [1, 8]; 0 → calib.q or 4 */
+    int q;                /* sampling factor: tiles every M/q rows, N/q columns; [1, 8], and
+                             >= 2 unless depth_only (windows must overlap); 0 → calib.q or 4 */
     float annulus_lo_px;  /* annulus, in p units (half the lobe separation); 0 → calib */
-    float annulus_hi_px;  /*   defaults: 0.85·p_min and 1.15·p_max of the table */
-    float smooth_px;      /* Gaussian smoothing s of the cepstrum (sd, px); 0 → 0.75·σ_lobe, ≥ 0.5 */
+    float annulus_hi_px;  /*   defaults: 0.85·p_min and 1.15·p_max of the table; the cepstral
+                             radius plus smoothing must fit: 2·hi + 3·s + 2 < min(M,N)/2 */
+    float smooth_px;      /* Gaussian smoothing s of the cepstrum (sd, px), [0.25, 16];
+                             0 → calib or max(0.5, 0.75·σ_lobe) */
     float wiener_sigma;   /* σ̂ of Ĥ0 in frequency-index units of max(M,N); 0 → 1.2·max(M,N)/(2πσ) */
     float wiener_snr;     /* SNR of the Wiener filter, (0, 1e6]; 0 → calib or 33 */
     int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 */
-    float conf_min;       /* tiles with confidence below are invalid; 0 → calib or 6 */
+    float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 6;
+                             negative → 0 (every tile with a peak is valid) */
     int peak;             /* sub-pixel peak: DHPSF_PEAK_FIT (ours, default) or DHPSF_PEAK_COG
                              (the paper: centre of gravity of the s-neighbourhood); 0 → FIT */
 } dhpsf_config;
 
 enum { DHPSF_PEAK_FIT = 1, DHPSF_PEAK_COG = 2 };
 
-/* Fills every 0 field of *cfg with its default; validates the result. */
+/* Fills every 0 field of *cfg with its default; validates the result
+ * (DHPSF_ERR_ARG for a value out of range, DHPSF_ERR_FORMAT for planes,
+ * DHPSF_ERR_FRAME_SIZE when width < tile_w; the frame height is checked by
+ * dhpsf_frame_begin). */
 dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);
 
 /* Bytes of workspace the configuration needs (0 if cfg or cal is invalid). */
