@@ -36,8 +36,14 @@ TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
 all: lib tools
 
+# Feature fragments (ports, converters, evaluation) add to these lists.
+EXTRA_TOOLS :=
+EXTRA_TESTS :=
+EXTRA_CHECK_DEPS :=
+-include $(sort $(wildcard mk/*.mk))
+
 lib: $(LIB) $(SOLIB)
-tools: $(TOOLS)
+tools: $(TOOLS) $(EXTRA_TOOLS)
 
 deps-build:
 	@sh scripts/deps.sh gcc make libpng-dev pkg-config dpkg-dev
@@ -97,8 +103,8 @@ $(B)/tests/noalloc.so: tests/noalloc.c
 	@mkdir -p $(@D)
 	$(CC) -O2 -shared -fPIC -o $@ $< -ldl
 
-check: deps-test all $(TESTS) $(B)/tests/noalloc.so
-	@B=$(B) sh tests/run.sh $(TESTS)
+check: deps-test all $(TESTS) $(EXTRA_TESTS) $(EXTRA_CHECK_DEPS) $(B)/tests/noalloc.so
+	@B=$(B) sh tests/run.sh $(TESTS) $(EXTRA_TESTS)
 
 test: check
 
