@@ -10,34 +10,55 @@
 
 static int finite_f(float v) { return v == v && v - v == 0.0f; }
 
+/* One θ/p table at the z samples: finite, strictly monotone in direction
+ * dir (+1/-1, 0 = either), span below 180°, p in (0, 256]. */
+static dhpsf_err check_theta_p(const float *th, const float *p, int n, int *dir)
+{
+    int i, d;
+    for (i = 0; i < n; i++)
+        if (!finite_f(th[i]) || !finite_f(p[i])) return DHPSF_ERR_CAL_NONFINITE;
+    for (i = 0; i < n; i++) {
+        if (!(p[i] > 0.0f && p[i] <= 256.0f)) return DHPSF_ERR_CAL_RANGE;
+        if (fabsf(th[i]) > 3600.0f) return DHPSF_ERR_CAL_RANGE;
+    }
+    d = th[1] > th[0] ? 1 : -1;
+    if (*dir && d != *dir) return DHPSF_ERR_CAL_MONOTONE;
+    for (i = 1; i < n; i++) {
+        float df = th[i] - th[i - 1];
+        if (!(d > 0 ? df > 0.0f : df < 0.0f)) return DHPSF_ERR_CAL_MONOTONE;
+    }
+    if (!(fabsf(th[n - 1] - th[0]) < 180.0f)) return DHPSF_ERR_CAL_RANGE;
+    *dir = d;
+    return DHPSF_OK;
+}
+
 dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
 {
-    int i, dir;
-    float span;
+    int i, dir = 0;
+    dhpsf_err e;
     if (!cal || !cal->z_mm || !cal->theta_deg || !cal->p_px) return DHPSF_ERR_ARG;
     if (cal->n < 2 || cal->n > DHPSF_CAL_MAX_SAMPLES) return DHPSF_ERR_CAL_RANGE;
     for (i = 0; i < cal->n; i++)
-        if (!finite_f(cal->z_mm[i]) || !finite_f(cal->theta_deg[i]) || !finite_f(cal->p_px[i]))
-            return DHPSF_ERR_CAL_NONFINITE;
+        if (!finite_f(cal->z_mm[i])) return DHPSF_ERR_CAL_NONFINITE;
     if (!finite_f(cal->sigma_px) || !finite_f(cal->theta_min_deg) || !finite_f(cal->theta_max_deg) ||
         !finite_f(cal->p_min_px) || !finite_f(cal->p_max_px) || !finite_f(cal->annulus_lo_px) ||
         !finite_f(cal->annulus_hi_px) || !finite_f(cal->smooth_px) || !finite_f(cal->wiener_snr) ||
         !finite_f(cal->conf_min))
         return DHPSF_ERR_CAL_NONFINITE;
-    for (i = 0; i < cal->n; i++) {
+    e = check_theta_p(cal->theta_deg, cal->p_px, cal->n, &dir);
+    if (e) return e;
+    for (i = 0; i < cal->n; i++)
         if (!(cal->z_mm[i] > 0.0f && cal->z_mm[i] <= 1e6f)) return DHPSF_ERR_CAL_RANGE;
-        if (!(cal->p_px[i] > 0.0f && cal->p_px[i] <= 256.0f)) return DHPSF_ERR_CAL_RANGE;
-        if (fabsf(cal->theta_deg[i]) > 3600.0f) return DHPSF_ERR_CAL_RANGE;
-    }
     for (i = 1; i < cal->n; i++)
         if (!(cal->z_mm[i] > cal->z_mm[i - 1])) return DHPSF_ERR_CAL_MONOTONE;
-    dir = cal->theta_deg[1] > cal->theta_deg[0] ? 1 : -1;
-    for (i = 1; i < cal->n; i++) {
-        float d = cal->theta_deg[i] - cal->theta_deg[i - 1];
-        if (!(dir > 0 ? d > 0.0f : d < 0.0f)) return DHPSF_ERR_CAL_MONOTONE;
-    }
-    span = fabsf(cal->theta_deg[cal->n - 1] - cal->theta_deg[0]);
-    if (!(span < 180.0f)) return DHPSF_ERR_CAL_RANGE;
+    if (cal->channels != 0 && cal->channels != 1 && cal->channels != 3) return DHPSF_ERR_CAL_RANGE;
+    if (cal->channels == 3)
+        for (i = 0; i < 3; i++) {
+            int d = dir;
+            if (!cal->theta_ch[i] || !cal->p_ch[i]) return DHPSF_ERR_ARG;
+            e = check_theta_p(cal->theta_ch[i], cal->p_ch[i], cal->n, &d);
+            if (e) return e;
+        }
     if (!(cal->sigma_px > 0.0f && cal->sigma_px <= 64.0f)) return DHPSF_ERR_CAL_RANGE;
     {
         float lo = dir > 0 ? cal->theta_deg[0] : cal->theta_deg[cal->n - 1];
@@ -148,6 +169,7 @@ dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, 
     reader r;
     char *w[8];
     int nw, got, rc = DHPSF_OK, n = -1, rows = 0, have_sigma = 0, have_trange = 0, have_prange = 0;
+    int chans = 1;
     int version;
     dhpsf_calib *c;
     if (line_out) *line_out = 0;
@@ -172,9 +194,22 @@ dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, 
         if (n >= 0 && rows < n) {          /* inside the sample block */
             float z, t, p;
             if (nw == 1 && strcmp(w[0], "end") == 0) FAIL(DHPSF_ERR_CAL_TRUNCATED);
-            if (nw != 3) FAIL(DHPSF_ERR_CAL_SYNTAX);
-            TRY(num(w[0], &z)); TRY(num(w[1], &t)); TRY(num(w[2], &p));
-            buf->z_mm[rows] = z; buf->theta_deg[rows] = t; buf->p_px[rows] = p;
+            if (nw != (chans == 3 ? 7 : 3)) FAIL(DHPSF_ERR_CAL_SYNTAX);
+            TRY(num(w[0], &z));
+            buf->z_mm[rows] = z;
+            if (chans == 3) {
+                int ch;
+                for (ch = 0; ch < 3; ch++) {
+                    TRY(num(w[1 + 2 * ch], &t)); TRY(num(w[2 + 2 * ch], &p));
+                    buf->theta_ch[ch][rows] = t; buf->p_ch[ch][rows] = p;
+                }
+                /* the depth table is the green channel's */
+                buf->theta_deg[rows] = buf->theta_ch[1][rows];
+                buf->p_px[rows] = buf->p_ch[1][rows];
+            } else {
+                TRY(num(w[1], &t)); TRY(num(w[2], &p));
+                buf->theta_deg[rows] = t; buf->p_px[rows] = p;
+            }
             rows++;
             continue;
         }
@@ -183,7 +218,10 @@ dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, 
             break;
         }
         if (n >= 0) FAIL(DHPSF_ERR_CAL_SYNTAX);   /* only "end" may follow the samples */
-        if (strcmp(w[0], "units") == 0) {
+        if (strcmp(w[0], "channels") == 0 && nw == 2) {
+            TRY(inum(w[1], 0, 1000, &chans));
+            if (chans != 1 && chans != 3) FAIL(DHPSF_ERR_CAL_RANGE);
+        } else if (strcmp(w[0], "units") == 0) {
             if (nw != 4 || strcmp(w[1], "z_mm") || strcmp(w[2], "theta_deg") || strcmp(w[3], "p_px"))
                 FAIL(DHPSF_ERR_CAL_SYNTAX);
         } else if (strcmp(w[0], "sigma_px") == 0 && nw == 2) {
@@ -213,6 +251,11 @@ dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, 
     if (next_line(&r) != 0) { FAIL(DHPSF_ERR_CAL_SYNTAX); }
     c->n = n;
     c->z_mm = buf->z_mm; c->theta_deg = buf->theta_deg; c->p_px = buf->p_px;
+    c->channels = chans;
+    if (chans == 3) {
+        int ch;
+        for (ch = 0; ch < 3; ch++) { c->theta_ch[ch] = buf->theta_ch[ch]; c->p_ch[ch] = buf->p_ch[ch]; }
+    }
     rc = dhpsf_calib_validate(c);
     if (rc) goto fail;
     return DHPSF_OK;
@@ -263,6 +306,7 @@ int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap)
     put(&w, "dhpsf-calibration 1\n");
     put(&w, "# double-helix PSF calibration: theta(z), p(z) of the lobe pair\n");
     put(&w, "units z_mm theta_deg p_px\n");
+    if (cal->channels == 3) put(&w, "channels 3\n");
     put(&w, "sigma_px "); putf(&w, cal->sigma_px); put(&w, "\n");
     put(&w, "theta_range "); putf(&w, cal->theta_min_deg); put(&w, " "); putf(&w, cal->theta_max_deg); put(&w, "\n");
     put(&w, "p_range "); putf(&w, cal->p_min_px); put(&w, " "); putf(&w, cal->p_max_px); put(&w, "\n");
@@ -276,7 +320,16 @@ int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap)
     if (cal->conf_min > 0.0f) { put(&w, "suggest conf_min "); putf(&w, cal->conf_min); put(&w, "\n"); }
     put(&w, "samples "); puti(&w, cal->n); put(&w, "\n");
     for (i = 0; i < cal->n; i++) {
-        putf(&w, cal->z_mm[i]); put(&w, " "); putf(&w, cal->theta_deg[i]); put(&w, " "); putf(&w, cal->p_px[i]); put(&w, "\n");
+        putf(&w, cal->z_mm[i]);
+        if (cal->channels == 3) {
+            int ch;
+            for (ch = 0; ch < 3; ch++) {
+                put(&w, " "); putf(&w, cal->theta_ch[ch][i]); put(&w, " "); putf(&w, cal->p_ch[ch][i]);
+            }
+        } else {
+            put(&w, " "); putf(&w, cal->theta_deg[i]); put(&w, " "); putf(&w, cal->p_px[i]);
+        }
+        put(&w, "\n");
     }
     put(&w, "end\n");
     if (w.overflow) return DHPSF_ERR_SIZE;
@@ -308,4 +361,24 @@ float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out)
     if (f > 1.0f) f = 1.0f;
     if (p_out) *p_out = cal->p_px[lo] + f * (cal->p_px[hi] - cal->p_px[lo]);
     return cal->z_mm[lo] + f * (cal->z_mm[hi] - cal->z_mm[lo]);
+}
+
+dhpsf_err dhpsf_calib_at_z(const dhpsf_calib *cal, int channel, float z_mm, float *theta_out, float *p_out)
+{
+    const float *th, *p;
+    int lo = 0, hi;
+    float f;
+    if (!cal || cal->n < 2 || !(z_mm >= cal->z_mm[0] && z_mm <= cal->z_mm[cal->n - 1])) return DHPSF_ERR_ARG;
+    if (channel < 0 || channel > 2) return DHPSF_ERR_ARG;
+    th = cal->channels == 3 ? cal->theta_ch[channel] : cal->theta_deg;
+    p = cal->channels == 3 ? cal->p_ch[channel] : cal->p_px;
+    hi = cal->n - 1;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (cal->z_mm[mid] <= z_mm) lo = mid; else hi = mid;
+    }
+    f = (z_mm - cal->z_mm[lo]) / (cal->z_mm[hi] - cal->z_mm[lo]);
+    if (theta_out) *theta_out = th[lo] + f * (th[hi] - th[lo]);
+    if (p_out) *p_out = p[lo] + f * (p[hi] - p[lo]);
+    return DHPSF_OK;
 }

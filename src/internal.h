@@ -38,7 +38,7 @@ struct dhpsf_ctx {
     int m, n, nh, r;           /* tile rows/cols, n/2+1, cepstrum half-size */
     int ks;                    /* smoothing kernel radius */
     float ann_lo2, ann_hi2;    /* squared annulus radii in cepstrum lags (2p) */
-    float theta_fallback, p_fallback;
+    float theta_fallback, p_fallback, z_fallback;
     int depth_plane;
     dhpsf_fft2 fft;
     dhpsf_scratch s;
@@ -54,7 +54,7 @@ struct dhpsf_ctx {
     dhpsf_tile *raw;           /* raw_rows × cols_cap depth tiles (ring) */
     dhpsf_tile *fin;           /* 2 × cols_cap final depth rows (ring) */
     float *zsel;               /* median scratch (median^2) */
-    float *res_theta, *res_p;  /* cols_cap: restoration parameters of the latest depth row */
+    float *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
     float *row_depth, *row_conf; /* width */
     int cols_cap, raw_rows;
     /* frame state */

@@ -31,9 +31,10 @@ static void set_defaults_from_calib(dhpsf_ctx *c)
 {
     const dhpsf_calib *cal = c->cal;
     float mid = 0.5f * (cal->theta_min_deg + cal->theta_max_deg), p;
-    (void)dhpsf_calib_z(cal, fmodf(mid + 3600.0f, 180.0f), &p);
+    float z = dhpsf_calib_z(cal, fmodf(mid + 3600.0f, 180.0f), &p);
     c->theta_fallback = fmodf(mid + 3600.0f, 180.0f);
     c->p_fallback = p == p ? p : 0.5f * (cal->p_min_px + cal->p_max_px);
+    c->z_fallback = z == z ? z : 0.5f * (cal->z_mm[0] + cal->z_mm[cal->n - 1]);
 }
 
 dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_ctx **out)
@@ -149,14 +150,28 @@ static void restore_tile(dhpsf_ctx *ctx, int plane, int y0, int x0, float theta,
     restore_spectrum_and_add(ctx, plane, y0, x0, theta, p);
 }
 
+/* Lobe pair to restore plane pl of depth column jd with: the depth plane's
+ * own estimate, or, with per-colour tables, that colour's θ and p at the
+ * tile's distance (ALGORITHM.md §4: removes the colour fringes one table leaves). */
+static void params_for(const dhpsf_ctx *ctx, int pl, int jd, float *theta, float *p)
+{
+    *theta = ctx->res_theta[jd];
+    *p = ctx->res_p[jd];
+    if (ctx->cal->channels == 3 && ctx->cfg.planes == 3 && pl != ctx->depth_plane)
+        (void)dhpsf_calib_at_z(ctx->cal, pl, ctx->res_z[jd], theta, p);
+}
+
 /* A restoration-only tile row k (border rows, or border columns of an inner row). */
 static void restore_cols(dhpsf_ctx *ctx, int k, int j0, int j1)
 {
     int j, pl;
+    float th, p;
     for (j = j0; j <= j1; j++) {
         int jd = j < 0 ? 0 : (j > ctx->ax.kd ? ctx->ax.kd : j);
-        for (pl = 0; pl < ctx->cfg.planes; pl++)
-            restore_tile(ctx, pl, k * ctx->ay.step, j * ctx->ax.step, ctx->res_theta[jd], ctx->res_p[jd]);
+        for (pl = 0; pl < ctx->cfg.planes; pl++) {
+            params_for(ctx, pl, jd, &th, &p);
+            restore_tile(ctx, pl, k * ctx->ay.step, j * ctx->ax.step, th, p);
+        }
     }
 }
 
@@ -184,14 +199,20 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
             /* the table's p at this θ is steadier than the tile's own p */
             ctx->res_theta[j] = t.theta_deg;
             ctx->res_p[j] = pc;
+            ctx->res_z[j] = t.z_mm;
         } else if (k == 0) {
             ctx->res_theta[j] = j > 0 ? ctx->res_theta[j - 1] : ctx->theta_fallback;
             ctx->res_p[j] = j > 0 ? ctx->res_p[j - 1] : ctx->p_fallback;
+            ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
         if (ctx->cfg.depth_only) continue;
         restore_spectrum_and_add(ctx, ctx->depth_plane, y0, x0, ctx->res_theta[j], ctx->res_p[j]);
         for (pl = 0; pl < ctx->cfg.planes; pl++)
-            if (pl != ctx->depth_plane) restore_tile(ctx, pl, y0, x0, ctx->res_theta[j], ctx->res_p[j]);
+            if (pl != ctx->depth_plane) {
+                float th, p;
+                params_for(ctx, pl, j, &th, &p);
+                restore_tile(ctx, pl, y0, x0, th, p);
+            }
     }
     if (!ctx->cfg.depth_only) {
         restore_cols(ctx, k, ctx->ax.kr0, -1);

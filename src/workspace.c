@@ -83,6 +83,7 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
     FIELD(zsel, float, med * med);
     FIELD(res_theta, float, cols_cap);
     FIELD(res_p, float, cols_cap);
+    FIELD(res_z, float, cols_cap);
     FIELD(row_depth, float, cfg->width);
     FIELD(row_conf, float, cfg->width);
 #undef FIELD

@@ -84,6 +84,14 @@ typedef struct {
     float smooth_px;          /* suggested cepstrum smoothing s */
     float wiener_snr;         /* suggested Wiener SNR */
     float conf_min;           /* suggested confidence threshold */
+    /* Per-colour tables (ALGORITHM.md §4, ours): channels = 3 gives θ and p of
+     * the R, G, B lobe pairs at the same z_mm samples; each theta_ch[c] obeys
+     * the rules of theta_deg (same direction). The depth table
+     * (theta_deg, p_px) is then the depth plane's (G). channels = 0 or 1: one
+     * table for every plane, theta_ch/p_ch unused. */
+    int channels;
+    const float *theta_ch[3];
+    const float *p_ch[3];
 } dhpsf_calib;
 
 /* Storage for a parsed text calibration: the view `cal` points into it. */
@@ -92,6 +100,8 @@ typedef struct {
     float z_mm[DHPSF_CAL_MAX_SAMPLES];
     float theta_deg[DHPSF_CAL_MAX_SAMPLES];
     float p_px[DHPSF_CAL_MAX_SAMPLES];
+    float theta_ch[3][DHPSF_CAL_MAX_SAMPLES];
+    float p_ch[3][DHPSF_CAL_MAX_SAMPLES];
 } dhpsf_calib_buf;
 
 /*
@@ -122,6 +132,14 @@ int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
  * the calibrated p at that θ (NaN when invalid).
  */
 float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
+
+/*
+ * θ and p of channel c (0..2; any c for a single-table calibration) at
+ * distance z_mm, interpolated linearly in z. DHPSF_ERR_ARG outside the
+ * table's z range or for a bad channel. theta_out is unwrapped (may leave
+ * [0, 180)).
+ */
+dhpsf_err dhpsf_calib_at_z(const dhpsf_calib *cal, int channel, float z_mm, float *theta_out, float *p_out);
 
 /* ------------------------------------------------------------ processing */
 
