@@ -86,6 +86,8 @@ static void usage(FILE *f)
           "  --snr X                   Wiener SNR, (0, 1e6]\n"
           "  --median N                median over the tile grid: 1 (off), 3, 5\n"
           "  --conf-min C              tiles below this confidence are invalid (> 0)\n"
+          "  --peak fit|cog            sub-pixel cepstrum peak: Gaussian fit (default) or\n"
+          "                            the paper's centre of gravity\n"
           "  --depth-only              no restoration\n"
           "  -v, --verbose             time of each stage on stderr\n"
           "  --version, --help\n",
@@ -194,6 +196,10 @@ static int apply_valued(options *o, const char *opt, const char *val)
         if (tool_parse_int(val, 1, 5, &v) != 0 || v % 2 == 0)
             return bad_value(opt, val, "1, 3 or 5");
         c->median = (int)v;
+    } else if (strcmp(opt, "--peak") == 0) {
+        if (strcmp(val, "fit") == 0) c->peak = DHPSF_PEAK_FIT;
+        else if (strcmp(val, "cog") == 0) c->peak = DHPSF_PEAK_COG;
+        else return bad_value(opt, val, "fit or cog");
     } else
         return 1;
     return 0;
@@ -204,7 +210,7 @@ static int is_valued(const char *opt)
     static const char *const names[] = {
         "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir",
         "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
-        "--snr", "--median", "--conf-min"};
+        "--snr", "--median", "--conf-min", "--peak"};
     size_t i;
     for (i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(opt, names[i]) == 0)
