@@ -27,7 +27,7 @@ static void smooth(const dhpsf_ctx *ctx, float *a, float *tmp, int w)
     }
 }
 
-void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, float eps, dhpsf_tile *out)
+void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_tile *out)
 {
     dhpsf_scratch *s = &ctx->s;
     const int r = ctx->r, w = 2 * r + 1, total = ctx->nh * ctx->m;
@@ -35,10 +35,17 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, float eps, dhpsf_tile *out)
     float *cep = s->cep, best = -INFINITY, med, mad, spread, rc, sw = 0.0f, su = 0.0f, sv = 0.0f;
     int i, u, v, nsel = 0, bu = 0, bv = 0, irc;
 
+    float peak = 0.0f, eps;
     for (i = 0; i < total; i++) {
         const dhpsf_cpx z = s->spec[i];
-        s->logp[i] = logf(z.r * z.r + z.i * z.i + eps);
+        float pw = z.r * z.r + z.i * z.i;
+        s->logp[i] = pw;
+        if (pw > peak) peak = pw;
     }
+    /* ε relative to the spectrum's peak (ALGORITHM.md §2.2): a floor 60 dB
+     * down that only keeps log() finite where the spectrum vanishes */
+    eps = 1e-6f * peak + 1e-30f;
+    for (i = 0; i < total; i++) s->logp[i] = logf(s->logp[i] + eps);
     dhpsf_fft2_inverse_sym_partial_f32(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
 
     for (v = -r; v <= r; v++)

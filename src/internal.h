@@ -44,7 +44,7 @@ struct dhpsf_ctx {
     dhpsf_scratch s;
     float *win_m, *win_n;      /* Hann windows */
     float *g_m, *g_n;          /* Gaussian Ĥ0 factors over row (signed) / column frequency */
-    dhpsf_cpx *what_m, *what_n; /* DFT of the Hann windows (m, and nh bins) */
+    double inv_wsum;           /* 1 / Σ w over the 2-D window */
     float *gauss;              /* smoothing kernel, 2*ks+1 */
     /* streaming state */
     float *ring;               /* planes × m rows × width: input rows, slot y % m */
@@ -74,19 +74,18 @@ struct dhpsf_ctx {
 size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const dhpsf_calib *cal);
 
 /* cepstrum.c: estimate θ, p, conf from the spectrum in ctx->s.spec. */
-void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, float eps, dhpsf_tile *out);
+void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_tile *out);
 
 /* wiener.c: ctx->s.spec -> ctx->s.spec2 filtered for lobe pair (theta, p). */
 void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px);
 
 /* window.c */
 void dhpsf_hann_f32(float *w, int len);
-void dhpsf_window_dft_f32(const float *w, int len, int count, dhpsf_cpx *out);
 void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_hat, int signed_index);
 
 /* median.c */
 float dhpsf_median_f32(float *v, int n);
 
 /* tile.c: windowed extraction of one tile of plane `plane` (mirrored at the frame borders). */
-void dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, float *out, double *energy);
+void dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, float *out, float *mean);
 #endif

@@ -67,14 +67,18 @@ dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf
     }
     dhpsf_hann_f32(ctx->win_m, ctx->m);
     dhpsf_hann_f32(ctx->win_n, ctx->n);
+    {
+        double sm = 0.0, sn = 0.0;
+        for (i = 0; i < ctx->m; i++) sm += ctx->win_m[i];
+        for (i = 0; i < ctx->n; i++) sn += ctx->win_n[i];
+        ctx->inv_wsum = 1.0 / (sm * sn);
+    }
     set_defaults_from_calib(ctx);
     axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
     if (!c.depth_only) {
         int big = ctx->m > ctx->n ? ctx->m : ctx->n, j, x;
         dhpsf_gauss_freq_f32(ctx->g_m, ctx->m, ctx->m, big, c.wiener_sigma, 1);
         dhpsf_gauss_freq_f32(ctx->g_n, ctx->n, ctx->nh, big, c.wiener_sigma, 0);
-        dhpsf_window_dft_f32(ctx->win_m, ctx->m, ctx->m, ctx->what_m);
-        dhpsf_window_dft_f32(ctx->win_n, ctx->n, ctx->nh, ctx->what_n);
         for (x = 0; x < c.width; x++) ctx->wx[x] = 0.0f;
         for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) {
             int x0 = j * ctx->ax.step;
@@ -117,14 +121,9 @@ dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
 
 /* ------------------------------------------------------------ per tile */
 
-static float eps_for(double energy)
-{
-    /* mean |F|² is Σ I'² (Parseval); ε only keeps log() finite */
-    float e = (float)(1e-6 * energy);
-    return e > 1e-20f ? e : 1e-20f;
-}
-
-static void restore_spectrum_and_add(dhpsf_ctx *ctx, int plane, int y0, int x0, float theta, float p)
+/* Wiener-filters the tile spectrum in ctx->s.spec, transforms back and
+ * overlap-adds restored·w + μ·w (the mean that extraction removed). */
+static void restore_spectrum_and_add(dhpsf_ctx *ctx, int plane, int y0, int x0, float mu, float theta, float p)
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const float norm = 1.0f / ((float)m * (float)n);
@@ -135,19 +134,21 @@ static void restore_spectrum_and_add(dhpsf_ctx *ctx, int plane, int y0, int x0, 
         int y = y0 + r, c0, c1;
         float *acc;
         const float *t = ctx->s.tile + (size_t)r * n;
+        const float mw = mu * ctx->win_m[r];
         if (y < 0 || y >= h) continue;
         acc = ctx->acc + ((size_t)plane * m + (size_t)(y % m)) * w;
         c0 = x0 < 0 ? -x0 : 0;
         c1 = x0 + n > w ? w - x0 : n;
-        for (c = c0; c < c1; c++) acc[x0 + c] += t[c] * norm;
+        for (c = c0; c < c1; c++) acc[x0 + c] += t[c] * norm + mw * ctx->win_n[c];
     }
 }
 
 static void restore_tile(dhpsf_ctx *ctx, int plane, int y0, int x0, float theta, float p)
 {
-    dhpsf_tile_extract_f32(ctx, plane, y0, x0, ctx->s.tile, NULL);
+    float mu;
+    dhpsf_tile_extract_f32(ctx, plane, y0, x0, ctx->s.tile, &mu);
     dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-    restore_spectrum_and_add(ctx, plane, y0, x0, theta, p);
+    restore_spectrum_and_add(ctx, plane, y0, x0, mu, theta, p);
 }
 
 /* Lobe pair to restore plane pl of depth column jd with: the depth plane's
@@ -184,12 +185,12 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
     int j, pl;
     for (j = 0; j <= ctx->ax.kd; j++) {
         const int x0 = j * ctx->ax.step;
-        double energy;
+        float mu;
         dhpsf_tile t;
         float pc = NAN;
-        dhpsf_tile_extract_f32(ctx, ctx->depth_plane, y0, x0, ctx->s.tile, &energy);
+        dhpsf_tile_extract_f32(ctx, ctx->depth_plane, y0, x0, ctx->s.tile, &mu);
         dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-        dhpsf_cepstrum_estimate_f32(ctx, eps_for(energy), &t);
+        dhpsf_cepstrum_estimate_f32(ctx, &t);
         if (t.valid) {
             t.z_mm = dhpsf_calib_z(ctx->cal, t.theta_deg, &pc);
             if (!(t.z_mm == t.z_mm)) t.valid = 0;
@@ -206,7 +207,7 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
             ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
         if (ctx->cfg.depth_only) continue;
-        restore_spectrum_and_add(ctx, ctx->depth_plane, y0, x0, ctx->res_theta[j], ctx->res_p[j]);
+        restore_spectrum_and_add(ctx, ctx->depth_plane, y0, x0, mu, ctx->res_theta[j], ctx->res_p[j]);
         for (pl = 0; pl < ctx->cfg.planes; pl++)
             if (pl != ctx->depth_plane) {
                 float th, p;
@@ -458,15 +459,20 @@ dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, 
 {
     int r, c;
     double e = 0.0;
+    float mu;
     if (!ctx || !tile || !out || stride < (size_t)ctx->n) return DHPSF_ERR_ARG;
     if (ctx->in_frame) return DHPSF_ERR_STATE;
     for (r = 0; r < ctx->m; r++)
         for (c = 0; c < ctx->n; c++) {
             float v = tile[(size_t)r * stride + c] * ctx->win_m[r] * ctx->win_n[c];
             ctx->s.tile[(size_t)r * ctx->n + c] = v;
-            e += (double)v * v;
+            e += (double)v;
         }
+    mu = (float)(e * ctx->inv_wsum);
+    for (r = 0; r < ctx->m; r++)
+        for (c = 0; c < ctx->n; c++)
+            ctx->s.tile[(size_t)r * ctx->n + c] -= mu * ctx->win_m[r] * ctx->win_n[c];
     dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-    dhpsf_cepstrum_estimate_f32(ctx, eps_for(e), out);
+    dhpsf_cepstrum_estimate_f32(ctx, out);
     return DHPSF_OK;
 }

@@ -16,7 +16,6 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
     const double a = 6.283185307179586 * (double)p_px * sin(th) / (double)m;   /* per row-frequency index */
     const double b = 6.283185307179586 * (double)p_px * cos(th) / (double)ctx->n; /* per column index */
     const float inv_snr = 1.0f / ctx->cfg.wiener_snr;
-    const float mu = s->spec[0].r / (ctx->what_m[0].r * ctx->what_n[0].r);
     int k, c;
     for (k = 0; k < m; k++) {
         int ks = k < m / 2 ? k : k - m;
@@ -29,7 +28,6 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
     }
     for (c = 0; c < nh; c++) {
         const float cb = s->cos_b[c], sb = s->sin_b[c], gn = ctx->g_n[c];
-        const dhpsf_cpx wn = ctx->what_n[c];
         const dhpsf_cpx *in = s->spec + (size_t)c * m;
         dhpsf_cpx *o = s->spec2 + (size_t)c * m;
         float *f = s->wf;
@@ -39,10 +37,8 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
             f[k] = h / (h * h + inv_snr);
         }
         for (k = 0; k < m; k++) {
-            const float g = mu * (1.0f - f[k]);
-            const dhpsf_cpx wm = ctx->what_m[k];
-            o[k].r = in[k].r * f[k] + g * (wm.r * wn.r - wm.i * wn.i);
-            o[k].i = in[k].i * f[k] + g * (wm.r * wn.i + wm.i * wn.r);
+            o[k].r = in[k].r * f[k];
+            o[k].i = in[k].i * f[k];
         }
     }
 }

@@ -25,19 +25,3 @@ void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_h
     }
 }
 
-/* Bins 0..count-1 of the unnormalised DFT of w (KissFFT's sign convention,
- * e^{-2πi kn/len}); direct sum in double, once at init. */
-void dhpsf_window_dft_f32(const float *w, int len, int count, dhpsf_cpx *out)
-{
-    int k, i;
-    for (k = 0; k < count; k++) {
-        double re = 0.0, im = 0.0;
-        for (i = 0; i < len; i++) {
-            double ph = -6.283185307179586 * (double)((long)k * i % len) / (double)len;
-            re += w[i] * cos(ph);
-            im += w[i] * sin(ph);
-        }
-        out[k].r = (float)re;
-        out[k].i = (float)im;
-    }
-}

@@ -68,7 +68,6 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
         FIELD(s.cos_b, float, nh); FIELD(s.sin_b, float, nh);
         FIELD(s.wf, float, m);
         FIELD(g_m, float, m); FIELD(g_n, float, nh);
-        FIELD(what_m, dhpsf_cpx, m); FIELD(what_n, dhpsf_cpx, nh);
         FIELD(acc, float, (size_t)cfg->planes * m * cfg->width);
         FIELD(wx, float, cfg->width);
     }
