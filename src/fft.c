@@ -44,7 +44,7 @@ int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes)
     return 0;
 }
 
-void dhpsf_fft2_forward_f32(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *rowspec, dhpsf_cpx *spec)
+void dhpsf_fft2_forward(const dhpsf_fft2 *f, const dhpsf_s *tile, dhpsf_cpx *rowspec, dhpsf_cpx *spec)
 {
     int r, c;
     for (r = 0; r < f->m; r++)
@@ -54,7 +54,7 @@ void dhpsf_fft2_forward_f32(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *r
                         (kiss_fft_cpx *)(spec + (size_t)c * f->m), f->nh);
 }
 
-void dhpsf_fft2_inverse_f32(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *rowspec, float *tile)
+void dhpsf_fft2_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *rowspec, dhpsf_s *tile)
 {
     int r, c;
     const int m = f->m, nh = f->nh;
@@ -72,26 +72,35 @@ void dhpsf_fft2_inverse_f32(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cp
         kiss_fftri((kiss_fftr_cfg)f->row_inv, (const kiss_fft_cpx *)(rowspec + (size_t)r * nh), tile + (size_t)r * f->n);
 }
 
-void dhpsf_fft2_inverse_sym_partial_f32(const dhpsf_fft2 *f, const float *L, int r,
-                                        dhpsf_cpx *colbuf, dhpsf_cpx *rows, float *rowout, float *out)
+/* Half of a sum and of a difference, without overflow in the fixed build. */
+#if DHPSF_FIXED
+#define HALF_SUM(a, b) ((dhpsf_s)(((int64_t)(a) + (int64_t)(b)) >> 1))
+#define HALF_DIFF(a, b) ((dhpsf_s)(((int64_t)(a) - (int64_t)(b)) >> 1))
+#else
+#define HALF_SUM(a, b) (0.5f * ((a) + (b)))
+#define HALF_DIFF(a, b) (0.5f * ((a) - (b)))
+#endif
+
+void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r,
+                                    dhpsf_cpx *colbuf, dhpsf_cpx *rows, dhpsf_s *rowout, dhpsf_s *out)
 {
     const int m = f->m, n = f->n, nh = f->nh, w = 2 * r + 1;
     kiss_fft_cpx *in = (kiss_fft_cpx *)colbuf, *z = (kiss_fft_cpx *)colbuf + m;
     int c, k, v, u;
     for (c = 0; c < nh; c += 2) {
-        const float *a = L + (size_t)c * m;
-        const float *b = (c + 1 < nh) ? L + (size_t)(c + 1) * m : NULL;
-        for (k = 0; k < m; k++) { in[k].r = a[k]; in[k].i = b ? b[k] : 0.0f; }
+        const dhpsf_s *a = L + (size_t)c * m;
+        const dhpsf_s *b = (c + 1 < nh) ? L + (size_t)(c + 1) * m : NULL;
+        for (k = 0; k < m; k++) { in[k].r = a[k]; in[k].i = b ? b[k] : 0; }
         kiss_fft((kiss_fft_cfg)f->col_inv, in, z);
         /* z = A + iB with A, B the (Hermitian) inverses of the two real columns. */
         for (v = -r; v <= r; v++) {
             int i0 = (v + m) % m, i1 = (m - i0) % m;
             dhpsf_cpx *dst = rows + (size_t)(v + r) * nh;
-            dst[c].r = 0.5f * (z[i0].r + z[i1].r);
-            dst[c].i = 0.5f * (z[i0].i - z[i1].i);
+            dst[c].r = HALF_SUM(z[i0].r, z[i1].r);
+            dst[c].i = HALF_DIFF(z[i0].i, z[i1].i);
             if (b) {
-                dst[c + 1].r = 0.5f * (z[i0].i + z[i1].i);
-                dst[c + 1].i = -0.5f * (z[i0].r - z[i1].r);
+                dst[c + 1].r = HALF_SUM(z[i0].i, z[i1].i);
+                dst[c + 1].i = HALF_DIFF(z[i1].r, z[i0].r);
             }
         }
     }

@@ -5,7 +5,17 @@
 #define DHPSF_FFT_H
 #include <stddef.h>
 
-typedef struct { float r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft_cpx */
+#include <stdint.h>
+
+/* The build's sample: float, or int32 in the fixed build (KissFFT built with
+ * FIXED_POINT=32, whose transforms divide by 2 per radix-2 stage, i.e. by
+ * the length overall, in both directions). */
+#if DHPSF_FIXED
+typedef int32_t dhpsf_s;
+#else
+typedef float dhpsf_s;
+#endif
+typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft_cpx */
 
 typedef struct {
     int m, n, nh;          /* rows, columns, n/2+1 */
@@ -20,20 +30,21 @@ int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes);
 
 /* Forward 2-D FFT of a real m×n tile (row stride n): row real FFTs into
  * rowspec[m][nh], then column FFTs into spec[nh][m] ("transposed half
- * spectrum": spec[c*m + k] is frequency (row k, column c)). Unnormalised. */
-void dhpsf_fft2_forward_f32(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *rowspec, dhpsf_cpx *spec);
+ * spectrum": spec[c*m + k] is frequency (row k, column c)). Float:
+ * unnormalised; fixed: divided by m·n. */
+void dhpsf_fft2_forward(const dhpsf_fft2 *f, const dhpsf_s *tile, dhpsf_cpx *rowspec, dhpsf_cpx *spec);
 
 /* Inverse of a Hermitian spectrum given as spec[nh][m] back to a real m×n
- * tile (row stride n); rowspec is scratch. Unnormalised (result × m·n). */
-void dhpsf_fft2_inverse_f32(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *rowspec, float *tile);
+ * tile (row stride n); rowspec is scratch. Float: result × m·n; fixed:
+ * result / (m·n). */
+void dhpsf_fft2_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *rowspec, dhpsf_s *tile);
 
 /* Inverse of a real, point-symmetric spectrum L[nh][m] (e.g. a log power
  * spectrum), evaluated only at row lags -r..r and column lags -r..r:
  * out[(v+r)*(2r+1) + (u+r)] = C(v, u). Column inverses run two real columns
  * per complex FFT. colbuf: 2*m complex scratch; rows: (2r+1)*nh complex
- * scratch; rowout: n floats scratch. Unnormalised. */
-void dhpsf_fft2_inverse_sym_partial_f32(const dhpsf_fft2 *f, const float *L, int r,
-                                        dhpsf_cpx *colbuf, dhpsf_cpx *rows, float *rowout, float *out);
+ * scratch; rowout: n samples scratch. Scaled as dhpsf_fft2_inverse. */
+void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r,
+                                    dhpsf_cpx *colbuf, dhpsf_cpx *rows, dhpsf_s *rowout, dhpsf_s *out);
 
-/* Counts of 1-D transforms each call above performs (for benchmarks). */
 #endif

@@ -1,5 +1,11 @@
 /* The context: everything one configuration needs, placed in the caller's
- * workspace by workspace.c. Not part of the public API. */
+ * workspace by workspace.c. Not part of the public API.
+ *
+ * One source, two arithmetics (the opus way): dhpsf_s is float in the float
+ * build and int32 in the fixed build (DHPSF_FIXED). Kernels that differ live
+ * in *_f32.c / *_q31.c files and are reached through the generic names
+ * below; the bookkeeping in stream.c is shared. Q formats of the fixed build
+ * are listed in docs/fixed-point.md. */
 #ifndef DHPSF_INTERNAL_H
 #define DHPSF_INTERNAL_H
 #include "dhpsf/dhpsf.h"
@@ -7,20 +13,21 @@
 
 /* Per-tile scratch of the estimator and the filter. */
 typedef struct {
-    float *tile;          /* m*n real, windowed input then restored output */
+    dhpsf_s *tile;        /* m*n real, windowed input then restored output */
     dhpsf_cpx *rowspec;   /* m*nh */
     dhpsf_cpx *spec;      /* nh*m, transposed half spectrum (shared by cepstrum and Wiener) */
     dhpsf_cpx *spec2;     /* nh*m, filtered copy for the restoration inverse */
-    float *logp;          /* nh*m log power */
+    dhpsf_s *logp;        /* nh*m log power (fixed: also the Wiener gains) */
     dhpsf_cpx *colbuf;    /* 2*m */
     dhpsf_cpx *cep_rows;  /* (2r+1)*nh */
-    float *rowout;        /* n */
-    float *cep;           /* (2r+1)^2 cepstrum region */
-    float *cep_tmp;       /* (2r+1)^2 */
-    float *sel;           /* (2r+1)^2 selection scratch */
-    float *cos_a, *sin_a; /* m: per-tile Wiener phase tables */
-    float *cos_b, *sin_b; /* nh */
-    float *wf;            /* m: one column of the real Wiener filter */
+    dhpsf_s *rowout;      /* n */
+    dhpsf_s *cep;         /* (2r+1)^2 cepstrum region */
+    dhpsf_s *cep_tmp;     /* (2r+1)^2 */
+    dhpsf_s *sel;         /* (2r+1)^2 selection scratch */
+    dhpsf_s *cos_a, *sin_a; /* m: per-tile Wiener phase tables */
+    dhpsf_s *cos_b, *sin_b; /* nh */
+    dhpsf_s *wf;          /* m: one column of the real Wiener filter */
+    int in_shift;         /* fixed: the tile was scaled by 2^in_shift before the FFT */
 } dhpsf_scratch;
 
 /* Geometry of one axis of the tile grid for one frame. */
@@ -32,60 +39,126 @@ typedef struct {
     int kr0, kr1; /* restoration tiles kr0..kr1 (kr0 <= 0, kr1 >= kd) */
 } dhpsf_axis;
 
+/* A tile estimate in the build's arithmetic. Float: degrees, px, ratio, mm.
+ * Fixed: θ Q16 degrees, p Q16 px, conf Q16, z Q8 mm. has_peak = 0 means
+ * θ and p are undefined (NaN on output). */
+typedef struct {
+    dhpsf_s theta, p, conf, z;
+    int32_t valid, has_peak;
+} dhpsf_est;
+
+/* The calibration converted once at init (fixed build); pointers into the
+ * workspace. The float build uses the caller's table directly. */
+typedef struct {
+    int32_t *theta, *z, *p;           /* Q16 deg, Q8 mm, Q16 px */
+    int32_t *theta_ch[3], *p_ch[3];
+    int32_t theta_min, theta_max;     /* Q16 deg */
+    int32_t dir;                      /* +1: θ increases with z */
+} dhpsf_qcal;
+
 struct dhpsf_ctx {
     dhpsf_config cfg;
     const dhpsf_calib *cal;
     int m, n, nh, r;           /* tile rows/cols, n/2+1, cepstrum half-size */
+    int log2_mn;               /* log2(m·n) */
     int ks;                    /* smoothing kernel radius */
-    float ann_lo2, ann_hi2;    /* squared annulus radii in cepstrum lags (2p) */
-    float theta_fallback, p_fallback, z_fallback;
+    dhpsf_s ann_lo2, ann_hi2;  /* squared annulus radii in cepstrum lags (2p) */
+    dhpsf_s theta_fallback, p_fallback, z_fallback;
+    dhpsf_s conf_min;          /* fixed: Q16 */
+    dhpsf_s inv_snr;           /* fixed: Q30 */
     int depth_plane;
     dhpsf_fft2 fft;
     dhpsf_scratch s;
-    float *win_m, *win_n;      /* Hann windows */
-    float *g_m, *g_n;          /* Gaussian Ĥ0 factors over row (signed) / column frequency */
-    double inv_wsum;           /* 1 / Σ w over the 2-D window */
-    float *gauss;              /* smoothing kernel, 2*ks+1 */
+    dhpsf_s *win_m, *win_n;    /* Hann windows (fixed: Q30) */
+    dhpsf_s *g_m, *g_n;        /* Gaussian Ĥ0 factors over row (signed) / column frequency (fixed: Q30) */
+    double inv_wsum;           /* float: 1 / Σ w over the 2-D window */
+    int64_t wsum_q16;          /* fixed: Σ w over the 2-D window, Q16 */
+    dhpsf_s *gauss;            /* smoothing kernel, 2*ks+1 (fixed: Q15, sums to 2^15) */
+    dhpsf_qcal qcal;
     /* streaming state */
-    float *ring;               /* planes × m rows × width: input rows, slot y % m */
-    float *acc;                /* planes × m rows × width: overlap-add accumulator */
-    float *wx;                 /* width: 1 / overlap-added window weight per column */
-    int *col_j0; float *col_f; /* width: depth-map interpolation per column */
-    dhpsf_tile *raw;           /* raw_rows × cols_cap depth tiles (ring) */
-    dhpsf_tile *fin;           /* 2 × cols_cap final depth rows (ring) */
-    float *zsel;               /* median scratch (median^2) */
-    float *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
-    float *row_depth, *row_conf; /* width */
+    dhpsf_s *ring;             /* planes × m rows × width: input rows, slot y % m */
+    dhpsf_s *acc;              /* planes × m rows × width: overlap-add accumulator */
+    dhpsf_s *wx;               /* width: 1 / overlap-added window weight per column (fixed: Q29) */
+    int *col_j0; dhpsf_s *col_f; /* width: depth-map interpolation per column (fixed: Q16) */
+    dhpsf_est *raw;            /* raw_rows × cols_cap depth tiles (ring) */
+    dhpsf_est *fin;            /* 2 × cols_cap final depth rows (ring) */
+    dhpsf_tile *tiles_out;     /* cols_cap: a final row in the public form */
+    dhpsf_s *zsel;             /* median scratch (median^2) */
+    dhpsf_s *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
+    float *row_depth, *row_conf, *row_out; /* width: rows handed to the sink */
     int cols_cap, raw_rows;
     /* frame state */
     int in_frame;
     dhpsf_sink sink;
     dhpsf_axis ax, ay;
+    dhpsf_sample frame_type;   /* sample type of the frame's first band */
+    int ring_shift;            /* fixed: ring samples are input << ring_shift */
     int rows_in;               /* rows received */
     int next_rrow;             /* next restoration tile row to process (after the top ones) */
-    int top_done;              /* top border rows processed */
     int depth_rows_est;        /* raw depth rows estimated */
     int depth_rows_fin;        /* final depth rows */
     int emitted_restored;      /* restored rows emitted */
     int emitted_depth;         /* depth rows emitted */
 };
 
+#if DHPSF_FIXED
+#define DHPSF_K(name) name##_q31
+#else
+#define DHPSF_K(name) name##_f32
+#endif
+
 /* workspace.c */
 size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const dhpsf_calib *cal);
 
-/* cepstrum.c: estimate θ, p, conf from the spectrum in ctx->s.spec. */
-void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_tile *out);
+/* setup_{f32,q31}.c: windows, kernels, tables and defaults of a fresh context. */
+void DHPSF_K(dhpsf_setup)(dhpsf_ctx *ctx);
+#define dhpsf_setup DHPSF_K(dhpsf_setup)
+/* θ (build units, [0,180)) -> z and p; 0 when outside the calibrated range. */
+int DHPSF_K(dhpsf_lookup_z)(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p);
+#define dhpsf_lookup_z DHPSF_K(dhpsf_lookup_z)
+/* θ and p of colour channel c at distance z (build units). */
+void DHPSF_K(dhpsf_lookup_channel)(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf_s *theta, dhpsf_s *p);
+#define dhpsf_lookup_channel DHPSF_K(dhpsf_lookup_channel)
+/* An estimate in the public form (float fields, NaN where undefined). */
+void DHPSF_K(dhpsf_est_public)(const dhpsf_est *e, dhpsf_tile *t);
+#define dhpsf_est_public DHPSF_K(dhpsf_est_public)
 
-/* wiener.c: ctx->s.spec -> ctx->s.spec2 filtered for lobe pair (theta, p). */
-void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px);
+/* cepstrum_{f32,q31}.c: estimate θ, p, conf from the spectrum in ctx->s.spec. */
+void DHPSF_K(dhpsf_cepstrum_estimate)(dhpsf_ctx *ctx, dhpsf_est *out);
+#define dhpsf_cepstrum_estimate DHPSF_K(dhpsf_cepstrum_estimate)
 
-/* window.c */
+/* wiener_{f32,q31}.c: ctx->s.spec -> ctx->s.spec2 filtered for lobe pair (theta, p). */
+void DHPSF_K(dhpsf_wiener_apply)(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
+#define dhpsf_wiener_apply DHPSF_K(dhpsf_wiener_apply)
+
+/* tile_{f32,q31}.c: the per-pixel work. */
+/* Windowed, mean-removed tile of plane `plane` at origin (y0, x0) (mirrored
+ * at the frame borders) into ctx->s.tile; returns the mean μ (ring units). */
+dhpsf_s DHPSF_K(dhpsf_tile_extract)(dhpsf_ctx *ctx, int plane, int y0, int x0);
+#define dhpsf_tile_extract DHPSF_K(dhpsf_tile_extract)
+/* The caller's float tile (estimate_tile) into ctx->s.tile, windowed, mean removed. */
+void DHPSF_K(dhpsf_tile_load)(dhpsf_ctx *ctx, const float *tile, size_t stride);
+#define dhpsf_tile_load DHPSF_K(dhpsf_tile_load)
+/* Inverse of ctx->s.spec2, then acc += restored·w + μ·w over the frame part. */
+void DHPSF_K(dhpsf_tile_overlap_add)(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu);
+#define dhpsf_tile_overlap_add DHPSF_K(dhpsf_tile_overlap_add)
+/* One input row of one plane into the ring. */
+void DHPSF_K(dhpsf_row_store)(dhpsf_ctx *ctx, dhpsf_s *dst, const void *row, dhpsf_sample type, size_t ps);
+#define dhpsf_row_store DHPSF_K(dhpsf_row_store)
+/* acc row y (all planes) -> ctx->row_out per plane -> sink; clears the slot. */
+void DHPSF_K(dhpsf_row_restored)(dhpsf_ctx *ctx, int y, dhpsf_s inv_wy);
+#define dhpsf_row_restored DHPSF_K(dhpsf_row_restored)
+/* 1 / Σ_k w(y − a_k) for the restoration rows covering y (build units). */
+dhpsf_s DHPSF_K(dhpsf_inv_weight)(const dhpsf_ctx *ctx, int y);
+#define dhpsf_inv_weight DHPSF_K(dhpsf_inv_weight)
+/* Depth and confidence of pixel row y from final grid rows t0, t1 (weight fy). */
+void DHPSF_K(dhpsf_row_depth)(dhpsf_ctx *ctx, const dhpsf_est *t0, const dhpsf_est *t1, int y);
+#define dhpsf_row_depth DHPSF_K(dhpsf_row_depth)
+
+/* window.c (float build) */
 void dhpsf_hann_f32(float *w, int len);
 void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_hat, int signed_index);
 
 /* median.c */
-float dhpsf_median_f32(float *v, int n);
-
-/* tile.c: windowed extraction of one tile of plane `plane` (mirrored at the frame borders). */
-void dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, float *out, float *mean);
+dhpsf_s dhpsf_median(dhpsf_s *v, int n);
 #endif

@@ -16,7 +16,11 @@
 #ifndef NDEBUG
 #define NDEBUG 1
 #endif
+#if DHPSF_FIXED
+#define FIXED_POINT 32
+#else
 #define kiss_fft_scalar float
+#endif
 void *dhpsf_kiss_no_malloc(size_t n);
 void dhpsf_kiss_no_free(void *p);
 #define KISS_FFT_MALLOC dhpsf_kiss_no_malloc

@@ -27,23 +27,12 @@ static void axis_setup(dhpsf_axis *a, int len, int tile, int step)
     while (tile / 2 + a->kr1 * step < len - 1 - tile / 4) a->kr1++;
 }
 
-static void set_defaults_from_calib(dhpsf_ctx *c)
-{
-    const dhpsf_calib *cal = c->cal;
-    float mid = 0.5f * (cal->theta_min_deg + cal->theta_max_deg), p;
-    float z = dhpsf_calib_z(cal, fmodf(mid + 3600.0f, 180.0f), &p);
-    c->theta_fallback = fmodf(mid + 3600.0f, 180.0f);
-    c->p_fallback = p == p ? p : 0.5f * (cal->p_min_px + cal->p_max_px);
-    c->z_fallback = z == z ? z : 0.5f * (cal->z_mm[0] + cal->z_mm[cal->n - 1]);
-}
-
 dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_ctx **out)
 {
     dhpsf_config c;
     dhpsf_ctx *ctx;
     dhpsf_err e;
     size_t need;
-    int i;
     if (out) *out = NULL;
     if (!ws || !cfg || !cal || !out) return DHPSF_ERR_ARG;
     if (((uintptr_t)ws) % DHPSF_WORKSPACE_ALIGN) return DHPSF_ERR_ALIGN;
@@ -54,51 +43,8 @@ dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf
     if (size < need) return DHPSF_ERR_SIZE;
     dhpsf_layout((dhpsf_ctx *)ws, (char *)ws, &c, cal);
     ctx = (dhpsf_ctx *)ws;
-    {
-        float lo = 2.0f * c.annulus_lo_px, hi = 2.0f * c.annulus_hi_px, sd = c.smooth_px;
-        ctx->ann_lo2 = lo * lo;
-        ctx->ann_hi2 = hi * hi;
-        for (i = -ctx->ks; i <= ctx->ks; i++) ctx->gauss[i + ctx->ks] = expf(-(float)(i * i) / (2.0f * sd * sd));
-        {
-            float sum = 0.0f;
-            for (i = 0; i < 2 * ctx->ks + 1; i++) sum += ctx->gauss[i];
-            for (i = 0; i < 2 * ctx->ks + 1; i++) ctx->gauss[i] /= sum;
-        }
-    }
-    dhpsf_hann_f32(ctx->win_m, ctx->m);
-    dhpsf_hann_f32(ctx->win_n, ctx->n);
-    {
-        double sm = 0.0, sn = 0.0;
-        for (i = 0; i < ctx->m; i++) sm += ctx->win_m[i];
-        for (i = 0; i < ctx->n; i++) sn += ctx->win_n[i];
-        ctx->inv_wsum = 1.0 / (sm * sn);
-    }
-    set_defaults_from_calib(ctx);
     axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
-    if (!c.depth_only) {
-        int big = ctx->m > ctx->n ? ctx->m : ctx->n, j, x;
-        dhpsf_gauss_freq_f32(ctx->g_m, ctx->m, ctx->m, big, c.wiener_sigma, 1);
-        dhpsf_gauss_freq_f32(ctx->g_n, ctx->n, ctx->nh, big, c.wiener_sigma, 0);
-        for (x = 0; x < c.width; x++) ctx->wx[x] = 0.0f;
-        for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) {
-            int x0 = j * ctx->ax.step;
-            for (x = x0 < 0 ? 0 : x0; x < x0 + ctx->n && x < c.width; x++) ctx->wx[x] += ctx->win_n[x - x0];
-        }
-        for (x = 0; x < c.width; x++) ctx->wx[x] = 1.0f / ctx->wx[x];
-    }
-    {
-        const dhpsf_axis *a = &ctx->ax;
-        int x;
-        for (x = 0; x < c.width; x++) {
-            float pos = (float)(x - a->tile / 2) / (float)a->step;
-            int j0 = (int)floorf(pos);
-            float f = pos - (float)j0;
-            if (pos <= 0.0f) { j0 = 0; f = 0.0f; }
-            if (j0 >= a->kd) { j0 = a->kd; f = 0.0f; }
-            ctx->col_j0[x] = j0;
-            ctx->col_f[x] = f;
-        }
-    }
+    dhpsf_setup(ctx);
     *out = ctx;
     return DHPSF_OK;
 }
@@ -121,52 +67,36 @@ dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
 
 /* ------------------------------------------------------------ per tile */
 
-/* Wiener-filters the tile spectrum in ctx->s.spec, transforms back and
- * overlap-adds restored·w + μ·w (the mean that extraction removed). */
-static void restore_spectrum_and_add(dhpsf_ctx *ctx, int plane, int y0, int x0, float mu, float theta, float p)
+/* Wiener-filters the tile spectrum in ctx->s.spec and overlap-adds it. */
+static void restore_spectrum_and_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu, dhpsf_s theta, dhpsf_s p)
 {
-    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
-    const float norm = 1.0f / ((float)m * (float)n);
-    int r, c;
-    dhpsf_wiener_apply_f32(ctx, theta, p);
-    dhpsf_fft2_inverse_f32(&ctx->fft, ctx->s.spec2, ctx->s.rowspec, ctx->s.tile);
-    for (r = 0; r < m; r++) {
-        int y = y0 + r, c0, c1;
-        float *acc;
-        const float *t = ctx->s.tile + (size_t)r * n;
-        const float mw = mu * ctx->win_m[r];
-        if (y < 0 || y >= h) continue;
-        acc = ctx->acc + ((size_t)plane * m + (size_t)(y % m)) * w;
-        c0 = x0 < 0 ? -x0 : 0;
-        c1 = x0 + n > w ? w - x0 : n;
-        for (c = c0; c < c1; c++) acc[x0 + c] += t[c] * norm + mw * ctx->win_n[c];
-    }
+    dhpsf_wiener_apply(ctx, theta, p);
+    dhpsf_tile_overlap_add(ctx, plane, y0, x0, mu);
 }
 
-static void restore_tile(dhpsf_ctx *ctx, int plane, int y0, int x0, float theta, float p)
+static void restore_tile(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s theta, dhpsf_s p)
 {
-    float mu;
-    dhpsf_tile_extract_f32(ctx, plane, y0, x0, ctx->s.tile, &mu);
-    dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
+    dhpsf_s mu = dhpsf_tile_extract(ctx, plane, y0, x0);
+    dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
     restore_spectrum_and_add(ctx, plane, y0, x0, mu, theta, p);
 }
 
 /* Lobe pair to restore plane pl of depth column jd with: the depth plane's
  * own estimate, or, with per-colour tables, that colour's θ and p at the
  * tile's distance (ALGORITHM.md §4: removes the colour fringes one table leaves). */
-static void params_for(const dhpsf_ctx *ctx, int pl, int jd, float *theta, float *p)
+static void params_for(const dhpsf_ctx *ctx, int pl, int jd, dhpsf_s *theta, dhpsf_s *p)
 {
     *theta = ctx->res_theta[jd];
     *p = ctx->res_p[jd];
     if (ctx->cal->channels == 3 && ctx->cfg.planes == 3 && pl != ctx->depth_plane)
-        (void)dhpsf_calib_at_z(ctx->cal, pl, ctx->res_z[jd], theta, p);
+        dhpsf_lookup_channel(ctx, pl, ctx->res_z[jd], theta, p);
 }
 
 /* A restoration-only tile row k (border rows, or border columns of an inner row). */
 static void restore_cols(dhpsf_ctx *ctx, int k, int j0, int j1)
 {
     int j, pl;
-    float th, p;
+    dhpsf_s th, p;
     for (j = j0; j <= j1; j++) {
         int jd = j < 0 ? 0 : (j > ctx->ax.kd ? ctx->ax.kd : j);
         for (pl = 0; pl < ctx->cfg.planes; pl++) {
@@ -181,26 +111,22 @@ static void restore_cols(dhpsf_ctx *ctx, int k, int j0, int j1)
 static void process_depth_row(dhpsf_ctx *ctx, int k)
 {
     const int y0 = k * ctx->ay.step;
-    dhpsf_tile *raw = ctx->raw + (size_t)(k % ctx->raw_rows) * ctx->cols_cap;
+    dhpsf_est *raw = ctx->raw + (size_t)(k % ctx->raw_rows) * ctx->cols_cap;
     int j, pl;
     for (j = 0; j <= ctx->ax.kd; j++) {
         const int x0 = j * ctx->ax.step;
-        float mu;
-        dhpsf_tile t;
-        float pc = NAN;
-        dhpsf_tile_extract_f32(ctx, ctx->depth_plane, y0, x0, ctx->s.tile, &mu);
-        dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-        dhpsf_cepstrum_estimate_f32(ctx, &t);
-        if (t.valid) {
-            t.z_mm = dhpsf_calib_z(ctx->cal, t.theta_deg, &pc);
-            if (!(t.z_mm == t.z_mm)) t.valid = 0;
-        }
+        dhpsf_s mu, pc = 0;
+        dhpsf_est t;
+        mu = dhpsf_tile_extract(ctx, ctx->depth_plane, y0, x0);
+        dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
+        dhpsf_cepstrum_estimate(ctx, &t);
+        if (t.valid && !dhpsf_lookup_z(ctx, t.theta, &t.z, &pc)) t.valid = 0;
         raw[j] = t;
         if (t.valid) {
             /* the table's p at this θ is steadier than the tile's own p */
-            ctx->res_theta[j] = t.theta_deg;
+            ctx->res_theta[j] = t.theta;
             ctx->res_p[j] = pc;
-            ctx->res_z[j] = t.z_mm;
+            ctx->res_z[j] = t.z;
         } else if (k == 0) {
             ctx->res_theta[j] = j > 0 ? ctx->res_theta[j - 1] : ctx->theta_fallback;
             ctx->res_p[j] = j > 0 ? ctx->res_p[j - 1] : ctx->p_fallback;
@@ -210,7 +136,7 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
         restore_spectrum_and_add(ctx, ctx->depth_plane, y0, x0, mu, ctx->res_theta[j], ctx->res_p[j]);
         for (pl = 0; pl < ctx->cfg.planes; pl++)
             if (pl != ctx->depth_plane) {
-                float th, p;
+                dhpsf_s th, p;
                 params_for(ctx, pl, j, &th, &p);
                 restore_tile(ctx, pl, y0, x0, th, p);
             }
@@ -226,25 +152,28 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
 static void finalize_depth_row(dhpsf_ctx *ctx, int r)
 {
     const int h = ctx->cfg.median / 2, cols = ctx->ax.kd + 1, last = ctx->depth_rows_est - 1;
-    const dhpsf_tile *src = ctx->raw + (size_t)(r % ctx->raw_rows) * ctx->cols_cap;
-    dhpsf_tile *dst = ctx->fin + (size_t)(r % 2) * ctx->cols_cap;
+    const dhpsf_est *src = ctx->raw + (size_t)(r % ctx->raw_rows) * ctx->cols_cap;
+    dhpsf_est *dst = ctx->fin + (size_t)(r % 2) * ctx->cols_cap;
     int j, rr, jj;
     for (j = 0; j < cols; j++) {
         dst[j] = src[j];
-        if (!src[j].valid) { dst[j].z_mm = NAN; continue; }
+        if (!src[j].valid) continue;
         {
             int cnt = 0;
             for (rr = r - h; rr <= r + h; rr++) {
-                const dhpsf_tile *row;
+                const dhpsf_est *row;
                 if (rr < 0 || rr > last) continue;
                 row = ctx->raw + (size_t)(rr % ctx->raw_rows) * ctx->cols_cap;
                 for (jj = j - h; jj <= j + h; jj++)
-                    if (jj >= 0 && jj < cols && row[jj].valid) ctx->zsel[cnt++] = row[jj].z_mm;
+                    if (jj >= 0 && jj < cols && row[jj].valid) ctx->zsel[cnt++] = row[jj].z;
             }
-            dst[j].z_mm = dhpsf_median_f32(ctx->zsel, cnt);
+            dst[j].z = dhpsf_median(ctx->zsel, cnt);
         }
     }
-    if (ctx->sink.tiles) ctx->sink.tiles(ctx->sink.user, r, dst, cols);
+    if (ctx->sink.tiles) {
+        for (j = 0; j < cols; j++) dhpsf_est_public(&dst[j], &ctx->tiles_out[j]);
+        ctx->sink.tiles(ctx->sink.user, r, ctx->tiles_out, cols);
+    }
 }
 
 /* Grid row whose final values pixel row y needs last. */
@@ -260,31 +189,12 @@ static int depth_row_needed(const dhpsf_ctx *ctx, int y)
 static void emit_depth_row(dhpsf_ctx *ctx, int y)
 {
     const dhpsf_axis *a = &ctx->ay;
-    float pos = (float)(y - a->tile / 2) / (float)a->step, fy;
-    int r0 = (int)floorf(pos), r1, x;
-    const dhpsf_tile *t0, *t1;
-    if (pos <= 0.0f) { r0 = 0; pos = 0.0f; }
-    if (r0 >= a->kd) { r0 = a->kd; pos = (float)r0; }
-    fy = pos - (float)r0;
-    r1 = r0 + (fy > 0.0f ? 1 : 0);
-    t0 = ctx->fin + (size_t)(r0 % 2) * ctx->cols_cap;
-    t1 = ctx->fin + (size_t)(r1 % 2) * ctx->cols_cap;
-    for (x = 0; x < ctx->cfg.width; x++) {
-        const int j0 = ctx->col_j0[x], j1 = j0 + (ctx->col_f[x] > 0.0f ? 1 : 0);
-        const float fx = ctx->col_f[x];
-        const float wgt[4] = { (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy };
-        const dhpsf_tile *q[4];
-        float zs = 0.0f, ws = 0.0f, cs = 0.0f;
-        int i;
-        q[0] = &t0[j0]; q[1] = &t0[j1]; q[2] = &t1[j0]; q[3] = &t1[j1];
-        for (i = 0; i < 4; i++) {
-            cs += wgt[i] * q[i]->conf;
-            if (q[i]->valid && wgt[i] > 0.0f) { zs += wgt[i] * q[i]->z_mm; ws += wgt[i]; }
-        }
-        /* invalid stays invalid: a pixel needs most of its weight from valid tiles */
-        ctx->row_depth[x] = ws >= 0.5f ? zs / ws : NAN;
-        ctx->row_conf[x] = cs;
-    }
+    int r0, r1;
+    if (y <= a->tile / 2) r0 = 0;
+    else r0 = (y - a->tile / 2) / a->step;
+    if (r0 > a->kd) r0 = a->kd;
+    r1 = r0 < a->kd ? r0 + 1 : r0;
+    dhpsf_row_depth(ctx, ctx->fin + (size_t)(r0 % 2) * ctx->cols_cap, ctx->fin + (size_t)(r1 % 2) * ctx->cols_cap, y);
     if (ctx->sink.row) {
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_DEPTH, 0, y, ctx->row_depth, ctx->cfg.width);
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_CONF, 0, y, ctx->row_conf, ctx->cfg.width);
@@ -309,25 +219,9 @@ static void advance_depth(dhpsf_ctx *ctx, int all)
 
 static void emit_restored_until(dhpsf_ctx *ctx, int y_end)
 {
-    const dhpsf_axis *a = &ctx->ay;
-    const int m = ctx->m, w = ctx->cfg.width;
-    int pl, x, k;
     if (ctx->cfg.depth_only) return;
-    for (; ctx->emitted_restored < y_end; ctx->emitted_restored++) {
-        const int y = ctx->emitted_restored;
-        float wy = 0.0f;
-        for (k = a->kr0; k <= a->kr1; k++) {
-            int off = y - k * a->step;
-            if (off >= 0 && off < m) wy += ctx->win_m[off];
-        }
-        wy = 1.0f / wy;
-        for (pl = 0; pl < ctx->cfg.planes; pl++) {
-            float *acc = ctx->acc + ((size_t)pl * m + (size_t)(y % m)) * w;
-            for (x = 0; x < w; x++) acc[x] *= wy * ctx->wx[x];
-            if (ctx->sink.row) ctx->sink.row(ctx->sink.user, DHPSF_ROW_RESTORED, pl, y, acc, w);
-            memset(acc, 0, sizeof(float) * (size_t)w);
-        }
-    }
+    for (; ctx->emitted_restored < y_end; ctx->emitted_restored++)
+        dhpsf_row_restored(ctx, ctx->emitted_restored, dhpsf_inv_weight(ctx, ctx->emitted_restored));
 }
 
 /* --------------------------------------------------------- frame calls */
@@ -340,38 +234,21 @@ dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink)
     if (sink) ctx->sink = *sink; else memset(&ctx->sink, 0, sizeof ctx->sink);
     ctx->rows_in = 0;
     ctx->next_rrow = 0;
-    ctx->top_done = 0;
     ctx->depth_rows_est = ctx->depth_rows_fin = 0;
     ctx->emitted_restored = ctx->emitted_depth = 0;
     if (!ctx->cfg.depth_only)
-        memset(ctx->acc, 0, sizeof(float) * (size_t)ctx->cfg.planes * ctx->m * ctx->cfg.width);
+        memset(ctx->acc, 0, sizeof(dhpsf_s) * (size_t)ctx->cfg.planes * ctx->m * ctx->cfg.width);
+    ctx->frame_type = (dhpsf_sample)0;
     ctx->in_frame = 1;
     return DHPSF_OK;
 }
 
 static void store_row(dhpsf_ctx *ctx, const dhpsf_band *b, int i, int y)
 {
-    const int w = ctx->cfg.width;
-    int pl, x;
-    for (pl = 0; pl < ctx->cfg.planes; pl++) {
-        float *dst = ctx->ring + ((size_t)pl * ctx->m + (size_t)(y % ctx->m)) * w;
-        const char *row = (const char *)b->plane[pl] + (size_t)i * b->row_stride;
-        const size_t ps = b->pixel_stride;
-        switch (b->type) {
-        case DHPSF_SAMPLE_U8: {
-            const uint8_t *s = (const uint8_t *)row;
-            for (x = 0; x < w; x++) dst[x] = (float)s[(size_t)x * ps];
-        } break;
-        case DHPSF_SAMPLE_U16: {
-            const uint16_t *s = (const uint16_t *)(const void *)row;
-            for (x = 0; x < w; x++) dst[x] = (float)s[(size_t)x * ps];
-        } break;
-        default: {
-            const float *s = (const float *)(const void *)row;
-            for (x = 0; x < w; x++) dst[x] = s[(size_t)x * ps];
-        } break;
-        }
-    }
+    int pl;
+    for (pl = 0; pl < ctx->cfg.planes; pl++)
+        dhpsf_row_store(ctx, ctx->ring + ((size_t)pl * ctx->m + (size_t)(y % ctx->m)) * ctx->cfg.width,
+                        (const char *)b->plane[pl] + (size_t)i * b->row_stride, b->type, b->pixel_stride);
 }
 
 static void process_ready(dhpsf_ctx *ctx)
@@ -420,6 +297,17 @@ dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *b)
     e = check_band(ctx, b);
     if (e) return e;
     if (b->rows > ctx->ay.len - ctx->rows_in) return DHPSF_ERR_STATE;
+    if (b->rows == 0) return DHPSF_OK;
+    /* one sample type per frame: the fixed build scales the ring by it */
+    if (ctx->rows_in == 0) {
+        ctx->frame_type = b->type;
+#if DHPSF_FIXED
+        if (b->type == DHPSF_SAMPLE_F32) return DHPSF_ERR_FORMAT;
+        ctx->ring_shift = b->type == DHPSF_SAMPLE_U8 ? 19 : 11;
+#endif
+    } else if (b->type != ctx->frame_type) {
+        return DHPSF_ERR_FORMAT;
+    }
     for (i = 0; i < b->rows; i++) {
         store_row(ctx, b, i, ctx->rows_in);
         ctx->rows_in++;
@@ -457,22 +345,15 @@ dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhp
 
 dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out)
 {
-    int r, c;
-    double e = 0.0;
-    float mu;
+    dhpsf_est e;
     if (!ctx || !tile || !out || stride < (size_t)ctx->n) return DHPSF_ERR_ARG;
     if (ctx->in_frame) return DHPSF_ERR_STATE;
-    for (r = 0; r < ctx->m; r++)
-        for (c = 0; c < ctx->n; c++) {
-            float v = tile[(size_t)r * stride + c] * ctx->win_m[r] * ctx->win_n[c];
-            ctx->s.tile[(size_t)r * ctx->n + c] = v;
-            e += (double)v;
-        }
-    mu = (float)(e * ctx->inv_wsum);
-    for (r = 0; r < ctx->m; r++)
-        for (c = 0; c < ctx->n; c++)
-            ctx->s.tile[(size_t)r * ctx->n + c] -= mu * ctx->win_m[r] * ctx->win_n[c];
-    dhpsf_fft2_forward_f32(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-    dhpsf_cepstrum_estimate_f32(ctx, out);
+    dhpsf_tile_load(ctx, tile, stride);
+    dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
+    dhpsf_cepstrum_estimate(ctx, &e);
+    e.z = 0;
+    e.valid = e.valid ? 1 : 0;
+    dhpsf_est_public(&e, out);
+    out->z_mm = NAN;
     return DHPSF_OK;
 }

@@ -32,7 +32,7 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
     size_t plan = dhpsf_fft2_plan_bytes(m, n);
     void *plan_mem;
     dhpsf_ctx *c;
-    (void)cal; (void)ctx;   /* the context is carved from base itself */
+    (void)ctx;   /* the context is carved from base itself */
     derive(cfg, &r, &ks);
     w = 2 * r + 1;
     reg = w * w;
@@ -49,40 +49,54 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
         c->cols_cap = cols_cap;
         c->raw_rows = med;
         c->depth_plane = cfg->planes == 3 ? 1 : 0;
+        c->log2_mn = 0;
+        while ((1 << c->log2_mn) < m * n) c->log2_mn++;
         dhpsf_fft2_init(&c->fft, m, n, plan_mem, plan);
     }
 #define FIELD(dst, T, count) do { T *p_ = CARVE(&k, T, count); if (c) c->dst = p_; } while (0)
-    FIELD(s.tile, float, m * n);
+    FIELD(s.tile, dhpsf_s, m * n);
     FIELD(s.rowspec, dhpsf_cpx, m * nh);
     FIELD(s.spec, dhpsf_cpx, nh * m);
     if (!cfg->depth_only) FIELD(s.spec2, dhpsf_cpx, nh * m);
-    FIELD(s.logp, float, nh * m);
+    FIELD(s.logp, dhpsf_s, nh * m);
     FIELD(s.colbuf, dhpsf_cpx, 2 * m);
     FIELD(s.cep_rows, dhpsf_cpx, w * nh);
-    FIELD(s.rowout, float, n);
-    FIELD(s.cep, float, reg);
-    FIELD(s.cep_tmp, float, reg);
-    FIELD(s.sel, float, reg);
+    FIELD(s.rowout, dhpsf_s, n);
+    FIELD(s.cep, dhpsf_s, reg);
+    FIELD(s.cep_tmp, dhpsf_s, reg);
+    FIELD(s.sel, dhpsf_s, reg);
     if (!cfg->depth_only) {
-        FIELD(s.cos_a, float, m); FIELD(s.sin_a, float, m);
-        FIELD(s.cos_b, float, nh); FIELD(s.sin_b, float, nh);
-        FIELD(s.wf, float, m);
-        FIELD(g_m, float, m); FIELD(g_n, float, nh);
-        FIELD(acc, float, (size_t)cfg->planes * m * cfg->width);
-        FIELD(wx, float, cfg->width);
+        FIELD(s.cos_a, dhpsf_s, m); FIELD(s.sin_a, dhpsf_s, m);
+        FIELD(s.cos_b, dhpsf_s, nh); FIELD(s.sin_b, dhpsf_s, nh);
+        FIELD(s.wf, dhpsf_s, m);
+        FIELD(g_m, dhpsf_s, m); FIELD(g_n, dhpsf_s, nh);
+        FIELD(acc, dhpsf_s, (size_t)cfg->planes * m * cfg->width);
+        FIELD(wx, dhpsf_s, cfg->width);
+        FIELD(row_out, float, cfg->width);
     }
-    FIELD(win_m, float, m);
-    FIELD(win_n, float, n);
-    FIELD(gauss, float, 2 * ks + 1);
-    FIELD(ring, float, (size_t)cfg->planes * m * cfg->width);
+    FIELD(win_m, dhpsf_s, m);
+    FIELD(win_n, dhpsf_s, n);
+    FIELD(gauss, dhpsf_s, 2 * ks + 1);
+    FIELD(ring, dhpsf_s, (size_t)cfg->planes * m * cfg->width);
     FIELD(col_j0, int, cfg->width);
-    FIELD(col_f, float, cfg->width);
-    FIELD(raw, dhpsf_tile, med * cols_cap);
-    FIELD(fin, dhpsf_tile, 2 * cols_cap);
-    FIELD(zsel, float, med * med);
-    FIELD(res_theta, float, cols_cap);
-    FIELD(res_p, float, cols_cap);
-    FIELD(res_z, float, cols_cap);
+    FIELD(col_f, dhpsf_s, cfg->width);
+    FIELD(raw, dhpsf_est, med * cols_cap);
+    FIELD(fin, dhpsf_est, 2 * cols_cap);
+    FIELD(tiles_out, dhpsf_tile, cols_cap);
+    FIELD(zsel, dhpsf_s, med * med);
+    FIELD(res_theta, dhpsf_s, cols_cap);
+    FIELD(res_p, dhpsf_s, cols_cap);
+    FIELD(res_z, dhpsf_s, cols_cap);
+#if DHPSF_FIXED
+    /* the calibration, converted once */
+    FIELD(qcal.theta, int32_t, cal->n);
+    FIELD(qcal.z, int32_t, cal->n);
+    FIELD(qcal.p, int32_t, cal->n);
+    if (cal->channels == 3) {
+        int ch;
+        for (ch = 0; ch < 3; ch++) { FIELD(qcal.theta_ch[ch], int32_t, cal->n); FIELD(qcal.p_ch[ch], int32_t, cal->n); }
+    }
+#endif
     FIELD(row_depth, float, cfg->width);
     FIELD(row_conf, float, cfg->width);
 #undef FIELD

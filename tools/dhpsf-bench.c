@@ -97,16 +97,16 @@ int main(void)
      * cepstrum inverse + restoration inverse; per border tile forward + inverse. */
     {
         dhpsf_scratch *s = &c1->s;
-        for (i = 0; i < c1->m * c1->n; i++) s->tile[i] = urand();
-        dhpsf_fft2_forward_f32(&c1->fft, s->tile, s->rowspec, s->spec);
+        for (i = 0; i < c1->m * c1->n; i++) s->tile[i] = (dhpsf_s)(urand() * 1e8f);
+        dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec);
         for (i = 0; i < c1->nh * c1->m; i++) s->logp[i] = s->spec[i].r;
         for (run_i = 0; run_i < RUNS; run_i++) {
             double t0 = now();
             for (i = 0; i < inner + border; i++) {
-                dhpsf_fft2_forward_f32(&c1->fft, s->tile, s->rowspec, s->spec2);
+                dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec2);
                 if (i < inner)
-                    dhpsf_fft2_inverse_sym_partial_f32(&c1->fft, s->logp, c1->r, s->colbuf, s->cep_rows, s->rowout, s->cep);
-                dhpsf_fft2_inverse_f32(&c1->fft, s->spec, s->rowspec, s->tile);
+                    dhpsf_fft2_inverse_sym_partial(&c1->fft, s->logp, c1->r, s->colbuf, s->cep_rows, s->rowout, s->cep);
+                dhpsf_fft2_inverse(&c1->fft, s->spec, s->rowspec, s->tile);
             }
             t0 = (now() - t0) * 1e3;
             if (t0 < t_fft) t_fft = t0;

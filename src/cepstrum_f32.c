@@ -27,7 +27,7 @@ static void smooth(const dhpsf_ctx *ctx, float *a, float *tmp, int w)
     }
 }
 
-void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_tile *out)
+void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out)
 {
     dhpsf_scratch *s = &ctx->s;
     const int r = ctx->r, w = 2 * r + 1, total = ctx->nh * ctx->m;
@@ -46,7 +46,7 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_tile *out)
      * down that only keeps log() finite where the spectrum vanishes */
     eps = 1e-6f * peak + 1e-30f;
     for (i = 0; i < total; i++) s->logp[i] = logf(s->logp[i] + eps);
-    dhpsf_fft2_inverse_sym_partial_f32(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
+    dhpsf_fft2_inverse_sym_partial(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
 
     for (v = -r; v <= r; v++)
         for (u = -r; u <= r; u++) {
@@ -63,11 +63,11 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_tile *out)
             s->sel[nsel++] = val;
             if (val > best) { best = val; bu = u; bv = v; }
         }
-    out->theta_deg = NAN; out->p_px = NAN; out->conf = 0.0f; out->z_mm = NAN; out->valid = 0;
+    out->theta = NAN; out->p = NAN; out->conf = 0.0f; out->z = NAN; out->valid = 0; out->has_peak = 0;
     if (nsel < 8) return;
-    med = dhpsf_median_f32(s->sel, nsel);
+    med = dhpsf_median(s->sel, nsel);
     for (i = 0; i < nsel; i++) s->sel[i] = fabsf(s->sel[i] - med);
-    mad = dhpsf_median_f32(s->sel, nsel);
+    mad = dhpsf_median(s->sel, nsel);
     spread = 1.4826f * mad;
     if (!(best > med) || !(spread > 0.0f)) return;
     out->conf = (best - med) / spread;
@@ -106,8 +106,9 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_tile *out)
         float th = atan2f(sv, su) * 57.29577951f;
         if (th < 0.0f) th += 180.0f;
         if (th >= 180.0f) th -= 180.0f;
-        out->theta_deg = th;
-        out->p_px = 0.5f * sqrtf(su * su + sv * sv);
+        out->theta = th;
+        out->p = 0.5f * sqrtf(su * su + sv * sv);
+        out->has_peak = 1;
     }
-    out->valid = out->conf >= ctx->cfg.conf_min;
+    out->valid = out->conf >= ctx->conf_min;
 }

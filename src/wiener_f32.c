@@ -15,7 +15,7 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
     const double th = (double)theta_deg * 0.017453292519943295;
     const double a = 6.283185307179586 * (double)p_px * sin(th) / (double)m;   /* per row-frequency index */
     const double b = 6.283185307179586 * (double)p_px * cos(th) / (double)ctx->n; /* per column index */
-    const float inv_snr = 1.0f / ctx->cfg.wiener_snr;
+    const float inv_snr = ctx->inv_snr;
     int k, c;
     for (k = 0; k < m; k++) {
         int ks = k < m / 2 ? k : k - m;

@@ -1,0 +1,159 @@
+/* Per-pixel work of the float build: tiles in and out of the rings, rows in
+ * and out of the library.
+ *
+ * Outside the frame the image is mirrored (without repeating the edge
+ * sample), which continues a flat region flatly and keeps the border tiles'
+ * restoration well conditioned. The tile's window-weighted mean μ is
+ * removed: (I − μ)·w is transformed, and μ·w is added back after
+ * restoration. The spectrum then carries no DC or window leakage (the
+ * cepstrum does not need them, and the Wiener filter must not touch them: a
+ * flat region restores exactly to itself). */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+#include "internal.h"
+
+static int reflect(int i, int len)
+{
+    if (i < 0) i = -i;
+    if (i >= len) i = 2 * len - 2 - i;
+    return i;
+}
+
+static float remove_mean(dhpsf_ctx *ctx, double sum)
+{
+    const int m = ctx->m, n = ctx->n;
+    const float mu = (float)(sum * ctx->inv_wsum);
+    int r, c;
+    for (r = 0; r < m; r++) {
+        float *o = ctx->s.tile + (size_t)r * n;
+        const float mw = mu * ctx->win_m[r];
+        for (c = 0; c < n; c++) o[c] -= mw * ctx->win_n[c];
+    }
+    return mu;
+}
+
+float dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0)
+{
+    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
+    const float *wn = ctx->win_n;
+    double e = 0.0;
+    int r, c;
+    for (r = 0; r < m; r++) {
+        int y = reflect(y0 + r, h);
+        const float *row = ctx->ring + ((size_t)plane * m + (size_t)(y % m)) * w;
+        const float wm = ctx->win_m[r];
+        float *o = ctx->s.tile + (size_t)r * n;
+        float re = 0.0f;
+        if (x0 >= 0 && x0 + n <= w) {
+            const float *src = row + x0;
+            for (c = 0; c < n; c++) { float v = src[c] * wm * wn[c]; o[c] = v; re += v; }
+        } else {
+            for (c = 0; c < n; c++) { float v = row[reflect(x0 + c, w)] * wm * wn[c]; o[c] = v; re += v; }
+        }
+        e += re;
+    }
+    return remove_mean(ctx, e);
+}
+
+void dhpsf_tile_load_f32(dhpsf_ctx *ctx, const float *tile, size_t stride)
+{
+    double e = 0.0;
+    int r, c;
+    for (r = 0; r < ctx->m; r++)
+        for (c = 0; c < ctx->n; c++) {
+            float v = tile[(size_t)r * stride + c] * ctx->win_m[r] * ctx->win_n[c];
+            ctx->s.tile[(size_t)r * ctx->n + c] = v;
+            e += (double)v;
+        }
+    (void)remove_mean(ctx, e);
+}
+
+void dhpsf_tile_overlap_add_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, float mu)
+{
+    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
+    const float norm = 1.0f / ((float)m * (float)n);
+    int r, c;
+    dhpsf_fft2_inverse(&ctx->fft, ctx->s.spec2, ctx->s.rowspec, ctx->s.tile);
+    for (r = 0; r < m; r++) {
+        int y = y0 + r, c0, c1;
+        float *acc;
+        const float *t = ctx->s.tile + (size_t)r * n;
+        const float mw = mu * ctx->win_m[r];
+        if (y < 0 || y >= h) continue;
+        acc = ctx->acc + ((size_t)plane * m + (size_t)(y % m)) * w;
+        c0 = x0 < 0 ? -x0 : 0;
+        c1 = x0 + n > w ? w - x0 : n;
+        for (c = c0; c < c1; c++) acc[x0 + c] += t[c] * norm + mw * ctx->win_n[c];
+    }
+}
+
+void dhpsf_row_store_f32(dhpsf_ctx *ctx, float *dst, const void *row, dhpsf_sample type, size_t ps)
+{
+    const int w = ctx->cfg.width;
+    int x;
+    switch (type) {
+    case DHPSF_SAMPLE_U8: {
+        const uint8_t *s = (const uint8_t *)row;
+        for (x = 0; x < w; x++) dst[x] = (float)s[(size_t)x * ps];
+    } break;
+    case DHPSF_SAMPLE_U16: {
+        const uint16_t *s = (const uint16_t *)row;
+        for (x = 0; x < w; x++) dst[x] = (float)s[(size_t)x * ps];
+    } break;
+    default: {
+        const float *s = (const float *)row;
+        for (x = 0; x < w; x++) dst[x] = s[(size_t)x * ps];
+    } break;
+    }
+}
+
+float dhpsf_inv_weight_f32(const dhpsf_ctx *ctx, int y)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    float wy = 0.0f;
+    int k;
+    for (k = a->kr0; k <= a->kr1; k++) {
+        int off = y - k * a->step;
+        if (off >= 0 && off < ctx->m) wy += ctx->win_m[off];
+    }
+    return 1.0f / wy;
+}
+
+void dhpsf_row_restored_f32(dhpsf_ctx *ctx, int y, float inv_wy)
+{
+    const int m = ctx->m, w = ctx->cfg.width;
+    int pl, x;
+    for (pl = 0; pl < ctx->cfg.planes; pl++) {
+        float *acc = ctx->acc + ((size_t)pl * m + (size_t)(y % m)) * w;
+        for (x = 0; x < w; x++) ctx->row_out[x] = acc[x] * inv_wy * ctx->wx[x];
+        if (ctx->sink.row) ctx->sink.row(ctx->sink.user, DHPSF_ROW_RESTORED, pl, y, ctx->row_out, w);
+        memset(acc, 0, sizeof(float) * (size_t)w);
+    }
+}
+
+void dhpsf_row_depth_f32(dhpsf_ctx *ctx, const dhpsf_est *t0, const dhpsf_est *t1, int y)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    float pos = (float)(y - a->tile / 2) / (float)a->step, fy;
+    int r0 = (int)floorf(pos), x;
+    if (pos <= 0.0f) { r0 = 0; pos = 0.0f; }
+    if (r0 >= a->kd) { r0 = a->kd; pos = (float)r0; }
+    fy = pos - (float)r0;
+    for (x = 0; x < ctx->cfg.width; x++) {
+        const int j0 = ctx->col_j0[x], j1 = j0 + (ctx->col_f[x] > 0.0f ? 1 : 0);
+        const float fx = ctx->col_f[x];
+        const float wgt[4] = { (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy };
+        const dhpsf_est *q[4];
+        float zs = 0.0f, ws = 0.0f, cs = 0.0f;
+        int i;
+        q[0] = &t0[j0]; q[1] = &t0[j1]; q[2] = &t1[j0]; q[3] = &t1[j1];
+        for (i = 0; i < 4; i++) {
+            cs += wgt[i] * q[i]->conf;
+            if (q[i]->valid && wgt[i] > 0.0f) { zs += wgt[i] * q[i]->z; ws += wgt[i]; }
+        }
+        /* invalid stays invalid: a pixel needs most of its weight from valid tiles */
+        ctx->row_depth[x] = ws >= 0.5f ? zs / ws : NAN;
+        ctx->row_conf[x] = cs;
+    }
+}
