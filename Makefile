@@ -7,18 +7,30 @@
 #   make install    headers, libdhpsf.a, libdhpsf.so, dhpsf.pc under $(PREFIX)
 
 CROSS_COMPILE ?=
+FIXED ?= 0
 CC := $(CROSS_COMPILE)$(if $(filter default,$(origin CC)),gcc,$(CC))
 AR := $(CROSS_COMPILE)ar
 PREFIX ?= /usr/local
+ifeq ($(FIXED),1)
+B ?= build/fixed
+else
 B ?= build
+endif
 CFLAGS ?= -O2 -g
-KISSFFT_DIR ?= $(B)/kissfft
+KISSFFT_DIR ?= build/kissfft
 
 STRICT := -std=c99 -Wall -Wextra -Wpedantic -Werror
-CPPFLAGS_CORE := -Iinclude -Isrc -I$(KISSFFT_DIR) -D_DEFAULT_SOURCE
+# FIXED=1: the whole core in integers (KissFFT with FIXED_POINT=32, *_q31.c
+# kernels); otherwise float (*_f32.c). One arithmetic per library build.
+ARITH_DEF := -DDHPSF_FIXED=$(if $(filter 1,$(FIXED)),1,0)
+CPPFLAGS_CORE := -Iinclude -Isrc -I$(KISSFFT_DIR) -D_DEFAULT_SOURCE $(ARITH_DEF)
 PIC := -fPIC
 
-CORE_SRC := $(wildcard src/*.c)
+ifeq ($(FIXED),1)
+CORE_SRC := $(filter-out %_f32.c,$(wildcard src/*.c))
+else
+CORE_SRC := $(filter-out %_q31.c,$(wildcard src/*.c))
+endif
 CORE_OBJ := $(CORE_SRC:src/%.c=$(B)/core/%.o)
 KISS_OBJ := $(B)/kiss/kiss_fft.o $(B)/kiss/kiss_fftr.o
 LIB := $(B)/libdhpsf.a
@@ -58,7 +70,7 @@ kissfft: $(KISSFFT_DIR)/kiss_fft.c
 
 $(B)/kiss/%.o: $(KISSFFT_DIR)/%.c src/kiss_config.h
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(PIC) -std=c99 -w -include src/kiss_config.h -I$(KISSFFT_DIR) -c $< -o $@
+	$(CC) $(CFLAGS) $(PIC) -std=c99 -w $(ARITH_DEF) -include src/kiss_config.h -I$(KISSFFT_DIR) -c $< -o $@
 
 $(B)/core/%.o: src/%.c $(wildcard src/*.h) include/dhpsf/dhpsf.h $(KISSFFT_DIR)/kiss_fft.c
 	@mkdir -p $(@D)

@@ -74,7 +74,7 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out)
 
     /* Centre of gravity of the s-neighbourhood above the annulus median;
      * it may cross v = 0, which the full stored region allows. */
-    rc = ctx->cfg.smooth_px > 1.5f ? ctx->cfg.smooth_px : 1.5f;
+    rc = ctx->cog_radius;
     irc = (int)ceilf(rc);
     for (v = bv - irc; v <= bv + irc; v++)
         for (u = bu - irc; u <= bu + irc; u++) {

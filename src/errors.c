@@ -23,4 +23,11 @@ const char *dhpsf_strerror(int err)
     }
 }
 
-const char *dhpsf_arithmetic(void) { return "float"; }
+const char *dhpsf_arithmetic(void)
+{
+#if DHPSF_FIXED
+    return "fixed";
+#else
+    return "float";
+#endif
+}

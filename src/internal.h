@@ -28,6 +28,7 @@ typedef struct {
     dhpsf_s *cos_b, *sin_b; /* nh */
     dhpsf_s *wf;          /* m: one column of the real Wiener filter */
     int in_shift;         /* fixed: the tile was scaled by 2^in_shift before the FFT */
+    int wiener_exp;       /* fixed: spec2 = gain · spec · 2^wiener_exp */
 } dhpsf_scratch;
 
 /* Geometry of one axis of the tile grid for one frame. */
@@ -65,6 +66,7 @@ struct dhpsf_ctx {
     dhpsf_s ann_lo2, ann_hi2;  /* squared annulus radii in cepstrum lags (2p) */
     dhpsf_s theta_fallback, p_fallback, z_fallback;
     dhpsf_s conf_min;          /* fixed: Q16 */
+    dhpsf_s cog_radius;        /* max(1.5, s): centre-of-gravity radius (fixed: Q16) */
     dhpsf_s inv_snr;           /* fixed: Q30 */
     int depth_plane;
     dhpsf_fft2 fft;

@@ -1,0 +1,60 @@
+/* Wiener restoration filter, fixed build (method: wiener_f32.c).
+ * θ Q16 degrees, p Q16 px. Phases are binary angles, so the per-index
+ * increments of the lobe-pair transfer wrap for free; cos/sin by CORDIC,
+ * Q30. Ĥ0 factors Q30, 1/SNR Q30, the real gain Q22 (kept in s.logp,
+ * free at this point), the filtered spectrum block-scaled so its peak is
+ * just below 2^30: spec2 = gain · spec · 2^wiener_exp. */
+#include "internal.h"
+#include "fixmath.h"
+
+void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
+{
+    dhpsf_scratch *s = &ctx->s;
+    const int m = ctx->m, nh = ctx->nh;
+    int lm = 0, ln = 0, k, c, sh;
+    int32_t ct, st;
+    uint32_t da, db, bam;
+    uint64_t peak = 0;
+    while ((1 << lm) < m) lm++;
+    while ((1 << ln) < ctx->n) ln++;
+    if (theta_q16 < 0) theta_q16 += 180 << 16;
+    bam = (uint32_t)((((uint64_t)(uint32_t)theta_q16) << 16) / 360u);
+    dhpsf_sincos_q30(bam, &ct, &st);
+    /* phase per index in turns·2^32: p·sinθ/m and p·cosθ/n */
+    da = (uint32_t)(((int64_t)p_q16 * st) / ((int64_t)1 << (14 + lm)));
+    db = (uint32_t)(((int64_t)p_q16 * ct) / ((int64_t)1 << (14 + ln)));
+    for (k = 0; k < m; k++) {
+        int ks = k < m / 2 ? k : k - m;
+        dhpsf_sincos_q30((uint32_t)ks * da, &s->cos_a[k], &s->sin_a[k]);
+    }
+    for (c = 0; c < nh; c++) dhpsf_sincos_q30((uint32_t)c * db, &s->cos_b[c], &s->sin_b[c]);
+    for (c = 0; c < nh; c++) {
+        const int64_t cb = s->cos_b[c], sb = s->sin_b[c], gn = ctx->g_n[c];
+        const dhpsf_cpx *in = s->spec + (size_t)c * m;
+        int32_t *f = s->logp + (size_t)c * m;
+        for (k = 0; k < m; k++) {
+            int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
+            int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
+            int64_t den = ((h * h) >> 30) + ctx->inv_snr;
+            int64_t g = (h * ((int64_t)1 << 22)) / den, pr, pi;
+            uint64_t a;
+            f[k] = dhpsf_sat32(g);
+            pr = (int64_t)in[k].r * f[k];
+            pi = (int64_t)in[k].i * f[k];
+            a = (uint64_t)(pr < 0 ? -pr : pr) | (uint64_t)(pi < 0 ? -pi : pi);
+            if (a > peak) peak = a;
+        }
+    }
+    sh = peak ? 64 - dhpsf_clz64(peak) - 30 : 0;
+    if (sh < -8) sh = -8;
+    s->wiener_exp = 22 - sh;
+    for (c = 0; c < nh; c++) {
+        const dhpsf_cpx *in = s->spec + (size_t)c * m;
+        const int32_t *f = s->logp + (size_t)c * m;
+        dhpsf_cpx *o = s->spec2 + (size_t)c * m;
+        for (k = 0; k < m; k++) {
+            o[k].r = dhpsf_sat32(dhpsf_shr_round((int64_t)in[k].r * f[k], sh));
+            o[k].i = dhpsf_sat32(dhpsf_shr_round((int64_t)in[k].i * f[k], sh));
+        }
+    }
+}
