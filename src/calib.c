@@ -5,10 +5,11 @@
 #include <string.h>
 #include "dhpsf/dhpsf.h"
 #include "fmt.h"
+#include "real.h"
 
 #define LINE_MAX_LEN 256
 
-static int finite_f(float v) { return v == v && v - v == 0.0f; }
+#define G real_get
 
 /* One θ/p table at the z samples: finite, strictly monotone in direction
  * dir (+1/-1, 0 = either), span below 180°, p in (0, 256]. */
@@ -16,22 +17,28 @@ static dhpsf_err check_theta_p(const float *th, const float *p, int n, int *dir)
 {
     int i, d;
     for (i = 0; i < n; i++)
-        if (!finite_f(th[i]) || !finite_f(p[i])) return DHPSF_ERR_CAL_NONFINITE;
+        if (!real_finite(th[i]) || !real_finite(p[i])) return DHPSF_ERR_CAL_NONFINITE;
     for (i = 0; i < n; i++) {
-        if (!(p[i] > 0.0f && p[i] <= 256.0f)) return DHPSF_ERR_CAL_RANGE;
-        if (fabsf(th[i]) > 3600.0f) return DHPSF_ERR_CAL_RANGE;
+        if (!(G(p[i]) > 0 && G(p[i]) <= REAL(256))) return DHPSF_ERR_CAL_RANGE;
+        if (G(th[i]) > REAL(3600) || G(th[i]) < -REAL(3600)) return DHPSF_ERR_CAL_RANGE;
     }
-    d = th[1] > th[0] ? 1 : -1;
+    d = G(th[1]) > G(th[0]) ? 1 : -1;
     if (*dir && d != *dir) return DHPSF_ERR_CAL_MONOTONE;
     for (i = 1; i < n; i++) {
-        float df = th[i] - th[i - 1];
-        if (!(d > 0 ? df > 0.0f : df < 0.0f)) return DHPSF_ERR_CAL_MONOTONE;
+        dhpsf_real df = G(th[i]) - G(th[i - 1]);
+        if (!(d > 0 ? df > 0 : df < 0)) return DHPSF_ERR_CAL_MONOTONE;
     }
-    if (!(fabsf(th[n - 1] - th[0]) < 180.0f)) return DHPSF_ERR_CAL_RANGE;
+    {
+        dhpsf_real span = G(th[n - 1]) - G(th[0]);
+        if (span < 0) span = -span;
+        if (!(span < REAL(180))) return DHPSF_ERR_CAL_RANGE;
+    }
     *dir = d;
     return DHPSF_OK;
 }
 
+/* Written on dhpsf_real (real.h): the fixed build validates at init without
+ * floating point. */
 dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
 {
     int i, dir = 0;
@@ -39,18 +46,18 @@ dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
     if (!cal || !cal->z_mm || !cal->theta_deg || !cal->p_px) return DHPSF_ERR_ARG;
     if (cal->n < 2 || cal->n > DHPSF_CAL_MAX_SAMPLES) return DHPSF_ERR_CAL_RANGE;
     for (i = 0; i < cal->n; i++)
-        if (!finite_f(cal->z_mm[i])) return DHPSF_ERR_CAL_NONFINITE;
-    if (!finite_f(cal->sigma_px) || !finite_f(cal->theta_min_deg) || !finite_f(cal->theta_max_deg) ||
-        !finite_f(cal->p_min_px) || !finite_f(cal->p_max_px) || !finite_f(cal->annulus_lo_px) ||
-        !finite_f(cal->annulus_hi_px) || !finite_f(cal->smooth_px) || !finite_f(cal->wiener_snr) ||
-        !finite_f(cal->conf_min))
+        if (!real_finite(cal->z_mm[i])) return DHPSF_ERR_CAL_NONFINITE;
+    if (!real_finite(cal->sigma_px) || !real_finite(cal->theta_min_deg) || !real_finite(cal->theta_max_deg) ||
+        !real_finite(cal->p_min_px) || !real_finite(cal->p_max_px) || !real_finite(cal->annulus_lo_px) ||
+        !real_finite(cal->annulus_hi_px) || !real_finite(cal->smooth_px) || !real_finite(cal->wiener_snr) ||
+        !real_finite(cal->conf_min))
         return DHPSF_ERR_CAL_NONFINITE;
     e = check_theta_p(cal->theta_deg, cal->p_px, cal->n, &dir);
     if (e) return e;
     for (i = 0; i < cal->n; i++)
-        if (!(cal->z_mm[i] > 0.0f && cal->z_mm[i] <= 1e6f)) return DHPSF_ERR_CAL_RANGE;
+        if (!(G(cal->z_mm[i]) > 0 && G(cal->z_mm[i]) <= REAL(1e6))) return DHPSF_ERR_CAL_RANGE;
     for (i = 1; i < cal->n; i++)
-        if (!(cal->z_mm[i] > cal->z_mm[i - 1])) return DHPSF_ERR_CAL_MONOTONE;
+        if (!(G(cal->z_mm[i]) > G(cal->z_mm[i - 1]))) return DHPSF_ERR_CAL_MONOTONE;
     if (cal->channels != 0 && cal->channels != 1 && cal->channels != 3) return DHPSF_ERR_CAL_RANGE;
     if (cal->channels == 3)
         for (i = 0; i < 3; i++) {
@@ -59,25 +66,25 @@ dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
             e = check_theta_p(cal->theta_ch[i], cal->p_ch[i], cal->n, &d);
             if (e) return e;
         }
-    if (!(cal->sigma_px > 0.0f && cal->sigma_px <= 64.0f)) return DHPSF_ERR_CAL_RANGE;
+    if (!(G(cal->sigma_px) > 0 && G(cal->sigma_px) <= REAL(64))) return DHPSF_ERR_CAL_RANGE;
     {
-        float lo = dir > 0 ? cal->theta_deg[0] : cal->theta_deg[cal->n - 1];
-        float hi = dir > 0 ? cal->theta_deg[cal->n - 1] : cal->theta_deg[0];
-        if (!(cal->theta_min_deg < cal->theta_max_deg) || cal->theta_min_deg < lo - 1e-3f ||
-            cal->theta_max_deg > hi + 1e-3f)
+        dhpsf_real lo = G(dir > 0 ? cal->theta_deg[0] : cal->theta_deg[cal->n - 1]);
+        dhpsf_real hi = G(dir > 0 ? cal->theta_deg[cal->n - 1] : cal->theta_deg[0]);
+        if (!(G(cal->theta_min_deg) < G(cal->theta_max_deg)) || G(cal->theta_min_deg) < lo - REAL(1e-3) ||
+            G(cal->theta_max_deg) > hi + REAL(1e-3))
             return DHPSF_ERR_CAL_RANGE;
     }
-    if (!(cal->p_min_px > 0.0f && cal->p_min_px <= cal->p_max_px && cal->p_max_px <= 256.0f))
+    if (!(G(cal->p_min_px) > 0 && G(cal->p_min_px) <= G(cal->p_max_px) && G(cal->p_max_px) <= REAL(256)))
         return DHPSF_ERR_CAL_RANGE;
     if (cal->tile != 0 && (cal->tile < 32 || cal->tile > 1024 || (cal->tile & (cal->tile - 1))))
         return DHPSF_ERR_CAL_RANGE;
     if (cal->q < 0 || cal->q > 8) return DHPSF_ERR_CAL_RANGE;
-    if (cal->annulus_lo_px < 0.0f || cal->annulus_hi_px < 0.0f || cal->annulus_hi_px > 256.0f ||
-        (cal->annulus_hi_px > 0.0f && cal->annulus_lo_px >= cal->annulus_hi_px))
+    if (G(cal->annulus_lo_px) < 0 || G(cal->annulus_hi_px) < 0 || G(cal->annulus_hi_px) > REAL(256) ||
+        (G(cal->annulus_hi_px) > 0 && G(cal->annulus_lo_px) >= G(cal->annulus_hi_px)))
         return DHPSF_ERR_CAL_RANGE;
-    if (cal->smooth_px < 0.0f || cal->smooth_px > 64.0f) return DHPSF_ERR_CAL_RANGE;
-    if (cal->wiener_snr < 0.0f || cal->wiener_snr > 1e6f) return DHPSF_ERR_CAL_RANGE;
-    if (cal->conf_min < 0.0f || cal->conf_min > 1e6f) return DHPSF_ERR_CAL_RANGE;
+    if (G(cal->smooth_px) < 0 || G(cal->smooth_px) > REAL(64)) return DHPSF_ERR_CAL_RANGE;
+    if (G(cal->wiener_snr) < 0 || G(cal->wiener_snr) > REAL(1e6)) return DHPSF_ERR_CAL_RANGE;
+    if (G(cal->conf_min) < 0 || G(cal->conf_min) > REAL(1e6)) return DHPSF_ERR_CAL_RANGE;
     return DHPSF_OK;
 }
 

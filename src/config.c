@@ -1,14 +1,18 @@
 /* Configuration defaults: a user who only has a calibration gets sensible
- * parameters. Derivations follow ALGORITHM.md §2–3. */
-#include <math.h>
+ * parameters. Derivations follow ALGORITHM.md §2–3. Written on dhpsf_real
+ * (real.h) so that the fixed build resolves them without floating point. */
 #include "dhpsf/dhpsf.h"
+#include "real.h"
 
 static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
+
+#define G real_get
 
 dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
 {
     dhpsf_err e;
-    int big;
+    int big, small;
+    dhpsf_real lo, hi, sm, sig, snr, conf;
     if (!c || !cal) return DHPSF_ERR_ARG;
     e = dhpsf_calib_validate(cal);
     if (e) return e;
@@ -16,21 +20,36 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     if (c->tile_w == 0) c->tile_w = cal->tile ? cal->tile : 256;
     if (c->tile_h == 0) c->tile_h = cal->tile ? cal->tile : 256;
     if (c->q == 0) c->q = cal->q ? cal->q : 4;
-    /* Annulus: the separations the table spans, with room for noise. */
-    if (c->annulus_lo_px == 0.0f)
-        c->annulus_lo_px = cal->annulus_hi_px > 0.0f ? cal->annulus_lo_px : 0.85f * cal->p_min_px;
-    if (c->annulus_hi_px == 0.0f)
-        c->annulus_hi_px = cal->annulus_hi_px > 0.0f ? cal->annulus_hi_px : 1.15f * cal->p_max_px;
-    if (c->smooth_px == 0.0f)
-        c->smooth_px = cal->smooth_px > 0.0f ? cal->smooth_px : fmaxf(0.5f, 0.75f * cal->sigma_px);
     big = c->tile_w > c->tile_h ? c->tile_w : c->tile_h;
+    small = c->tile_w < c->tile_h ? c->tile_w : c->tile_h;
+    /* Annulus: the separations the table spans, with room for noise. */
+    lo = G(c->annulus_lo_px);
+    if (real_is_zero(c->annulus_lo_px))
+        lo = G(cal->annulus_hi_px) > 0 ? G(cal->annulus_lo_px) : RMUL(REAL(0.85), G(cal->p_min_px));
+    hi = G(c->annulus_hi_px);
+    if (real_is_zero(c->annulus_hi_px))
+        hi = G(cal->annulus_hi_px) > 0 ? G(cal->annulus_hi_px) : RMUL(REAL(1.15), G(cal->p_max_px));
+    sm = G(c->smooth_px);
+    if (real_is_zero(c->smooth_px)) {
+        sm = G(cal->smooth_px) > 0 ? G(cal->smooth_px) : RMUL(REAL(0.75), G(cal->sigma_px));
+        if (sm < REAL(0.5)) sm = REAL(0.5);
+    }
     /* σ̂ a little above the lobe's own spectral width avoids ringing. */
-    if (c->wiener_sigma == 0.0f) c->wiener_sigma = 1.2f * (float)big / (6.2831853f * cal->sigma_px);
-    if (c->wiener_snr == 0.0f) c->wiener_snr = cal->wiener_snr > 0.0f ? cal->wiener_snr : 33.0f;
+    sig = G(c->wiener_sigma);
+    if (real_is_zero(c->wiener_sigma)) sig = RDIV(RINT(big) * 12 / 10, RMUL(REAL(6.2831853), G(cal->sigma_px)));
+    snr = G(c->wiener_snr);
+    if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : REAL(33);
+    conf = G(c->conf_min);
+    if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(6);
+    else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
-    if (c->conf_min == 0.0f) c->conf_min = cal->conf_min > 0.0f ? cal->conf_min : 6.0f;
-    else if (c->conf_min < 0.0f) c->conf_min = 0.0f;
+    c->annulus_lo_px = real_put(lo);
+    c->annulus_hi_px = real_put(hi);
+    c->smooth_px = real_put(sm);
+    c->wiener_sigma = real_put(sig);
+    c->wiener_snr = real_put(snr);
+    c->conf_min = real_put(conf);
 
     if (c->width < 1 || c->width > 65536) return DHPSF_ERR_ARG;
     if (c->planes != 1 && c->planes != 3) return DHPSF_ERR_FORMAT;
@@ -40,18 +59,14 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
         return DHPSF_ERR_ARG;
     if (c->width < c->tile_w) return DHPSF_ERR_FRAME_SIZE;
     if (c->q < 1 || c->q > 8 || (!c->depth_only && c->q < 2)) return DHPSF_ERR_ARG;
-    if (!(c->annulus_lo_px > 0.0f) || !(c->annulus_hi_px > c->annulus_lo_px)) return DHPSF_ERR_ARG;
+    if (!(lo > 0) || !(hi > lo)) return DHPSF_ERR_ARG;
     /* the annulus (radius 2p) plus smoothing must stay well inside the tile */
-    {
-        int small = c->tile_w < c->tile_h ? c->tile_w : c->tile_h;
-        if (!(2.0f * c->annulus_hi_px + 3.0f * c->smooth_px + 2.0f < 0.5f * (float)small))
-            return DHPSF_ERR_ARG;
-    }
-    if (!(c->smooth_px >= 0.25f && c->smooth_px <= 16.0f)) return DHPSF_ERR_ARG;
-    if (!(c->wiener_sigma > 0.0f && c->wiener_sigma <= 1e4f)) return DHPSF_ERR_ARG;
-    if (!(c->wiener_snr > 0.0f && c->wiener_snr <= 1e6f)) return DHPSF_ERR_ARG;
+    if (!(2 * hi + 3 * sm + RINT(2) < RINT(small) / 2)) return DHPSF_ERR_ARG;
+    if (!(sm >= REAL(0.25) && sm <= REAL(16))) return DHPSF_ERR_ARG;
+    if (!(sig > 0 && sig <= REAL(1e4))) return DHPSF_ERR_ARG;
+    if (!(snr > 0 && snr <= REAL(1e6))) return DHPSF_ERR_ARG;
     if (c->median != 1 && c->median != 3 && c->median != 5) return DHPSF_ERR_ARG;
     if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG) return DHPSF_ERR_ARG;
-    if (!(c->conf_min >= 0.0f && c->conf_min <= 1e6f)) return DHPSF_ERR_ARG;
+    if (!(conf >= 0 && conf <= REAL(1e6))) return DHPSF_ERR_ARG;
     return DHPSF_OK;
 }

@@ -3,7 +3,9 @@
 #include "kiss_config.h"
 #include "kiss_fft.h"
 #include "kiss_fftr.h"
+#include "_kiss_fft_guts.h"
 #include "fft.h"
+#include "fixmath.h"
 
 typedef char dhpsf_cpx_matches_kiss[(sizeof(dhpsf_cpx) == sizeof(kiss_fft_cpx)) ? 1 : -1];
 
@@ -14,16 +16,86 @@ static int pow2_ok(int v) { return v >= 4 && v <= 4096 && (v & (v - 1)) == 0; }
 
 static size_t align16(size_t v) { return (v + 15u) & ~(size_t)15u; }
 
+#if DHPSF_FIXED
+/* The fixed build fills KissFFT's plans itself: kiss_fft_alloc computes its
+ * twiddles with double-precision cos/sin, which a core without floating
+ * point must not link. Same layout, same factorisation (radix 4, then 2),
+ * twiddles by CORDIC (within one Q31 step of KissFFT's own). The real-FFT
+ * state mirrors struct kiss_fftr_state of KissFFT 131 (kiss_fftr.c), and a
+ * test compares these plans with KissFFT's. */
+struct dhpsf_kfr_state { kiss_fft_cfg substate; kiss_fft_cpx *tmpbuf; kiss_fft_cpx *super_twiddles; };
+
+static kiss_fft_cpx q31_of_angle(uint32_t bam)
+{
+    int32_t c, s;
+    kiss_fft_cpx z;
+    dhpsf_sincos_q30(bam, &c, &s);
+    z.r = dhpsf_sat32((int64_t)c * 2);
+    z.i = dhpsf_sat32((int64_t)s * 2);
+    return z;
+}
+
+static void *plan_c(int nfft, int inverse, void *mem, size_t *len)
+{
+    size_t need = sizeof(struct kiss_fft_state) + sizeof(kiss_fft_cpx) * (size_t)(nfft - 1);
+    struct kiss_fft_state *st = (struct kiss_fft_state *)mem;
+    int i, k = 0, v = nfft, p = 4;
+    if (!mem || *len < need) { *len = need; return NULL; }
+    *len = need;
+    st->nfft = nfft;
+    st->inverse = inverse;
+    for (i = 0; i < nfft; i++) {
+        uint32_t a = (uint32_t)((((uint64_t)i) << 32) / (uint64_t)nfft);
+        st->twiddles[i] = q31_of_angle(inverse ? a : 0u - a);
+    }
+    do {
+        while (v % p) p = 2;
+        v /= p;
+        st->factors[k++] = p;
+        st->factors[k++] = v;
+    } while (v > 1);
+    return st;
+}
+
+static void *plan_r(int nfft, int inverse, void *mem, size_t *len)
+{
+    const int h = nfft / 2;
+    size_t sub = 0, need;
+    struct dhpsf_kfr_state *st = (struct dhpsf_kfr_state *)mem;
+    int i;
+    plan_c(h, inverse, NULL, &sub);
+    need = sizeof(struct dhpsf_kfr_state) + sub + sizeof(kiss_fft_cpx) * (size_t)(h * 3 / 2);
+    if (!mem || *len < need) { *len = need; return NULL; }
+    *len = need;
+    st->substate = (kiss_fft_cfg)(void *)(st + 1);
+    st->tmpbuf = (kiss_fft_cpx *)(void *)((char *)st->substate + sub);
+    st->super_twiddles = st->tmpbuf + h;
+    plan_c(h, inverse, st->substate, &sub);
+    for (i = 0; i < h / 2; i++) {
+        /* phase −π((i+1)/h + ½), as a binary angle */
+        uint32_t a = (uint32_t)((((uint64_t)(i + 1)) << 31) / (uint64_t)h) + 0x40000000u;
+        st->super_twiddles[i] = q31_of_angle(inverse ? a : 0u - a);
+    }
+    return st;
+}
+#define PLAN_R(n, inv, mem, len) plan_r((n), (inv), (mem), (len))
+#define PLAN_C(n, inv, mem, len) plan_c((n), (inv), (mem), (len))
+#else
+#define PLAN_R(n, inv, mem, len) ((void *)kiss_fftr_alloc((n), (inv), (mem), (len)))
+#define PLAN_C(n, inv, mem, len) ((void *)kiss_fft_alloc((n), (inv), (mem), (len)))
+#endif
+
 size_t dhpsf_fft2_plan_bytes(int m, int n)
 {
     size_t a = 0, b = 0, c = 0, d = 0;
     if (!pow2_ok(m) || !pow2_ok(n)) return 0;
-    kiss_fftr_alloc(n, 0, NULL, &a);
-    kiss_fftr_alloc(n, 1, NULL, &b);
-    kiss_fft_alloc(m, 0, NULL, &c);
-    kiss_fft_alloc(m, 1, NULL, &d);
+    PLAN_R(n, 0, NULL, &a);
+    PLAN_R(n, 1, NULL, &b);
+    PLAN_C(m, 0, NULL, &c);
+    PLAN_C(m, 1, NULL, &d);
     return align16(a) + align16(b) + align16(c) + align16(d);
 }
+
 
 int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes)
 {
@@ -36,8 +108,8 @@ int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes)
     slot[0] = &f->row_fwd; slot[1] = &f->row_inv; slot[2] = &f->col_fwd; slot[3] = &f->col_inv;
     for (k = 0; k < 4; k++) {
         len = 0;
-        if (k < 2) kiss_fftr_alloc(n, k, NULL, &len); else kiss_fft_alloc(m, k - 2, NULL, &len);
-        *slot[k] = (k < 2) ? (void *)kiss_fftr_alloc(n, k, p, &len) : (void *)kiss_fft_alloc(m, k - 2, p, &len);
+        if (k < 2) PLAN_R(n, k, NULL, &len); else PLAN_C(m, k - 2, NULL, &len);
+        *slot[k] = (k < 2) ? PLAN_R(n, k, p, &len) : PLAN_C(m, k - 2, p, &len);
         if (*slot[k] == NULL) return -1;
         p += align16(len);
     }

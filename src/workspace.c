@@ -1,8 +1,8 @@
 /* Workspace layout. One function both sizes and places the context, so
  * dhpsf_workspace_size and dhpsf_init can never disagree (zstd's cwksp idea). */
-#include <math.h>
 #include <string.h>
 #include "internal.h"
+#include "real.h"
 
 typedef struct { char *base; size_t used; } carver;
 
@@ -21,8 +21,8 @@ static void *carve(carver *k, size_t bytes)
  * kernel, so smoothing never reads outside the stored region. */
 static void derive(const dhpsf_config *cfg, int *r, int *ks)
 {
-    *ks = (int)ceilf(3.0f * cfg->smooth_px);
-    *r = (int)ceilf(2.0f * cfg->annulus_hi_px) + *ks + 1;
+    *ks = RCEIL(3 * real_get(cfg->smooth_px));
+    *r = RCEIL(2 * real_get(cfg->annulus_hi_px)) + *ks + 1;
 }
 
 size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const dhpsf_calib *cal)
