@@ -38,7 +38,7 @@ SOLIB := $(B)/libdhpsf.so
 
 TOOL_COMMON_SRC := tools/imgio.c tools/preview.c tools/toolutil.c
 TOOL_COMMON_OBJ := $(TOOL_COMMON_SRC:tools/%.c=$(B)/tools/%.o)
-TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim
+TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim $(B)/dhpsf-agree
 TOOL_LIBS := $(LIB) -lpng -lm
 
 TEST_NAMES := $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
@@ -91,6 +91,8 @@ $(B)/tools/%.o: tools/%.c $(wildcard tools/*.h) include/dhpsf/dhpsf.h | deps-bui
 $(B)/dhpsf: $(B)/tools/dhpsf.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 $(B)/dhpsf-calib: $(B)/tools/dhpsf-calib.o $(TOOL_COMMON_OBJ) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
+$(B)/dhpsf-agree: $(B)/tools/dhpsf-agree.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 $(B)/dhpsf-sim: $(B)/tools/dhpsf-sim.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)

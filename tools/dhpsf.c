@@ -29,7 +29,7 @@ typedef struct {
     const char *calib;
     const char **inputs;
     int n_inputs;
-    const char *depth, *conf, *restored, *grid, *depth_png, *out_dir;
+    const char *depth, *conf, *restored, *grid, *depth_png, *out_dir, *tiles;
     int verbose;
     dhpsf_config cfg; /* only what the user set; 0 = default */
 } options;
@@ -44,7 +44,7 @@ typedef struct {
 } engine;
 
 typedef struct {
-    const char *depth, *conf, *restored, *grid, *depth_png;
+    const char *depth, *conf, *restored, *grid, *depth_png, *tiles;
     int restored_add_ext; /* batch: restored is a stem, .pgm/.ppm follows the planes */
 } out_paths;
 
@@ -72,9 +72,10 @@ static void usage(FILE *f)
           "outputs (one input):\n"
           "  --depth FILE.pfm          depth, float32 mm at input resolution, NaN = invalid\n"
           "  --conf FILE.pfm           confidence, same grid\n"
-          "  --restored FILE.pgm|.ppm  restored image with the input's maxval\n"
+          "  --restored FILE.pgm|.ppm  restored image with the input's maxval (.pfm: float32)\n"
           "  --grid FILE.pfm           per depth tile (z_mm, theta_deg, conf), 3 channels\n"
           "  --depth-png FILE.png      depth preview: near red .. far blue, invalid black\n"
+          "  --tiles FILE.csv          per depth tile: row,col,theta_deg,p_px,conf,z_mm,valid\n"
           "batch:\n"
           "  --out-dir DIR             writes DIR/<stem>.depth.pfm, .depth.png, .restored.pgm|.ppm\n"
           "processing (absent = the calibration's suggestion or the built-in default):\n"
@@ -166,6 +167,8 @@ static int apply_valued(options *o, const char *opt, const char *val)
         o->restored = val;
     else if (strcmp(opt, "--grid") == 0)
         o->grid = val;
+    else if (strcmp(opt, "--tiles") == 0)
+        o->tiles = val;
     else if (strcmp(opt, "--depth-png") == 0)
         o->depth_png = val;
     else if (strcmp(opt, "--out-dir") == 0)
@@ -208,7 +211,7 @@ static int apply_valued(options *o, const char *opt, const char *val)
 static int is_valued(const char *opt)
 {
     static const char *const names[] = {
-        "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir",
+        "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
         "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
         "--snr", "--median", "--conf-min", "--peak"};
     size_t i;
@@ -290,7 +293,7 @@ static int parse_args(int argc, char **argv, options *o)
         return 2;
     }
     if ((o->n_inputs > 1 || o->out_dir) &&
-        (o->depth || o->conf || o->restored || o->grid || o->depth_png)) {
+        (o->depth || o->conf || o->restored || o->grid || o->depth_png || o->tiles)) {
         report("--depth/--conf/--restored/--grid/--depth-png name one file; "
                "with --out-dir or several inputs drop them");
         return 2;
@@ -457,7 +460,42 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
         if (rc != 0)
             goto fail;
     }
-    if (op->restored) {
+    if (op->tiles) {
+        FILE *f = fopen(op->tiles, "w");
+        int r, c2;
+        if (f == NULL) {
+            report("%s: cannot write", op->tiles);
+            return -1;
+        }
+        fprintf(f, "row,col,theta_deg,p_px,conf,z_mm,valid\n");
+        for (r = 0; r < g->rows; r++)
+            for (c2 = 0; c2 < g->cols; c2++) {
+                const dhpsf_tile *t = &fb->tiles[(size_t)r * g->cols + c2];
+                fprintf(f, "%d,%d,%.9g,%.9g,%.9g,%.9g,%d\n", r, c2, t->theta_deg, t->p_px, t->conf,
+                        t->z_mm, (int)t->valid);
+            }
+        if (fclose(f) != 0) {
+            report("%s: write failed", op->tiles);
+            return -1;
+        }
+    }
+    if (op->restored && strcmp(ext_of(op->restored), ".pfm") == 0) {
+        int ch = img->channels, c;
+        size_t i;
+        float *pix = malloc(npix * (size_t)ch * sizeof *pix);
+        int rc;
+        if (pix == NULL) {
+            report("%s: out of memory", op->restored);
+            return -1;
+        }
+        for (c = 0; c < ch; c++)
+            for (i = 0; i < npix; i++)
+                pix[i * (size_t)ch + (size_t)c] = fb->restored[c][i];
+        rc = pfm_write(op->restored, pix, w, h, ch, err, sizeof err);
+        free(pix);
+        if (rc != 0)
+            goto fail;
+    } else if (op->restored) {
         int ch = img->channels, c;
         size_t i;
         float *pix = malloc(npix * (size_t)ch * sizeof *pix);
@@ -752,6 +790,7 @@ int main(int argc, char **argv)
         op.conf = o.conf;
         op.restored = o.restored;
         op.grid = o.grid;
+        op.tiles = o.tiles;
         op.depth_png = o.depth_png;
         rc = process_one(o.inputs[0], &op, &o, &cb->cal, &en) != 0;
     }
