@@ -126,7 +126,8 @@ demo: deps-build all
 	@B=$(B) sh scripts/demo.sh
 
 bench: deps-build $(LIB) $(B)/dhpsf-bench
-	@$(B)/dhpsf-bench
+	@$(MAKE) --no-print-directory FIXED=1 build/fixed/dhpsf-bench >/dev/null
+	@B=$(B) sh scripts/bench.sh
 
 # ---------------------------------------------------------------- install
 install: $(LIB) $(SOLIB)

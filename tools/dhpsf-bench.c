@@ -59,7 +59,7 @@ static double run(dhpsf_ctx *ctx, const dhpsf_band *b)
     return best * 1e3;
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     static float z[2] = { 950.0f, 1050.0f }, th[2] = { 5.0f, 175.0f }, pp[2] = { 6.5f, 7.5f };
     dhpsf_calib cal;
@@ -87,6 +87,16 @@ int main(void)
     memset(&b, 0, sizeof b);
     b.width = W; b.rows = H; b.planes = 1; b.type = DHPSF_SAMPLE_U8;
     b.plane[0] = img; b.pixel_stride = 1; b.row_stride = W;
+    /* --frames N: just process N frames (one plane, depth + restore), for
+     * instruction counting under callgrind: the difference of two counts
+     * is the cost of one frame without the set-up. */
+    if (argc == 3 && strcmp(argv[1], "--frames") == 0) {
+        int k, nf = atoi(argv[2]);
+        for (k = 0; k < nf; k++)
+            if (dhpsf_process_frame(c1, &b, NULL) != DHPSF_OK) return 1;
+        printf("tiles %d restore_tiles %d\n", inner, inner + border);
+        return 0;
+    }
     t_depth = run(cd, &b);
     t_dr = run(c1, &b);
     b.planes = 3; b.pixel_stride = 3; b.row_stride = 3 * W;
@@ -112,6 +122,7 @@ int main(void)
             if (t0 < t_fft) t_fft = t0;
         }
     }
+    printf("arithmetic %s\n", dhpsf_arithmetic());
     printf("tiles %d count\n", inner);
     printf("restore_tiles %d count\n", inner + border);
     printf("fft_only_ms %.2f ms\n", t_fft);
