@@ -253,9 +253,9 @@ dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, 
             FAIL(DHPSF_ERR_CAL_SYNTAX);
         }
     }
+    if (next_line(&r) != 0) { FAIL(DHPSF_ERR_CAL_SYNTAX); }   /* text after "end" */
     r.line = 0;   /* what follows is not tied to one line */
     if (!have_sigma || !have_trange || !have_prange) FAIL(DHPSF_ERR_CAL_TRUNCATED);
-    if (next_line(&r) != 0) { FAIL(DHPSF_ERR_CAL_SYNTAX); }
     c->n = n;
     c->z_mm = buf->z_mm; c->theta_deg = buf->theta_deg; c->p_px = buf->p_px;
     c->channels = chans;

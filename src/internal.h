@@ -163,4 +163,5 @@ void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_h
 
 /* median.c */
 dhpsf_s dhpsf_median(dhpsf_s *v, int n);
+void dhpsf_median_pair(dhpsf_s *v, int n, dhpsf_s *lo, dhpsf_s *hi);
 #endif

@@ -17,6 +17,16 @@ static dhpsf_s select_k(dhpsf_s *v, int n, int k)
     return v[k];
 }
 
+/* The two middle values of n > 0 values (equal when n is odd). Reorders v. */
+void dhpsf_median_pair(dhpsf_s *v, int n, dhpsf_s *lo, dhpsf_s *hi)
+{
+    int i;
+    *hi = select_k(v, n, n / 2);
+    if (n & 1) { *lo = *hi; return; }
+    *lo = v[0];
+    for (i = 1; i < n / 2; i++) if (v[i] > *lo) *lo = v[i];
+}
+
 /* Median of n > 0 values (finite in the float build); even n gives the mean of the middle two.
  * Reorders v. */
 dhpsf_s dhpsf_median(dhpsf_s *v, int n)

@@ -167,7 +167,14 @@ static void finalize_depth_row(dhpsf_ctx *ctx, int r)
                 for (jj = j - h; jj <= j + h; jj++)
                     if (jj >= 0 && jj < cols && row[jj].valid) ctx->zsel[cnt++] = row[jj].z;
             }
-            dst[j].z = dhpsf_median(ctx->zsel, cnt);
+            /* With an even count the two middle values may belong to two
+             * surfaces; their mean would be a depth no surface has, so keep
+             * the one nearer the tile's own estimate. */
+            {
+                dhpsf_s lo, hi;
+                dhpsf_median_pair(ctx->zsel, cnt, &lo, &hi);
+                dst[j].z = (src[j].z - lo <= hi - src[j].z) ? lo : hi;
+            }
         }
     }
     if (ctx->sink.tiles) {
@@ -189,11 +196,14 @@ static int depth_row_needed(const dhpsf_ctx *ctx, int y)
 static void emit_depth_row(dhpsf_ctx *ctx, int y)
 {
     const dhpsf_axis *a = &ctx->ay;
-    int r0, r1;
+    int r0, r1, on_centre;
     if (y <= a->tile / 2) r0 = 0;
     else r0 = (y - a->tile / 2) / a->step;
     if (r0 > a->kd) r0 = a->kd;
-    r1 = r0 < a->kd ? r0 + 1 : r0;
+    /* a row on (or outside) a centre row needs only that row: the next one
+     * may not be final yet, and even a zero weight must not read it */
+    on_centre = y <= a->tile / 2 || (y - a->tile / 2) % a->step == 0;
+    r1 = (r0 < a->kd && !on_centre) ? r0 + 1 : r0;
     dhpsf_row_depth(ctx, ctx->fin + (size_t)(r0 % 2) * ctx->cols_cap, ctx->fin + (size_t)(r1 % 2) * ctx->cols_cap, y);
     if (ctx->sink.row) {
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_DEPTH, 0, y, ctx->row_depth, ctx->cfg.width);
