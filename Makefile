@@ -130,13 +130,13 @@ bench: deps-build $(LIB) $(B)/dhpsf-bench
 	@B=$(B) sh scripts/bench.sh
 
 # ---------------------------------------------------------------- install
-install: $(LIB) $(SOLIB)
+install: $(LIB) $(SOLIB) $(TOOLS) $(EXTRA_TOOLS)
 	install -d $(DESTDIR)$(PREFIX)/include/dhpsf $(DESTDIR)$(PREFIX)/lib/pkgconfig
 	install -m 644 include/dhpsf/*.h $(DESTDIR)$(PREFIX)/include/dhpsf/
 	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(SOLIB) $(DESTDIR)$(PREFIX)/lib/
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|0.1.0|' dhpsf.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/dhpsf.pc
-	@for t in $(TOOLS); do [ -f $$t ] && install -D -m 755 $$t $(DESTDIR)$(PREFIX)/bin/$$(basename $$t) || true; done
+	@for t in $(TOOLS) $(EXTRA_TOOLS); do [ -f $$t ] && install -D -m 755 $$t $(DESTDIR)$(PREFIX)/bin/$$(basename $$t) || true; done
 
 clean:
-	rm -rf $(B)/core $(B)/kiss $(B)/tools $(B)/tests $(LIB) $(SOLIB) $(TOOLS) $(B)/dhpsf-bench out
+	rm -rf $(B)/core $(B)/kiss $(B)/tools $(B)/tests $(B)/fuzz $(LIB) $(SOLIB) $(TOOLS) $(EXTRA_TOOLS) $(B)/dhpsf-bench out

@@ -82,7 +82,7 @@ void dhpsf_cepstrum_estimate_q31(dhpsf_ctx *ctx, dhpsf_est *out)
             if (val > best) { best = val; bu = u; bv = v; }
         }
     out->theta = 0; out->p = 0; out->conf = 0; out->z = 0; out->valid = 0; out->has_peak = 0;
-    if (nsel < 8) return;
+    if (nsel < 8 || s->flat) return;
     med = dhpsf_median(s->sel, nsel);
     for (i = 0; i < nsel; i++) {
         int64_t d = (int64_t)s->sel[i] - med;

@@ -19,6 +19,7 @@ const char *dhpsf_strerror(int err)
     case DHPSF_ERR_IO: return "I/O error";
     case DHPSF_ERR_DEVICE_LOST: return "device lost";
     case DHPSF_ERR_FRAME_SIZE: return "frame size does not fit the configuration";
+    case DHPSF_ERR_CAL_CRC: return "calibration: checksum mismatch";
     default: return "unknown error";
     }
 }

@@ -26,7 +26,7 @@ size_t dhpsf_fmt_float(char *out, size_t cap, float fv)
     int e, nd = 9, point, last;
     unsigned long long mant;
     if (v != v) { if (cap < 4) return 0; out[0] = 'n'; out[1] = 'a'; out[2] = 'n'; out[3] = 0; return 3; }
-    if (v < 0) { buf[k++] = '-'; v = -v; }
+    if (signbit(v)) { buf[k++] = '-'; v = -v; }   /* keeps -0 */
     if (v == 0.0) { buf[k++] = '0'; goto done; }
     if (isinf(v)) { buf[k++] = 'i'; buf[k++] = 'n'; buf[k++] = 'f'; goto done; }
     a = v;

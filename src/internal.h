@@ -29,6 +29,7 @@ typedef struct {
     dhpsf_s *wf;          /* m: one column of the real Wiener filter */
     int in_shift;         /* fixed: the tile was scaled by 2^in_shift before the FFT */
     int wiener_exp;       /* fixed: spec2 = gain · spec · 2^wiener_exp */
+    int flat;             /* fixed: no texture above the rounding of the mean */
 } dhpsf_scratch;
 
 /* Geometry of one axis of the tile grid for one frame. */

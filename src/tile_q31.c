@@ -35,8 +35,12 @@ static int32_t finish_tile(dhpsf_ctx *ctx, int64_t sum)
     const int m = ctx->m, n = ctx->n;
     const int32_t mu = (int32_t)((sum * 65536) / (ctx->wsum_q16 > 0 ? ctx->wsum_q16 : 1));
     int32_t *t = ctx->s.tile;
-    uint32_t peak = 0;
+    uint32_t peak = 0, raw_peak = 0;
     int r, c, sh = 0;
+    for (r = 0; r < m * n; r++) {
+        uint32_t a = t[r] < 0 ? (uint32_t)(-(int64_t)t[r]) : (uint32_t)t[r];
+        if (a > raw_peak) raw_peak = a;
+    }
     for (r = 0; r < m; r++) {
         const int32_t mw = (int32_t)(((int64_t)mu * ctx->win_m[r]) >> 30);
         int32_t *o = t + (size_t)r * n;
@@ -47,7 +51,11 @@ static int32_t finish_tile(dhpsf_ctx *ctx, int64_t sum)
             if (a > peak) peak = a;
         }
     }
-    while (peak && peak < (1u << 29) && sh < 24) { peak <<= 1; sh++; }
+    /* Scale by what the tile's own level allows, not by what is left after
+     * the mean: a flat tile leaves only rounding residue, which must not be
+     * blown up into structure. Texture below 2^-14 of the level is flat. */
+    ctx->s.flat = (uint64_t)peak * 16384u < (uint64_t)raw_peak;
+    while (raw_peak && raw_peak < (1u << 29) && sh < 24) { raw_peak <<= 1; sh++; }
     if (sh)
         for (r = 0; r < m * n; r++) t[r] = (int32_t)((int64_t)t[r] * ((int64_t)1 << sh));
     ctx->s.in_shift = sh;

@@ -45,7 +45,8 @@ typedef enum {
     DHPSF_ERR_STATE = -11,         /* call out of order (e.g. rows past the frame end) */
     DHPSF_ERR_IO = -12,            /* reserved for ports and tools */
     DHPSF_ERR_DEVICE_LOST = -13,   /* reserved for ports: device vanished mid-stream */
-    DHPSF_ERR_FRAME_SIZE = -14     /* frame smaller than one tile, or wider than configured */
+    DHPSF_ERR_FRAME_SIZE = -14,    /* frame smaller than one tile, or wider than configured */
+    DHPSF_ERR_CAL_CRC = -15        /* calibration blob: checksum mismatch */
 } dhpsf_err;
 
 /* A static, human-readable string for any value (unknown codes included). */
