@@ -1,11 +1,17 @@
 /* dhpsf-calib: calibration table from a focus stack of point-source images.
  *
- *   dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N]
+ *   dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N] [--rgb] [-v]
+ *   dhpsf-calib --stack R.csv,G.csv,B.csv --out CAL.txt ...
  *
  * STACK.csv starts with the line "file,z_mm"; each further row names one
- * PGM (path relative to the CSV) and the source's distance. θ and p come
+ * PGM/PPM (path relative to the CSV) and the source's distance. θ and p come
  * from dhpsf_estimate_tile, the estimator the processing itself runs, so the
- * table and the depth maps cannot disagree about conventions or biases. */
+ * table and the depth maps cannot disagree about conventions or biases.
+ *
+ * Per-colour tables ("channels 3", ALGORITHM.md §4): three stacks, one per
+ * colour, on the same z list (R,G,B order; or the index CSV "channel,...,stack"
+ * that dhpsf-sim stack --rgb writes), or one stack of PPMs with --rgb, whose
+ * three planes are measured separately. The depth table is green's. */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -31,8 +37,23 @@ typedef struct {
     char file[PATHLEN]; /* as written in the CSV */
     int line;
     float z;
-    float theta, p, conf, sigma; /* measured; theta raw in [0, 180) */
 } sample;
+
+/* What one image plane gives. */
+typedef struct {
+    float theta, p, conf, sigma; /* theta raw in [0, 180) */
+} meas;
+
+/* One CSV of images. */
+typedef struct {
+    const char *csv;
+    char dir[PATHLEN];
+    sample *s;
+    int n;
+} stack;
+
+static const char *const colour_name[3] = {"red", "green", "blue"};
+static const char *const colour_tag[3] = {"R", "G", "B"};
 
 /* The bootstrap estimator: a context that knows nothing of the optics. */
 typedef struct {
@@ -56,12 +77,23 @@ static void fail(const char *fmt, ...)
 
 static void usage(FILE *f)
 {
-    fputs("usage: dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N]\n"
-          "  STACK.csv: header 'file,z_mm', then one row per point-source PGM (8/16 bit),\n"
-          "             path relative to the CSV's directory, z in mm\n"
+    fputs("usage: dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N] [--rgb] [-v]\n"
+          "       dhpsf-calib --stack R.csv,G.csv,B.csv --out CAL.txt [--tile N] [-v]\n"
+          "  STACK.csv: header 'file,z_mm', then one row per point-source image (PGM or\n"
+          "             PPM, 8/16 bit), path relative to the CSV's directory, z in mm;\n"
+          "             of a PPM the green plane is measured\n"
+          "  R.csv,G.csv,B.csv  one stack per colour, the same z values in each: a table\n"
+          "             per colour ('channels 3'; depth from green). A PPM in the R stack\n"
+          "             is measured in its red plane, and so on. STACK.csv may instead be\n"
+          "             an index with header 'channel,...,stack' and rows R, G, B (what\n"
+          "             dhpsf-sim stack --rgb writes as channels.csv)\n"
+          "  --rgb      the stack's PPMs hold all three colours: measure each plane\n"
           "  --tile N   measurement tile, power of two 32..1024 (default 128);\n"
           "             the lobe half-separation p must stay below about N/5\n"
-          "  -v         per-image measurements on stderr\n",
+          "  -v         per-image measurements on stderr\n"
+          "Prints per table the rotation, p, sigma and the residual of z(theta) in mm:\n"
+          "of a straight line (the paper's linear model), of a cubic (the measurement\n"
+          "noise) and of the table itself, leave-one-out (its interpolation error).\n",
           f);
 }
 
@@ -288,12 +320,13 @@ static unsigned hist_median(const unsigned *hist, unsigned bins, size_t total)
     return bins - 1;
 }
 
-/* Background = median, noise = 1.4826·MAD: both robust to the PSF itself,
- * which covers few pixels. Integer samples make histograms exact and O(n). */
-static int make_plane(const img_t *img, plane *pl)
+/* Plane c of the image, background-subtracted. Background = median, noise
+ * = 1.4826·MAD: both robust to the PSF itself, which covers few pixels.
+ * Integer samples make histograms exact and O(n). */
+static int make_plane(const img_t *img, int c, plane *pl)
 {
     size_t n = (size_t)img->width * (size_t)img->height, i;
-    int ch = img->channels, c = ch == 3 ? 1 : 0; /* colour: green, as the processing */
+    int ch = img->channels;
     unsigned bins = (unsigned)img->maxval + 1, med, mad;
     unsigned *hist = calloc(bins, sizeof *hist);
     pl->v = malloc(n * sizeof *pl->v);
@@ -436,33 +469,25 @@ static float lobe_sigma(const plane *pl, double x, double y, double r)
     return (float)(0.5 * (lo + hi));
 }
 
-/* θ, p, confidence and σ of one image. 0 or -1 (reported). */
-static int measure(probe *pr, const char *csv, const char *dir, sample *s, int verbose)
+/* θ, p, confidence and σ of one plane of an image. 0 or -1 (reported).
+ * `what` names the image (and plane) in messages. */
+static int measure_plane(probe *pr, const img_t *img, int c, const char *what, const sample *s, meas *out,
+                         int verbose)
 {
-    char path[PATHLEN], err[ERRLEN];
-    img_t img;
     plane pl;
     dhpsf_tile t;
     dhpsf_err e;
     float cx, cy, s1, s2;
     int m = pr->m, i, j, x0, y0, rc = -1;
-    double c, sn, r;
+    double co, sn, r;
 
-    if (tool_path_join(path, sizeof path, dir, s->file) != 0) {
-        fail("%s:%d: path too long", csv, s->line);
-        return -1;
-    }
-    if (img_read_pnm(path, &img, err, sizeof err) != 0) {
-        fail("%s:%d: %s", csv, s->line, err);
-        return -1;
-    }
     memset(&pl, 0, sizeof pl);
-    if (make_plane(&img, &pl) != 0) {
-        fail("%s:%d: %s: out of memory", csv, s->line, path);
+    if (make_plane(img, c, &pl) != 0) {
+        fail("%s: out of memory", what);
         goto out;
     }
     if (find_centre(&pl, m, &cx, &cy) != 0) {
-        fail("%s:%d: %s: no point source found (image is flat)", csv, s->line, path);
+        fail("%s: no point source found (image is flat)", what);
         goto out;
     }
     /* Outside the image the tile is background, i.e. 0 after subtraction. */
@@ -477,37 +502,76 @@ static int measure(probe *pr, const char *csv, const char *dir, sample *s, int v
     }
     e = dhpsf_estimate_tile(pr->ctx, pr->tile, (size_t)m, &t);
     if (e != DHPSF_OK) {
-        fail("%s:%d: %s: estimator failed: %s", csv, s->line, path, dhpsf_strerror(e));
+        fail("%s: estimator failed: %s", what, dhpsf_strerror(e));
         goto out;
     }
     /* A weak peak is noise or a lobe pair the tile cannot hold (p beyond
      * the annulus): either would poison the table, so refuse it. */
     if (!isfinite(t.theta_deg) || !isfinite(t.p_px) || !(t.conf >= MIN_CONF)) {
-        fail("%s:%d: %s: no clear lobe pair in the %dx%d tile at (%.0f, %.0f) (confidence %.1f < %g);"
+        fail("%s: no clear lobe pair in the %dx%d tile at (%.0f, %.0f) (confidence %.1f < %g);"
              " if the lobes are far apart use a larger --tile",
-             csv, s->line, path, m, m, cx, cy, t.conf, MIN_CONF);
+             what, m, m, cx, cy, t.conf, MIN_CONF);
         goto out;
     }
-    s->theta = t.theta_deg;
-    s->p = t.p_px;
-    s->conf = t.conf;
-    c = cos(t.theta_deg * RAD_PER_DEG);
+    out->theta = t.theta_deg;
+    out->p = t.p_px;
+    out->conf = t.conf;
+    co = cos(t.theta_deg * RAD_PER_DEG);
     sn = sin(t.theta_deg * RAD_PER_DEG);
     r = fmax(0.5 * t.p_px, 2.0);
-    s1 = lobe_sigma(&pl, cx + t.p_px * c, cy + t.p_px * sn, r);
-    s2 = lobe_sigma(&pl, cx - t.p_px * c, cy - t.p_px * sn, r);
-    s->sigma = isfinite(s1) && isfinite(s2) ? sqrtf(0.5f * (s1 * s1 + s2 * s2))
-                                            : (isfinite(s1) ? s1 : s2);
+    s1 = lobe_sigma(&pl, cx + t.p_px * co, cy + t.p_px * sn, r);
+    s2 = lobe_sigma(&pl, cx - t.p_px * co, cy - t.p_px * sn, r);
+    out->sigma = isfinite(s1) && isfinite(s2) ? sqrtf(0.5f * (s1 * s1 + s2 * s2)) : (isfinite(s1) ? s1 : s2);
     if (t.p_px > 0.95f * pr->p[1] || t.p_px < 1.05f * pr->p[0])
-        fprintf(stderr, PROG ": warning: %s: p = %.2f px is at the edge of what a %d tile measures"
-                "%s\n", path, t.p_px, m, t.p_px > 0.95f * pr->p[1] ? "; use a larger --tile" : "");
+        fprintf(stderr, PROG ": warning: %s: p = %.2f px is at the edge of what a %d tile measures%s\n", what,
+                t.p_px, m, t.p_px > 0.95f * pr->p[1] ? "; use a larger --tile" : "");
     if (verbose)
         fprintf(stderr, PROG ": %s: z %g mm, centre (%.1f, %.1f), theta %.2f deg, p %.2f px, "
-                "sigma %.2f px, confidence %.1f\n", path, s->z, cx, cy, s->theta, s->p, s->sigma,
-                s->conf);
+                "sigma %.2f px, confidence %.1f\n", what, s->z, cx, cy, out->theta, out->p, out->sigma, out->conf);
     rc = 0;
 out:
     free(pl.v);
+    return rc;
+}
+
+enum { PLANE_DEFAULT = -1, PLANE_ALL = 3 };
+
+/* Measures the image of s: which = PLANE_DEFAULT (grey, or green of a PPM)
+ * into out[0]; PLANE_ALL (the three planes of a PPM) into out[0..2]; or
+ * colour 0..2 (that plane of a PPM, the only one of a PGM) into out[0]. */
+static int measure(probe *pr, const stack *st, const sample *s, int which, meas *out, int verbose)
+{
+    char path[PATHLEN], err[ERRLEN], what[PATHLEN + 64];
+    img_t img;
+    int first, count, k, rc = 0;
+
+    if (tool_path_join(path, sizeof path, st->dir, s->file) != 0) {
+        fail("%s:%d: path too long", st->csv, s->line);
+        return -1;
+    }
+    if (img_read_pnm(path, &img, err, sizeof err) != 0) {
+        fail("%s:%d: %s", st->csv, s->line, err);
+        return -1;
+    }
+    if (which == PLANE_ALL && img.channels != 3) {
+        fail("%s:%d: %s: --rgb needs colour (PPM) images, this one has 1 plane", st->csv, s->line, path);
+        img_free(&img);
+        return -1;
+    }
+    if (which == PLANE_ALL) {
+        first = 0;
+        count = 3;
+    } else {
+        first = img.channels != 3 ? 0 : which == PLANE_DEFAULT ? 1 : which;  /* colour: green, as the processing */
+        count = 1;
+    }
+    for (k = 0; k < count && rc == 0; k++) {
+        if (img.channels == 3)
+            snprintf(what, sizeof what, "%s:%d: %s (%s plane)", st->csv, s->line, path, colour_name[first + k]);
+        else
+            snprintf(what, sizeof what, "%s:%d: %s", st->csv, s->line, path);
+        rc = measure_plane(pr, &img, first + k, what, s, &out[k], verbose);
+    }
     img_free(&img);
     return rc;
 }
@@ -515,30 +579,32 @@ out:
 /* ---------------------------------------------------------- the table */
 
 /* Unwraps θ over z so that each step is the short way round, then
- * requires one direction of rotation throughout. */
-static int unwrap(const char *csv, sample *s, int n, float *theta)
+ * requires one direction of rotation throughout. `tag` names the table in
+ * messages ("" for a single table). */
+static int unwrap(const stack *st, const meas *m, int n, const char *tag, float *theta)
 {
+    const sample *s = st->s;
     int i, dir = 0;
-    theta[0] = s[0].theta;
+    theta[0] = m[0].theta;
     for (i = 1; i < n; i++) {
-        float d = s[i].theta - s[i - 1].theta;
+        float d = m[i].theta - m[i - 1].theta;
         while (d > 90.0f)
             d -= 180.0f;
         while (d <= -90.0f)
             d += 180.0f;
         if (d == 0.0f || (dir != 0 && (d > 0) != (dir > 0))) {
-            fail("%s:%d: %s (z %g mm): theta %.2f deg after %.2f deg at z %g mm breaks the "
+            fail("%s:%d: %s (z %g mm)%s: theta %.2f deg after %.2f deg at z %g mm breaks the "
                  "monotone rotation",
-                 csv, s[i].line, s[i].file, s[i].z, s[i].theta, s[i - 1].theta, s[i - 1].z);
+                 st->csv, s[i].line, s[i].file, s[i].z, tag, m[i].theta, m[i - 1].theta, s[i - 1].z);
             return -1;
         }
         dir = d > 0 ? 1 : -1;
         theta[i] = theta[i - 1] + d;
     }
     if (!(fabsf(theta[n - 1] - theta[0]) < 180.0f)) {
-        fail("%s: theta turns %.1f deg over %g..%g mm; 180 deg or more is ambiguous, narrow the "
+        fail("%s%s: theta turns %.1f deg over %g..%g mm; 180 deg or more is ambiguous, narrow the "
              "z range",
-             csv, fabsf(theta[n - 1] - theta[0]), s[0].z, s[n - 1].z);
+             st->csv, tag, fabsf(theta[n - 1] - theta[0]), s[0].z, s[n - 1].z);
         return -1;
     }
     return 0;
@@ -558,12 +624,74 @@ static int suggested_tile(float p_max)
     return t;
 }
 
-/* Straight-line fit z = a + b·θ: how far a linear model (the paper's) is
- * from the measured table. */
-static void report_fit(const float *theta, const float *z, int n)
+/* Least-squares polynomial z = Σ c_k u^k (degree deg, u = θ normalised to
+ * [-1, 1]) through the samples; RMS and max |residual|. 0, or -1 when the
+ * normal equations are singular. */
+static int poly_residual(const float *theta, const float *z, int n, int deg, double *rms, double *mx)
 {
-    double mt = 0, mz = 0, stt = 0, stz = 0, szz = 0, ss = 0, mx = 0, a, b;
-    int i;
+    double a[4][5], t0 = theta[0], t1 = theta[n - 1], mid = 0.5 * (t0 + t1), half = 0.5 * fabs(t1 - t0);
+    double ss = 0, worst = 0;
+    int i, j, k, r, m = deg + 1;
+    if (!(half > 0))
+        return -1;
+    memset(a, 0, sizeof a);
+    for (i = 0; i < n; i++) {
+        double u = (theta[i] - mid) / half, pw[8];
+        pw[0] = 1;
+        for (k = 1; k < 2 * m; k++)
+            pw[k] = pw[k - 1] * u;
+        for (j = 0; j < m; j++) {
+            for (k = 0; k < m; k++)
+                a[j][k] += pw[j + k];
+            a[j][m] += pw[j] * z[i];
+        }
+    }
+    /* Gauss-Jordan with partial pivoting on the (m × m+1) system */
+    for (j = 0; j < m; j++) {
+        int piv = j;
+        for (r = j + 1; r < m; r++)
+            if (fabs(a[r][j]) > fabs(a[piv][j]))
+                piv = r;
+        if (!(fabs(a[piv][j]) > 1e-12 * n))
+            return -1;
+        for (k = 0; k <= m; k++) {
+            double t = a[j][k];
+            a[j][k] = a[piv][k];
+            a[piv][k] = t;
+        }
+        for (r = 0; r < m; r++) {
+            double f;
+            if (r == j)
+                continue;
+            f = a[r][j] / a[j][j];
+            for (k = j; k <= m; k++)
+                a[r][k] -= f * a[j][k];
+        }
+    }
+    for (i = 0; i < n; i++) {
+        double u = (theta[i] - mid) / half, v = 0, pw = 1, res;
+        for (k = 0; k < m; k++) {
+            v += a[k][m] / a[k][k] * pw;
+            pw *= u;
+        }
+        res = z[i] - v;
+        ss += res * res;
+        worst = fmax(worst, fabs(res));
+    }
+    *rms = sqrt(ss / n);
+    *mx = worst;
+    return 0;
+}
+
+/* How well z(θ) is described: a straight line (the paper's linear model),
+ * a cubic (what is left is measurement noise), and the table itself, each
+ * inner sample predicted from its neighbours by the linear interpolation
+ * dhpsf_calib_z does (leave-one-out: the table's error between samples is
+ * about a quarter of this, at half the spacing). Residuals in mm. */
+static void report_fit(const char *tag, const float *theta, const float *z, int n)
+{
+    double mt = 0, mz = 0, stt = 0, stz = 0, szz = 0, ss = 0, mx = 0, a, b, rms3, max3, lss = 0, lmx = 0;
+    int i, nl = 0;
     for (i = 0; i < n; i++) {
         mt += theta[i];
         mz += z[i];
@@ -582,8 +710,24 @@ static void report_fit(const float *theta, const float *z, int n)
         ss += res * res;
         mx = fmax(mx, fabs(res));
     }
-    printf("z(theta) as a straight line (%.4f mm/deg): RMS %.3f mm, max %.3f mm, R^2 %.6f\n", b,
+    printf("%sz(theta) as a straight line (%.4f mm/deg): RMS %.3f mm, max %.3f mm, R^2 %.6f\n", tag, b,
            sqrt(ss / n), mx, szz > 0 ? 1.0 - ss / szz : 1.0);
+    for (i = 1; i + 1 < n; i++) {
+        double f = (theta[i] - theta[i - 1]) / (theta[i + 1] - theta[i - 1]);
+        double res = z[i] - (z[i - 1] + f * (z[i + 1] - z[i - 1]));
+        lss += res * res;
+        lmx = fmax(lmx, fabs(res));
+        nl++;
+    }
+    printf("%sz(theta) fit residual: ", tag);
+    if (n >= 6 && poly_residual(theta, z, n, 3, &rms3, &max3) == 0)
+        printf("cubic RMS %.3f mm, max %.3f mm; ", rms3, max3);
+    else
+        printf("cubic n/a (fewer than 6 samples); ");
+    if (nl > 0)
+        printf("table leave-one-out RMS %.3f mm, max %.3f mm\n", sqrt(lss / nl), lmx);
+    else
+        printf("table leave-one-out n/a (2 samples)\n");
 }
 
 static int write_text(const char *path, const char *text, size_t len)
@@ -603,68 +747,129 @@ static int write_text(const char *path, const char *text, size_t len)
     return 0;
 }
 
-static int build_and_write(const char *csv, const char *out, sample *s, int n)
+/* Median of the finite σ of one table; NaN when none. */
+static float median_sigma(const meas *m, int n, float *scratch, int *count)
 {
-    float *z = malloc((size_t)n * sizeof *z), *th = malloc((size_t)n * sizeof *th);
-    float *p = malloc((size_t)n * sizeof *p), *sig = malloc((size_t)n * sizeof *sig);
-    char *text = NULL;
+    int i, ns = 0;
+    for (i = 0; i < n; i++)
+        if (isfinite(m[i].sigma))
+            scratch[ns++] = m[i].sigma;
+    *count = ns;
+    if (ns == 0)
+        return NAN;
+    qsort(scratch, (size_t)ns, sizeof *scratch, cmp_float);
+    return ns % 2 ? scratch[ns / 2] : 0.5f * (scratch[ns / 2 - 1] + scratch[ns / 2]);
+}
+
+/* nch = 1: m[0] is the table. nch = 3: m[c] is colour c's, measured in the
+ * images of st[c] (all the same stack with --rgb). */
+static int build_and_write(const stack *st, int nch, meas *const *m, const char *out)
+{
+    const int n = st[0].n, g = nch == 3 ? 1 : 0;
+    float *z = malloc((size_t)n * sizeof *z), *sig = malloc((size_t)n * sizeof *sig);
+    float *th[3] = {NULL, NULL, NULL}, *p[3] = {NULL, NULL, NULL}, sigma[3];
+    int nsig[3];
+    char *text = NULL, tag[3][8];
     dhpsf_calib cal;
     dhpsf_config cfg;
     dhpsf_err e;
-    size_t cap = 4096 + 96 * (size_t)n;
-    int i, ns = 0, rc = -1, len;
+    size_t cap = 4096 + 200 * (size_t)n;
+    int i, c, rc = -1, len;
+    float pmax_all = 0;
 
-    if (!z || !th || !p || !sig || !(text = malloc(cap))) {
-        fail("out of memory");
+    if (!z || !sig || !(text = malloc(cap)))
+        goto oom;
+    for (c = 0; c < nch; c++)
+        if (!(th[c] = malloc((size_t)n * sizeof(float))) || !(p[c] = malloc((size_t)n * sizeof(float))))
+            goto oom;
+    for (c = 0; c < nch; c++) {
+        if (nch == 3)
+            snprintf(tag[c], sizeof tag[c], " [%s]", colour_tag[c]);
+        else
+            tag[c][0] = '\0';
+        if (unwrap(&st[c], m[c], n, tag[c], th[c]) != 0)
+            goto out;
+        for (i = 0; i < n; i++) {
+            p[c][i] = m[c][i].p;
+            pmax_all = fmaxf(pmax_all, p[c][i]);
+        }
+        sigma[c] = median_sigma(m[c], n, sig, &nsig[c]);
+    }
+    if (nch == 3) {
+        for (c = 0; c < 3; c += 2) {
+            /* every colour turns the same way as green ... */
+            if ((th[c][n - 1] > th[c][0]) != (th[g][n - 1] > th[g][0])) {
+                fail("%s: the %s lobe pair turns the other way from the green one (%+.1f vs %+.1f deg)",
+                     st[c].csv, colour_name[c], th[c][n - 1] - th[c][0], th[g][n - 1] - th[g][0]);
+                goto out;
+            }
+            /* ... and its unwrapped θ starts on green's branch (±90°), so the
+             * table reads as the small offset between colours it is */
+            {
+                float k = roundf((th[g][0] - th[c][0]) / 180.0f);
+                for (i = 0; i < n; i++)
+                    th[c][i] += 180.0f * k;
+            }
+        }
+    }
+    if (!isfinite(sigma[g])) {
+        fail("%s: the lobe width could not be measured in any image", st[g].csv);
         goto out;
     }
-    if (unwrap(csv, s, n, th) != 0)
-        goto out;
     memset(&cal, 0, sizeof cal);
-    cal.p_min_px = cal.p_max_px = s[0].p;
+    for (i = 0; i < n; i++)
+        z[i] = st[0].s[i].z;
+    cal.p_min_px = cal.p_max_px = p[g][0];
     for (i = 0; i < n; i++) {
-        z[i] = s[i].z;
-        p[i] = s[i].p;
-        cal.p_min_px = fminf(cal.p_min_px, p[i]);
-        cal.p_max_px = fmaxf(cal.p_max_px, p[i]);
-        if (isfinite(s[i].sigma))
-            sig[ns++] = s[i].sigma;
+        cal.p_min_px = fminf(cal.p_min_px, p[g][i]);
+        cal.p_max_px = fmaxf(cal.p_max_px, p[g][i]);
     }
-    if (ns == 0) {
-        fail("%s: the lobe width could not be measured in any image", csv);
-        goto out;
-    }
-    qsort(sig, (size_t)ns, sizeof *sig, cmp_float);
     cal.n = n;
     cal.z_mm = z;
-    cal.theta_deg = th;
-    cal.p_px = p;
-    cal.sigma_px = ns % 2 ? sig[ns / 2] : 0.5f * (sig[ns / 2 - 1] + sig[ns / 2]);
-    cal.theta_min_deg = fminf(th[0], th[n - 1]);
-    cal.theta_max_deg = fmaxf(th[0], th[n - 1]);
-    cal.tile = suggested_tile(cal.p_max_px);
+    cal.theta_deg = th[g];
+    cal.p_px = p[g];
+    cal.sigma_px = sigma[g];
+    cal.theta_min_deg = fminf(th[g][0], th[g][n - 1]);
+    cal.theta_max_deg = fmaxf(th[g][0], th[g][n - 1]);
+    /* the restoration tiles must hold every colour's lobe pair */
+    cal.tile = suggested_tile(pmax_all);
     cal.q = 4;
     cal.annulus_lo_px = 0.85f * cal.p_min_px;
     cal.annulus_hi_px = 1.15f * cal.p_max_px;
     cal.smooth_px = fmaxf(0.5f, 0.75f * cal.sigma_px);
     cal.wiener_snr = 33.0f;
     cal.conf_min = 6.0f;
+    cal.channels = nch == 3 ? 3 : 1;
+    if (nch == 3)
+        for (c = 0; c < 3; c++) {
+            cal.theta_ch[c] = th[c];
+            cal.p_ch[c] = p[c];
+        }
     len = dhpsf_calib_format(&cal, text, cap);
     if (len < 0) {
-        fail("%s: the measured table is not a valid calibration: %s", csv, dhpsf_strerror(len));
+        fail("%s: the measured table is not a valid calibration: %s", st[0].csv, dhpsf_strerror(len));
         goto out;
     }
     if (write_text(out, text, (size_t)len) != 0)
         goto out;
 
-    printf("%d images, z %g .. %g mm\n", n, z[0], z[n - 1]);
-    printf("rotation %.1f deg over %g mm (theta %.1f .. %.1f deg unwrapped)\n",
-           th[n - 1] - th[0], z[n - 1] - z[0], th[0], th[n - 1]);
-    printf("p %.2f .. %.2f px, sigma %.2f px (median of %d)\n", cal.p_min_px, cal.p_max_px,
-           cal.sigma_px, ns);
-    report_fit(th, z, n);
-    printf("wrote %s (suggests tile %d, annulus %.2f .. %.2f px, smooth %.2f px)\n", out, cal.tile,
-           cal.annulus_lo_px, cal.annulus_hi_px, cal.smooth_px);
+    printf("%d images%s, z %g .. %g mm\n", n, nch == 3 ? " per colour" : "", z[0], z[n - 1]);
+    for (c = 0; c < nch; c++) {
+        float plo = p[c][0], phi = p[c][0];
+        for (i = 0; i < n; i++) {
+            plo = fminf(plo, p[c][i]);
+            phi = fmaxf(phi, p[c][i]);
+        }
+        if (nch == 3)
+            snprintf(tag[c], sizeof tag[c], "%s: ", colour_tag[c]);
+        printf("%srotation %.1f deg over %g mm (theta %.1f .. %.1f deg unwrapped)\n", tag[c],
+               th[c][n - 1] - th[c][0], z[n - 1] - z[0], th[c][0], th[c][n - 1]);
+        printf("%sp %.2f .. %.2f px, sigma %.2f px (median of %d)\n", tag[c], plo, phi, sigma[c], nsig[c]);
+        report_fit(tag[c], th[c], z, n);
+    }
+    printf("wrote %s (%s; suggests tile %d, annulus %.2f .. %.2f px, smooth %.2f px)\n", out,
+           nch == 3 ? "channels 3, depth table = green" : "one table", cal.tile, cal.annulus_lo_px,
+           cal.annulus_hi_px, cal.smooth_px);
     /* The suggestions must work as they stand, or the user should know now. */
     memset(&cfg, 0, sizeof cfg);
     cfg.width = cal.tile;
@@ -673,19 +878,125 @@ static int build_and_write(const char *csv, const char *out, sample *s, int n)
         fprintf(stderr, PROG ": warning: the suggested parameters do not resolve (%s); "
                 "pass --tile/--annulus to dhpsf\n", dhpsf_strerror(e));
     rc = 0;
+    goto out;
+oom:
+    fail("out of memory");
 out:
     free(z);
-    free(th);
-    free(p);
     free(sig);
+    for (c = 0; c < 3; c++) {
+        free(th[c]);
+        free(p[c]);
+    }
     free(text);
     return rc;
 }
 
 /* ----------------------------------------------------------------- main */
 
+/* If csv is an index of per-colour stacks (header "channel,...,stack", rows
+ * R, G, B in any order, stack paths relative to the index), its three paths
+ * go to paths[0..2] in R, G, B order: 1. Not an index: 0. Error: -1. */
+static int read_index(const char *csv, char paths[3][PATHLEN])
+{
+    char err[ERRLEN], dir[PATHLEN], *text, *line, *next;
+    size_t len;
+    int lineno = 0, have_header = 0, col_ch = -1, col_st = -1, got[3] = {0, 0, 0}, c;
+    if (tool_read_file(csv, CSV_MAX_BYTES, &text, &len, err, sizeof err) != 0) {
+        fail("%s", err);
+        return -1;
+    }
+    tool_dirname(dir, sizeof dir, csv);
+    line = text;
+    if (len >= 3 && memcmp(line, "\xef\xbb\xbf", 3) == 0)
+        line += 3;
+    for (; line != NULL; line = next) {
+        char *f[8], *q;
+        int nf = 0;
+        next = strchr(line, '\n');
+        if (next != NULL)
+            *next++ = '\0';
+        lineno++;
+        line = trim(line);
+        if (*line == '\0' || *line == '#')
+            continue;
+        for (q = line; nf < 8;) {
+            char *comma = strchr(q, ',');
+            if (comma)
+                *comma = '\0';
+            f[nf++] = trim(q);
+            if (!comma)
+                break;
+            q = comma + 1;
+        }
+        if (!have_header) {
+            int k;
+            if (strcmp(f[0], "channel") != 0) {
+                free(text);
+                return 0; /* an ordinary stack */
+            }
+            for (k = 0; k < nf; k++) {
+                if (strcmp(f[k], "channel") == 0)
+                    col_ch = k;
+                else if (strcmp(f[k], "stack") == 0)
+                    col_st = k;
+            }
+            if (col_st < 0) {
+                fail("%s:%d: a colour index needs a 'stack' column", csv, lineno);
+                goto bad;
+            }
+            have_header = 1;
+            continue;
+        }
+        if (col_ch >= nf || col_st >= nf) {
+            fail("%s:%d: expected the columns of the header", csv, lineno);
+            goto bad;
+        }
+        for (c = 0; c < 3; c++)
+            if (strcmp(f[col_ch], colour_tag[c]) == 0)
+                break;
+        if (c == 3 || got[c]) {
+            fail("%s:%d: channel '%s': expected each of R, G, B once", csv, lineno, f[col_ch]);
+            goto bad;
+        }
+        if (tool_path_join(paths[c], PATHLEN, dir, f[col_st]) != 0) {
+            fail("%s:%d: path too long", csv, lineno);
+            goto bad;
+        }
+        got[c] = 1;
+    }
+    if (!got[0] || !got[1] || !got[2]) {
+        fail("%s: a colour index needs the rows R, G and B", csv);
+        goto bad;
+    }
+    free(text);
+    return 1;
+bad:
+    free(text);
+    return -1;
+}
+
+/* "A,B,C" -> three paths; 0, or -1 (reported) for another count. */
+static int split_stacks(const char *arg, char paths[3][PATHLEN])
+{
+    const char *p = arg;
+    int k;
+    for (k = 0; k < 3; k++) {
+        const char *e = strchr(p, ',');
+        size_t l = e ? (size_t)(e - p) : strlen(p);
+        if ((k < 2) != (e != NULL) || l == 0 || l >= PATHLEN) {
+            fail("--stack '%s': expected one CSV or three, R,G,B, separated by commas", arg);
+            return -1;
+        }
+        memcpy(paths[k], p, l);
+        paths[k][l] = '\0';
+        p = e ? e + 1 : p + l;
+    }
+    return 0;
+}
+
 static int parse_args(int argc, char **argv, const char **stack, const char **out, int *tile,
-                      int *verbose)
+                      int *verbose, int *rgb)
 {
     int i;
     for (i = 1; i < argc; i++) {
@@ -696,6 +1007,10 @@ static int parse_args(int argc, char **argv, const char **stack, const char **ou
         }
         if (strcmp(a, "-v") == 0 || strcmp(a, "--verbose") == 0) {
             *verbose = 1;
+            continue;
+        }
+        if (strcmp(a, "--rgb") == 0) {
+            *rgb = 1;
             continue;
         }
         if (strcmp(a, "--stack") != 0 && strcmp(a, "--out") != 0 && strcmp(a, "--tile") != 0) {
@@ -726,31 +1041,100 @@ static int parse_args(int argc, char **argv, const char **stack, const char **ou
     return 0;
 }
 
+/* The three colour stacks must sample the same distances. */
+static int same_z(const stack *st)
+{
+    int c, i;
+    for (c = 0; c < 3; c += 2) {
+        if (st[c].n != st[1].n) {
+            fail("%s has %d images, %s has %d: the colour stacks need the same z list", st[c].csv, st[c].n,
+                 st[1].csv, st[1].n);
+            return -1;
+        }
+        for (i = 0; i < st[1].n; i++)
+            if (st[c].s[i].z != st[1].s[i].z) {
+                fail("%s:%d: z %g mm, but %s:%d has z %g mm: the colour stacks need the same z list",
+                     st[c].csv, st[c].s[i].line, st[c].s[i].z, st[1].csv, st[1].s[i].line, st[1].s[i].z);
+                return -1;
+            }
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
-    const char *stack = NULL, *out = NULL;
-    char dir[PATHLEN];
-    int tile = 128, n = 0, i, rc, verbose = 0;
-    sample *s = NULL;
+    static char paths[3][PATHLEN];
+    const char *arg = NULL, *out = NULL;
+    int tile = 128, i, c, rc, verbose = 0, rgb = 0, nst = 1, nch = 1, idx = 0;
+    stack st[3];
+    meas *m[3] = {NULL, NULL, NULL};
     probe pr;
 
-    rc = parse_args(argc, argv, &stack, &out, &tile, &verbose);
+    rc = parse_args(argc, argv, &arg, &out, &tile, &verbose, &rgb);
     if (rc != 0)
         return rc == 1 ? 0 : 2;
-    if (read_stack(stack, &s, &n) != 0)
-        return 1;
-    if (probe_init(&pr, tile) != 0) {
-        free(s);
-        return 1;
+    memset(st, 0, sizeof st);
+    if (strchr(arg, ',') != NULL) {
+        if (split_stacks(arg, paths) != 0)
+            return 2;
+        nst = 3;
+    } else {
+        idx = read_index(arg, paths);
+        if (idx < 0)
+            return 1;
+        nst = idx ? 3 : 1;
+        if (!idx)
+            snprintf(paths[0], PATHLEN, "%s", arg);
     }
-    tool_dirname(dir, sizeof dir, stack);
-    rc = 0;
-    for (i = 0; i < n && rc == 0; i++)
-        if (measure(&pr, stack, dir, &s[i], verbose) != 0)
+    if (nst == 3 && rgb) {
+        fail("--rgb measures one stack of colour images; with three stacks leave it out");
+        return 2;
+    }
+    nch = nst == 3 || rgb ? 3 : 1;
+    for (c = 0; c < nst; c++) {
+        st[c].csv = paths[c];
+        if (read_stack(st[c].csv, &st[c].s, &st[c].n) != 0)
+            goto fail_read;
+        tool_dirname(st[c].dir, sizeof st[c].dir, st[c].csv);
+    }
+    if (nst == 3 && same_z(st) != 0)
+        goto fail_read;
+    if (rgb)
+        st[1] = st[2] = st[0]; /* the same images, another plane each */
+    if (probe_init(&pr, tile) != 0)
+        goto fail_read;
+    for (c = 0; c < nch; c++)
+        if (!(m[c] = calloc((size_t)st[0].n, sizeof *m[c]))) {
+            fail("out of memory");
             rc = 1;
-    if (rc == 0 && build_and_write(stack, out, s, n) != 0)
+            goto done;
+        }
+    rc = 0;
+    for (i = 0; i < st[0].n && rc == 0; i++) {
+        if (nch == 1) {
+            rc = measure(&pr, &st[0], &st[0].s[i], PLANE_DEFAULT, &m[0][i], verbose);
+        } else if (rgb) {
+            meas three[3];
+            rc = measure(&pr, &st[0], &st[0].s[i], PLANE_ALL, three, verbose);
+            for (c = 0; c < 3; c++)
+                m[c][i] = three[c];
+        } else {
+            for (c = 0; c < 3 && rc == 0; c++)
+                rc = measure(&pr, &st[c], &st[c].s[i], c, &m[c][i], verbose);
+        }
+        rc = rc != 0;
+    }
+    if (rc == 0 && build_and_write(st, nch, m, out) != 0)
         rc = 1;
+done:
     probe_free(&pr);
-    free(s);
+    for (c = 0; c < 3; c++)
+        free(m[c]);
+    for (c = 0; c < nst; c++)
+        free(st[c].s);
     return rc;
+fail_read:
+    for (c = 0; c < nst; c++)
+        free(st[c].s);
+    return 1;
 }

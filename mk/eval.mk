@@ -1,0 +1,6 @@
+# make eval: measured depth accuracy and restoration quality on simulated
+# scenes (scripts/eval.sh, docs/accuracy.md). tests/eval_test.sh runs a
+# smaller set with bounds as part of make check.
+.PHONY: eval
+eval: deps-build all
+	@B=$(B) sh scripts/eval.sh
