@@ -34,9 +34,11 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
         sm = G(cal->smooth_px) > 0 ? G(cal->smooth_px) : RMUL(REAL(0.75), G(cal->sigma_px));
         if (sm < REAL(0.5)) sm = REAL(0.5);
     }
-    /* σ̂ a little above the lobe's own spectral width avoids ringing. */
+    /* σ̂ = 0.75·max(M,N)/(2πσ): somewhat below the lobe's own spectral width,
+     * i.e. more deblurring than the ringing-safe 1/(2πσ); it restores closest
+     * to the all-in-focus image on the simulator (make eval, docs/accuracy.md). */
     sig = G(c->wiener_sigma);
-    if (real_is_zero(c->wiener_sigma)) sig = RDIV(RINT(big) * 12 / 10, RMUL(REAL(6.2831853), G(cal->sigma_px)));
+    if (real_is_zero(c->wiener_sigma)) sig = RDIV(RINT(big) * 3 / 4, RMUL(REAL(6.2831853), G(cal->sigma_px)));
     snr = G(c->wiener_snr);
     if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : REAL(33);
     conf = G(c->conf_min);

@@ -117,12 +117,16 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
         const int x0 = j * ctx->ax.step;
         dhpsf_s mu, pc = 0;
         dhpsf_est t;
+        int usable;
         mu = dhpsf_tile_extract(ctx, ctx->depth_plane, y0, x0);
         dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
         dhpsf_cepstrum_estimate(ctx, &t);
-        if (t.valid && !dhpsf_lookup_z(ctx, t.theta, &t.z, &pc)) t.valid = 0;
+        /* A tile a little below the confidence threshold gets no depth, but
+         * its own lobe pair still restores it better than a neighbour's. */
+        usable = t.has_peak && 2 * t.conf >= ctx->conf_min && dhpsf_lookup_z(ctx, t.theta, &t.z, &pc);
+        if (!usable) t.valid = 0;
         raw[j] = t;
-        if (t.valid) {
+        if (usable) {
             /* the table's p at this θ is steadier than the tile's own p */
             ctx->res_theta[j] = t.theta;
             ctx->res_p[j] = pc;

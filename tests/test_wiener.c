@@ -14,6 +14,18 @@
 
 #include "testutil.h"
 
+/* These scenes are rendered with the two-Gaussian model, whose truth carries
+ * the lobe's own blur: undoing more than the twin (the library's default
+ * σ̂, tuned on the physical simulator's sharper all-in-focus target) would
+ * sharpen past it. So the filter here models exactly one lobe: σ̂ = M/(2πσ)
+ * with a 20% margin, the ringing-safe width of ALGORITHM.md §3. */
+static dhpsf_config lobe_config(int width, int tile)
+{
+    dhpsf_config c = tu_config(width, tile, 4);
+    c.wiener_sigma = 1.2f * (float)tile / (6.2831853f * 1.3f);
+    return c;
+}
+
 #define W 384
 #define H 320
 #define MARGIN 32
@@ -28,7 +40,7 @@ typedef struct {
 static void run_scene(int tile, double z, int texture, uint64_t seed, wiener_result *res)
 {
     tu_calib tc;
-    dhpsf_config cfg = tu_config(W, tile, 4);
+    dhpsf_config cfg = lobe_config(W, tile);
     tu_ws ws;
     dhpsf_ctx *ctx;
     dhpsf_grid g;
@@ -94,7 +106,7 @@ static void test_restoration_gain(void **state)
 static void test_restoration_rgb(void **state)
 {
     tu_calib tc;
-    dhpsf_config cfg = tu_config(W, 128, 4);
+    dhpsf_config cfg = lobe_config(W, 128);
     tu_ws ws;
     dhpsf_ctx *ctx;
     dhpsf_grid g;
@@ -162,7 +174,7 @@ static void rgb_channel_run(int per_channel, double rms_out[3], double coded_out
     static float th[3][21], pp[3][21], z[21];
     static const double dth[3] = {-6.0, 0.0, 5.0}, sp[3] = {1.08, 1.0, 0.93};
     dhpsf_calib cal;
-    dhpsf_config cfg = tu_config(W, 128, 4);
+    dhpsf_config cfg = lobe_config(W, 128);
     tu_ws ws;
     dhpsf_ctx *ctx;
     dhpsf_grid g;
@@ -257,7 +269,7 @@ static void test_restoration_per_colour(void **state)
 static void test_noise_gain_bounded(void **state)
 {
     tu_calib tc;
-    dhpsf_config cfg = tu_config(W, 64, 4);
+    dhpsf_config cfg = lobe_config(W, 64);
     tu_ws ws;
     dhpsf_ctx *ctx;
     dhpsf_grid g;

@@ -224,16 +224,23 @@ bad:
 
 /* -------------------------------------------------------- the estimator */
 
-static int probe_init(probe *pr, int m)
+/* smooth <= 0: the bootstrap probe (smoothing 1 px, the widest annulus the
+ * tile holds). Otherwise the probe the processing will run: its smoothing
+ * and annulus (lo, hi), so the estimator's bias cancels between calibration
+ * and measurement. */
+static int probe_init(probe *pr, int m, float smooth, float lo, float hi)
 {
     dhpsf_config cfg;
     size_t size;
     dhpsf_err e;
     void *ws = NULL;
-    float smooth = 1.0f;
-    /* The annulus must cover any plausible p yet (radius 2p plus the
-     * smoothing) stay inside the tile, as config validation demands. */
-    float hi = fminf((float)m / 5.0f, 0.49f * (0.5f * (float)m - 2.0f - 3.0f * smooth));
+    if (smooth <= 0.0f) {
+        smooth = 1.0f;
+        lo = 2.0f;
+        /* The annulus must cover any plausible p yet (radius 2p plus the
+         * smoothing) stay inside the tile, as config validation demands. */
+        hi = fminf((float)m / 5.0f, 0.49f * (0.5f * (float)m - 2.0f - 3.0f * smooth));
+    }
 
     memset(pr, 0, sizeof *pr);
     pr->m = m;
@@ -241,7 +248,7 @@ static int probe_init(probe *pr, int m)
     pr->z[1] = 2.0f;
     pr->theta[0] = 0.0f;
     pr->theta[1] = 1.0f;
-    pr->p[0] = 2.0f;
+    pr->p[0] = lo;
     pr->p[1] = hi;
     pr->cal.n = 2;
     pr->cal.z_mm = pr->z;
@@ -250,7 +257,7 @@ static int probe_init(probe *pr, int m)
     pr->cal.sigma_px = 1.5f;
     pr->cal.theta_min_deg = 0.0f;
     pr->cal.theta_max_deg = 1.0f;
-    pr->cal.p_min_px = 2.0f;
+    pr->cal.p_min_px = lo;
     pr->cal.p_max_px = hi;
 
     memset(&cfg, 0, sizeof cfg);
@@ -259,7 +266,7 @@ static int probe_init(probe *pr, int m)
     cfg.depth_only = 1;
     cfg.tile_w = cfg.tile_h = m;
     cfg.q = 1;
-    cfg.annulus_lo_px = 2.0f;
+    cfg.annulus_lo_px = lo;
     cfg.annulus_hi_px = hi;
     cfg.smooth_px = smooth;
     cfg.median = 1;
@@ -581,6 +588,27 @@ static int measure(probe *pr, const stack *st, const sample *s, int which, meas 
 /* Unwraps θ over z so that each step is the short way round, then
  * requires one direction of rotation throughout. `tag` names the table in
  * messages ("" for a single table). */
+/* Every image of the stack(s) through the probe. 0 ok, 1 on the first failure (reported). */
+static int measure_all(probe *pr, const stack *st, int nch, int rgb, meas *const *m, int verbose)
+{
+    int i, c, rc = 0;
+    for (i = 0; i < st[0].n && rc == 0; i++) {
+        if (nch == 1) {
+            rc = measure(pr, &st[0], &st[0].s[i], PLANE_DEFAULT, &m[0][i], verbose);
+        } else if (rgb) {
+            meas three[3];
+            rc = measure(pr, &st[0], &st[0].s[i], PLANE_ALL, three, verbose);
+            for (c = 0; c < 3; c++)
+                m[c][i] = three[c];
+        } else {
+            for (c = 0; c < 3 && rc == 0; c++)
+                rc = measure(pr, &st[c], &st[c].s[i], c, &m[c][i], verbose);
+        }
+        rc = rc != 0;
+    }
+    return rc;
+}
+
 static int unwrap(const stack *st, const meas *m, int n, const char *tag, float *theta)
 {
     const sample *s = st->s;
@@ -837,7 +865,7 @@ static int build_and_write(const stack *st, int nch, meas *const *m, const char 
     cal.annulus_lo_px = 0.85f * cal.p_min_px;
     cal.annulus_hi_px = 1.15f * cal.p_max_px;
     cal.smooth_px = fmaxf(0.5f, 0.75f * cal.sigma_px);
-    cal.wiener_snr = 33.0f;
+    cal.wiener_snr = 80.0f;   /* measured best on the simulator at SNR ~30 (make eval) */
     cal.conf_min = 6.0f;
     cal.channels = nch == 3 ? 3 : 1;
     if (nch == 3)
@@ -1101,7 +1129,7 @@ int main(int argc, char **argv)
         goto fail_read;
     if (rgb)
         st[1] = st[2] = st[0]; /* the same images, another plane each */
-    if (probe_init(&pr, tile) != 0)
+    if (probe_init(&pr, tile, 0.0f, 0.0f, 0.0f) != 0)
         goto fail_read;
     for (c = 0; c < nch; c++)
         if (!(m[c] = calloc((size_t)st[0].n, sizeof *m[c]))) {
@@ -1109,20 +1137,31 @@ int main(int argc, char **argv)
             rc = 1;
             goto done;
         }
-    rc = 0;
-    for (i = 0; i < st[0].n && rc == 0; i++) {
-        if (nch == 1) {
-            rc = measure(&pr, &st[0], &st[0].s[i], PLANE_DEFAULT, &m[0][i], verbose);
-        } else if (rgb) {
-            meas three[3];
-            rc = measure(&pr, &st[0], &st[0].s[i], PLANE_ALL, three, verbose);
-            for (c = 0; c < 3; c++)
-                m[c][i] = three[c];
-        } else {
-            for (c = 0; c < 3 && rc == 0; c++)
-                rc = measure(&pr, &st[c], &st[c].s[i], c, &m[c][i], verbose);
+    rc = measure_all(&pr, st, nch, rgb, m, verbose);
+    /* Second pass with the smoothing and annulus the processing will use
+     * (the table's suggestions), once σ and the range of p are known. */
+    if (rc == 0) {
+        float plo = 1e30f, phi = 0.0f, smooth, lo, hi, *scr;
+        int cnt;
+        for (c = 0; c < nch; c++)
+            for (i = 0; i < st[0].n; i++) {
+                plo = fminf(plo, m[c][i].p);
+                phi = fmaxf(phi, m[c][i].p);
+            }
+        scr = malloc((size_t)st[0].n * sizeof *scr);
+        smooth = scr ? median_sigma(m[nch == 3 ? 1 : 0], st[0].n, scr, &cnt) : NAN;
+        free(scr);
+        smooth = isfinite(smooth) ? fmaxf(0.5f, 0.75f * smooth) : 0.0f;
+        lo = 0.85f * plo;
+        hi = 1.15f * phi;
+        if (smooth > 0.0f && 2.0f * hi + 3.0f * smooth + 2.0f < 0.5f * (float)tile) {
+            probe_free(&pr);
+            if (probe_init(&pr, tile, smooth, lo, hi) != 0) {
+                rc = 1;
+                goto done;
+            }
+            rc = measure_all(&pr, st, nch, rgb, m, verbose);
         }
-        rc = rc != 0;
     }
     if (rc == 0 && build_and_write(st, nch, m, out) != 0)
         rc = 1;
