@@ -121,9 +121,11 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
         mu = dhpsf_tile_extract(ctx, ctx->depth_plane, y0, x0);
         dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
         dhpsf_cepstrum_estimate(ctx, &t);
-        /* A tile a little below the confidence threshold gets no depth, but
-         * its own lobe pair still restores it better than a neighbour's. */
-        usable = t.has_peak && 2 * t.conf >= ctx->conf_min && dhpsf_lookup_z(ctx, t.theta, &t.z, &pc);
+        /* A tile below the confidence threshold gets no depth, but its own
+         * lobe pair (θ inside the calibrated range) still restores it better
+         * than a neighbour's, and a restoration that never switches at a
+         * threshold keeps the fixed and float builds in step. */
+        usable = t.has_peak && dhpsf_lookup_z(ctx, t.theta, &t.z, &pc);
         if (!usable) t.valid = 0;
         raw[j] = t;
         if (usable) {
