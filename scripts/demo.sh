@@ -74,7 +74,9 @@ step "comparison" sh -c '"$1" compare --truth "$2/scene/truth_depth.pfm" --depth
 step "previews" sh -c '"$1" png "$2/scene/coded.pgm" "$2/coded.png" &&
     "$1" png "$2/scene/truth_depth.pfm" "$2/truth.png" --range "$3" &&
     "$1" png "$2/scene/allfocus.pgm" "$2/allfocus.png" &&
-    "$1" png "$2/restored.pgm" "$2/restored.png"' sh "$SIM" "$OUT" "$Z0:$Z1"
+    "$1" png "$2/restored.pgm" "$2/restored.png" &&
+    "$1" montage "$2/montage.png" "$2/scene/coded.pgm" "$2/depth.pfm" "$2/restored.pgm" --zmin "$4" --zmax "$5"' \
+    sh "$SIM" "$OUT" "$Z0:$Z1" "$Z0" "$Z1"
 t1=$(now)
 
 echo

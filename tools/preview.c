@@ -34,7 +34,7 @@ static unsigned char to_byte(float v)
     return (unsigned char)lrintf(v * 255.0f);
 }
 
-static void colour_of(float t, unsigned char rgb[3])
+void preview_colour(float t, unsigned char rgb[3])
 {
     size_t n = sizeof depth_map / sizeof depth_map[0], i;
     const anchor *a, *b;
@@ -122,7 +122,7 @@ static void depth_row(const void *ctx, int y, unsigned char *row)
     int x;
     for (x = 0; x < s->width; x++) {
         if (isfinite(d[x]))
-            colour_of((s->hi - d[x]) / (s->hi - s->lo), row + 3 * x);
+            preview_colour((s->hi - d[x]) / (s->hi - s->lo), row + 3 * x);
         else
             row[3 * x] = row[3 * x + 1] = row[3 * x + 2] = 0;
     }

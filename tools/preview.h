@@ -9,6 +9,9 @@
 int preview_depth_png(const char *path, const float *depth, int width, int height,
                       float zmin, float zmax, char *err, size_t errlen);
 
+/* The depth colour map at t in [0, 1] (0 = near, clamped), as 8-bit RGB. */
+void preview_colour(float t, unsigned char rgb[3]);
+
 /* 8-bit PNG from float samples mapped [lo, hi] -> [0, 255] (channels 1 or 3, interleaved). */
 int preview_image_png(const char *path, const float *data, int width, int height, int channels,
                       float lo, float hi, char *err, size_t errlen);
