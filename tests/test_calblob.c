@@ -295,10 +295,10 @@ static void test_write_errors(void **state)
     assert_int_equal(dhpsf_calib_blob_write(&f.cal, NULL, size, &w), DHPSF_ERR_ARG);
     assert_int_equal(dhpsf_calib_blob_write(NULL, buf, size, &w), DHPSF_ERR_ARG);
     assert_int_equal(dhpsf_calib_blob_size(NULL), 0);
-    /* a per-colour depth table that is not green cannot be stored once */
+    /* a per-colour depth table that is not green is not a valid calibration */
     f.th[3] += 0.01f;
     assert_int_equal(dhpsf_calib_blob_size(&f.cal), 0);
-    assert_int_equal(dhpsf_calib_blob_write(&f.cal, buf, sizeof buf, &w), DHPSF_ERR_ARG);
+    assert_int_equal(dhpsf_calib_blob_write(&f.cal, buf, sizeof buf, &w), DHPSF_ERR_CAL_RANGE);
     f.th[3] -= 0.01f;
     /* an invalid table: the validation error */
     f.z[5] = f.z[4];

@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 
 #include "dhpsf/dhpsf.h"
+#include "dhpsf/pixfmt.h"
 #include "imgio.h"
 #include "preview.h"
 #include "toolutil.h"
@@ -31,6 +32,7 @@ typedef struct {
     int n_inputs;
     const char *depth, *conf, *restored, *grid, *depth_png, *out_dir, *tiles;
     int verbose;
+    int bayer;        /* dhpsf_cfa of a raw mosaic input (--bayer), 0 = none */
     dhpsf_config cfg; /* only what the user set; 0 = default */
 } options;
 
@@ -90,6 +92,8 @@ static void usage(FILE *f)
           "  --peak fit|cog            sub-pixel cepstrum peak: Gaussian fit (default) or\n"
           "                            the paper's centre of gravity\n"
           "  --depth-only              no restoration\n"
+          "  --bayer RGGB|GRBG|GBRG|BGGR  the input PGM is a raw Bayer mosaic: bilinear demosaic\n"
+          "                            to RGB first (restored output: PPM)\n"
           "  -v, --verbose             time of each stage on stderr\n"
           "  --version, --help\n",
           f);
@@ -199,6 +203,10 @@ static int apply_valued(options *o, const char *opt, const char *val)
         if (tool_parse_int(val, 1, 5, &v) != 0 || v % 2 == 0)
             return bad_value(opt, val, "1, 3 or 5");
         c->median = (int)v;
+    } else if (strcmp(opt, "--bayer") == 0) {
+        o->bayer = (int)dhpsf_pixfmt_cfa_from_name(val);
+        if (o->bayer == DHPSF_CFA_NONE)
+            return bad_value(opt, val, "RGGB, GRBG, GBRG or BGGR");
     } else if (strcmp(opt, "--peak") == 0) {
         if (strcmp(val, "fit") == 0) c->peak = DHPSF_PEAK_FIT;
         else if (strcmp(val, "cog") == 0) c->peak = DHPSF_PEAK_COG;
@@ -213,7 +221,7 @@ static int is_valued(const char *opt)
     static const char *const names[] = {
         "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
         "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
-        "--snr", "--median", "--conf-min", "--peak"};
+        "--snr", "--median", "--conf-min", "--peak", "--bayer"};
     size_t i;
     for (i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(opt, names[i]) == 0)
@@ -535,6 +543,87 @@ static void bufs_free(frame_bufs *b)
     free(b->tiles);
 }
 
+/* --bayer: the single-plane mosaic in *img becomes a 3-plane RGB image of
+ * the same bit depth, through the core's integer converters band by band
+ * (bilinear means rounded half up; dhpsf-stream converts with the same
+ * kernels, as float when the core is float). */
+static int demosaic_image(const char *in, img_t *img, int cfa)
+{
+    enum { BAND = 64 };
+    const uint32_t fourcc = dhpsf_pixfmt_bayer_fourcc((dhpsf_cfa)cfa, img->bytes == 1 ? 8 : 16, 0);
+    const size_t w = (size_t)img->width, n = w * (size_t)img->height;
+    const uint16_t one = 1;
+    char err[ERRLEN];
+    dhpsf_pixfmt_image src;
+    img_t rgb;
+    void *le = NULL;
+    uint16_t *buf;
+    int y, c;
+    if (img->channels != 1) {
+        report("%s: --bayer needs a single-plane PGM mosaic, not a %d-plane image", in, img->channels);
+        return -1;
+    }
+    /* V4L2's 16-bit Bayer is little-endian; the PGM reader gives host order. */
+    if (img->bytes == 2 && *(const unsigned char *)&one != 1) {
+        size_t i;
+        unsigned char *d = le = malloc(2 * n);
+        if (le == NULL) {
+            report("%s: out of memory", in);
+            return -1;
+        }
+        for (i = 0; i < n; i++) {
+            uint16_t v = ((const uint16_t *)img->data)[i];
+            d[2 * i] = (unsigned char)(v & 255u);
+            d[2 * i + 1] = (unsigned char)(v >> 8);
+        }
+    }
+    if (img_alloc(&rgb, img->width, img->height, 3, img->maxval, err, sizeof err) != 0) {
+        free(le);
+        report("%s", err);
+        return -1;
+    }
+    buf = malloc(3 * w * BAND * sizeof *buf);
+    if (buf == NULL) {
+        free(le);
+        img_free(&rgb);
+        report("%s: out of memory", in);
+        return -1;
+    }
+    src.fourcc = fourcc;
+    src.width = img->width;
+    src.height = img->height;
+    src.data = le ? le : img->data;
+    src.stride = w * (size_t)img->bytes;
+    src.size = n * (size_t)img->bytes;
+    for (y = 0; y < img->height; y += BAND) {
+        const int rows = img->height - y < BAND ? img->height - y : BAND;
+        uint16_t *out[3] = {buf, buf + w * BAND, buf + 2 * w * BAND};
+        size_t i;
+        dhpsf_err e = dhpsf_pixfmt_convert_band_u16(&src, 3, y, rows, out, w, NULL);
+        if (e != DHPSF_OK) {
+            free(le);
+            free(buf);
+            img_free(&rgb);
+            report("%s: demosaic failed: %s", in, dhpsf_strerror(e));
+            return -1;
+        }
+        for (i = 0; i < (size_t)rows * w; i++)
+            for (c = 0; c < 3; c++) {
+                const size_t k = ((size_t)y * w + i) * 3 + (size_t)c;
+                const uint16_t v = out[c][i] > img->maxval ? (uint16_t)img->maxval : out[c][i];
+                if (img->bytes == 1)
+                    ((uint8_t *)rgb.data)[k] = (uint8_t)v;
+                else
+                    ((uint16_t *)rgb.data)[k] = v;
+            }
+    }
+    free(le);
+    free(buf);
+    img_free(img);
+    *img = rgb;
+    return 0;
+}
+
 static int process_one(const char *in, const out_paths *op, const options *o, const dhpsf_calib *cal,
                        engine *en)
 {
@@ -557,6 +646,8 @@ static int process_one(const char *in, const out_paths *op, const options *o, co
         report("%s", err);
         return -1;
     }
+    if (o->bayer && demosaic_image(in, &img, o->bayer) != 0)
+        goto out;
     if (op->restored && op->restored_add_ext) {
         snprintf(restored, sizeof restored, "%s.%s", op->restored, img.channels == 3 ? "ppm" : "pgm");
         op_img.restored = restored;

@@ -1,0 +1,72 @@
+# V4L2 capture port, live streaming and the fake camera (docs/v4l2.md).
+#   build/libdhpsf_capture.a   ports/capture.c + ports/v4l2/v4l2.c (include/dhpsf/capture.h)
+#   build/dhpsf-stream         live depth from /dev/videoN
+#   build/tests/fakev4l2.so    LD_PRELOAD fake V4L2 device (tests/fakev4l2/)
+#   build/tests/v4l2_unit      CMocka tests of the port, system calls wrapped with --wrap
+#   build/tests/z16tool        reads --z16 streams for tests/v4l2_stream_test.sh
+#   make bench-stream          frames per second through the fake device (also part of make bench)
+# The pixel-format converters are core (src/pixfmt.c, tests/test_pixfmt.c) and
+# ride on the Makefile's generic rules.
+
+CAPTURE_OBJ := $(B)/ports/capture.o $(B)/ports/v4l2/v4l2.o
+CAPTURE_LIB := $(B)/libdhpsf_capture.a
+FAKEV4L2_SO := $(B)/tests/fakev4l2.so
+FAKEV4L2_SRC := tests/fakev4l2/fakev4l2.c tests/fakev4l2/fakedev.c
+V4L2_HDRS := include/dhpsf/capture.h include/dhpsf/pixfmt.h include/dhpsf/dhpsf.h ports/v4l2/dhpsf_v4l2.h
+# Every name the port may reference for a system call: _FORTIFY_SOURCE turns
+# open into __open_2, _FILE_OFFSET_BITS=64 on 32-bit hosts adds the *64 ones.
+V4L2_WRAP := -Wl,--wrap=open,--wrap=open64,--wrap=__open_2,--wrap=__open64_2,--wrap=close,--wrap=ioctl,--wrap=mmap,--wrap=mmap64,--wrap=munmap,--wrap=poll,--wrap=__poll_chk
+
+EXTRA_TOOLS += $(B)/dhpsf-stream
+EXTRA_TESTS += $(B)/tests/v4l2_unit
+EXTRA_CHECK_DEPS += $(FAKEV4L2_SO) $(B)/tests/z16tool
+
+.PHONY: deps-v4l2 bench-stream clean-v4l2 install-v4l2
+
+deps-v4l2:
+	@sh scripts/deps.sh linux-libc-dev
+
+# the converters' public header is not in the core pattern rule's prerequisites
+$(B)/core/pixfmt.o $(B)/tests/test_pixfmt.o: include/dhpsf/pixfmt.h
+
+$(B)/ports/%.o: ports/%.c $(V4L2_HDRS) | deps-v4l2
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(PIC) $(STRICT) -D_DEFAULT_SOURCE -Iinclude -Iports -c $< -o $@
+
+$(CAPTURE_LIB): $(CAPTURE_OBJ)
+	@rm -f $@
+	$(AR) rcs $@ $^
+
+$(B)/tools/dhpsf-stream.o: include/dhpsf/capture.h include/dhpsf/pixfmt.h
+
+$(B)/dhpsf-stream: $(B)/tools/dhpsf-stream.o $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(TOOL_LIBS)
+
+$(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/fakev4l2/fakedev.h | deps-v4l2
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -shared -fPIC -o $@ $(FAKEV4L2_SRC) -ldl -lm
+
+# Own rule and a name outside test_*: the generic test rule must not claim it.
+$(B)/tests/v4l2_unit: tests/v4l2_unit.c tests/fakev4l2/fakedev.c tests/fakev4l2/fakedev.h $(CAPTURE_OBJ) $(LIB) | deps-test
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -Iinclude -Iports -Itests/fakev4l2 -o $@ \
+		tests/v4l2_unit.c tests/fakev4l2/fakedev.c $(CAPTURE_OBJ) $(LIB) -lcmocka -lm $(V4L2_WRAP)
+
+$(B)/tests/z16tool: tests/z16tool.c $(TOOL_COMMON_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Itools -o $@ $< $(TOOL_COMMON_OBJ) -lpng -lm
+
+bench-stream: $(B)/dhpsf-stream $(FAKEV4L2_SO) $(B)/dhpsf-sim $(B)/dhpsf-calib
+	@B=$(B) sh scripts/bench-stream.sh
+
+bench: bench-stream
+
+# the Makefile's install takes the headers and $(EXTRA_TOOLS); the capture library is ours
+install: install-v4l2
+install-v4l2: $(CAPTURE_LIB)
+	install -d $(DESTDIR)$(PREFIX)/lib
+	install -m 644 $(CAPTURE_LIB) $(DESTDIR)$(PREFIX)/lib/
+
+clean: clean-v4l2
+clean-v4l2:
+	rm -rf $(B)/ports $(CAPTURE_LIB) $(B)/dhpsf-stream
