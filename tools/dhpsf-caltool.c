@@ -40,15 +40,7 @@ static const char *form_name(enum form f)
     }
 }
 
-static void fail(const char *fmt, ...)
-{
-    va_list ap;
-    fputs(PROG ": ", stderr);
-    va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
-    va_end(ap);
-    fputc('\n', stderr);
-}
+#define fail(...) tool_report(PROG, __VA_ARGS__)
 
 static void usage(FILE *f)
 {

@@ -31,7 +31,6 @@
 #include "toolutil.h"
 
 #define PROG "dhpsf-stream"
-#define CAL_MAX_BYTES (4u << 20)
 #define ERRLEN 1024
 #define PATHLEN 4096
 #define MAX_FORMATS 16
@@ -54,15 +53,7 @@ static void on_signal(int sig)
     stop_flag = 1;
 }
 
-static void report(const char *fmt, ...)
-{
-    va_list ap;
-    fputs(PROG ": ", stderr);
-    va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
-    va_end(ap);
-    fputc('\n', stderr);
-}
+#define report(...) tool_report(PROG, __VA_ARGS__)
 
 static void usage(FILE *f)
 {
@@ -258,19 +249,8 @@ static int parse_args(int argc, char **argv, options *o)
 static int load_calib(const char *path, dhpsf_calib_buf *cb)
 {
     char err[ERRLEN];
-    char *text;
-    size_t len;
-    int line = 0;
-    dhpsf_err e;
-    if (tool_read_file(path, CAL_MAX_BYTES, &text, &len, err, sizeof err) != 0) {
+    if (tool_load_calib(path, cb, err, sizeof err) != 0) {
         report("%s", err);
-        return -1;
-    }
-    e = dhpsf_calib_parse(text, len, cb, &line);
-    free(text);
-    if (e != DHPSF_OK) {
-        if (line > 0) report("%s:%d: %s", path, line, dhpsf_strerror(e));
-        else report("%s: %s", path, dhpsf_strerror(e));
         return -1;
     }
     return 0;

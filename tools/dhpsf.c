@@ -22,7 +22,6 @@
 #include "toolutil.h"
 
 #define PROG "dhpsf"
-#define CAL_MAX_BYTES (4u << 20)
 #define ERRLEN 1024
 #define PATHLEN 4096
 
@@ -318,21 +317,8 @@ static int parse_args(int argc, char **argv, options *o)
 static int load_calib(const char *path, dhpsf_calib_buf *cb)
 {
     char err[ERRLEN];
-    char *text;
-    size_t len;
-    int line = 0;
-    dhpsf_err e;
-    if (tool_read_file(path, CAL_MAX_BYTES, &text, &len, err, sizeof err) != 0) {
+    if (tool_load_calib(path, cb, err, sizeof err) != 0) {
         report("%s", err);
-        return -1;
-    }
-    e = dhpsf_calib_parse(text, len, cb, &line);
-    free(text);
-    if (e != DHPSF_OK) {
-        if (line > 0)
-            report("%s:%d: %s", path, line, dhpsf_strerror(e));
-        else
-            report("%s: %s", path, dhpsf_strerror(e));
         return -1;
     }
     return 0;

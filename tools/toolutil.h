@@ -2,9 +2,18 @@
 #ifndef DHPSF_TOOLS_TOOLUTIL_H
 #define DHPSF_TOOLS_TOOLUTIL_H
 #include <stddef.h>
+#include "dhpsf/dhpsf.h"
 
 /* Prints "PROG: message" on stderr and exits with status 1 (tools only). */
 void tool_die(const char *prog, const char *fmt, ...);
+
+/* "PROG: message" and a newline on stderr (one line, nothing else). */
+void tool_report(const char *prog, const char *fmt, ...);
+
+/* Reads a calibration file — the text format or a binary blob (recognised
+ * by its "DHPC" magic) — into *cb. 0, or -1 with "PATH[:LINE]: what" in err. */
+#define TOOL_CAL_MAX_BYTES (4u << 20)
+int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t errlen);
 
 /* Strict number parsing: whole string must be a finite number in [lo, hi].
  * 0 on success, -1 otherwise. */
