@@ -66,6 +66,9 @@ deps-test: deps-build
 $(KISSFFT_DIR)/kiss_fft.c:
 	@sh scripts/fetch-kissfft.sh $(KISSFFT_DIR)
 
+# the other files arrive with kiss_fft.c
+$(KISSFFT_DIR)/kiss_fftr.c $(KISSFFT_DIR)/kiss_fftr.h $(KISSFFT_DIR)/kiss_fft.h: $(KISSFFT_DIR)/kiss_fft.c ;
+
 kissfft: $(KISSFFT_DIR)/kiss_fft.c
 
 $(B)/kiss/%.o: $(KISSFFT_DIR)/%.c src/kiss_config.h
