@@ -52,9 +52,9 @@ $(B)/tests/v4l2_unit: tests/v4l2_unit.c tests/fakev4l2/fakedev.c tests/fakev4l2/
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -Iinclude -Iports -Itests/fakev4l2 -o $@ \
 		tests/v4l2_unit.c tests/fakev4l2/fakedev.c $(CAPTURE_OBJ) $(LIB) -lcmocka -lm $(V4L2_WRAP)
 
-$(B)/tests/z16tool: tests/z16tool.c $(TOOL_COMMON_OBJ)
+$(B)/tests/z16tool: tests/z16tool.c $(TOOL_COMMON_OBJ) $(LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Itools -o $@ $< $(TOOL_COMMON_OBJ) -lpng -lm
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 
 bench-stream: $(B)/dhpsf-stream $(FAKEV4L2_SO) $(B)/dhpsf-sim $(B)/dhpsf-calib
 	@B=$(B) sh scripts/bench-stream.sh
