@@ -8,7 +8,9 @@
 # The pixel-format converters are core (src/pixfmt.c, tests/test_pixfmt.c) and
 # ride on the Makefile's generic rules.
 
-CAPTURE_OBJ := $(B)/ports/capture.o $(B)/ports/v4l2/v4l2.o
+# With libcamera (mk/libcamera.mk, read before this file) its backend joins
+# the library and capture.c dispatches to it; LC_* are empty without it.
+CAPTURE_OBJ := $(B)/ports/capture.o $(B)/ports/v4l2/v4l2.o $(LC_CAPTURE_OBJ)
 CAPTURE_LIB := $(B)/libdhpsf_capture.a
 FAKEV4L2_SO := $(B)/tests/fakev4l2.so
 FAKEV4L2_SRC := tests/fakev4l2/fakev4l2.c tests/fakev4l2/fakedev.c
@@ -31,7 +33,7 @@ $(B)/core/pixfmt.o $(B)/tests/test_pixfmt.o: include/dhpsf/pixfmt.h
 
 $(B)/ports/%.o: ports/%.c $(V4L2_HDRS) | deps-v4l2
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(PIC) $(STRICT) -D_DEFAULT_SOURCE -Iinclude -Iports -c $< -o $@
+	$(CC) $(CFLAGS) $(PIC) $(STRICT) -D_DEFAULT_SOURCE $(LC_CAPTURE_CPPFLAGS) -Iinclude -Iports -c $< -o $@
 
 $(CAPTURE_LIB): $(CAPTURE_OBJ)
 	@rm -f $@
@@ -40,7 +42,7 @@ $(CAPTURE_LIB): $(CAPTURE_OBJ)
 $(B)/tools/dhpsf-stream.o: include/dhpsf/capture.h include/dhpsf/pixfmt.h
 
 $(B)/dhpsf-stream: $(B)/tools/dhpsf-stream.o $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(TOOL_LIBS)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(TOOL_LIBS) $(LC_LDLIBS)
 
 $(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/fakev4l2/fakedev.h | deps-v4l2
 	@mkdir -p $(@D)
@@ -50,7 +52,7 @@ $(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/fakev4l2/fakedev.h | deps-v4l2
 $(B)/tests/v4l2_unit: tests/v4l2_unit.c tests/fakev4l2/fakedev.c tests/fakev4l2/fakedev.h $(CAPTURE_OBJ) $(LIB) | deps-test
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -Iinclude -Iports -Itests/fakev4l2 -o $@ \
-		tests/v4l2_unit.c tests/fakev4l2/fakedev.c $(CAPTURE_OBJ) $(LIB) -lcmocka -lm $(V4L2_WRAP)
+		tests/v4l2_unit.c tests/fakev4l2/fakedev.c $(CAPTURE_OBJ) $(LIB) -lcmocka -lm $(V4L2_WRAP) $(LC_LDLIBS)
 
 $(B)/tests/z16tool: tests/z16tool.c $(TOOL_COMMON_OBJ) $(LIB)
 	@mkdir -p $(@D)

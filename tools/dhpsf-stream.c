@@ -1,7 +1,8 @@
-/* dhpsf-stream: live depth from a V4L2 camera.
+/* dhpsf-stream: live depth from a V4L2 or libcamera camera.
  *
  *   dhpsf-stream --device /dev/video0 --calib CAL.txt [--size WxH] [--format FOURCC[,...]]
  *                [--frames N] [--out DIR] [--z16 FILE|-] [options]
+ *   dhpsf-stream --libcamera [--camera ID] --calib CAL.txt [options as above]
  *
  * Every frame is processed (depth only); statistics go to stderr once a
  * second and at the end. --z16 writes each frame's depth as width × height
@@ -37,6 +38,8 @@
 
 typedef struct {
     const char *device, *calib, *out_dir, *z16;
+    const char *camera; /* libcamera id or index; NULL = the first */
+    int libcamera;
     int width, height;
     uint32_t formats[MAX_FORMATS];
     int n_formats;
@@ -58,6 +61,10 @@ static void on_signal(int sig)
 static void usage(FILE *f)
 {
     fputs("usage: dhpsf-stream --device /dev/videoN --calib CAL.txt [options]\n"
+          "       dhpsf-stream --libcamera [--camera ID] --calib CAL.txt [options]\n"
+          "  --libcamera             capture through libcamera (default: its first camera)\n"
+          "  --camera ID             the libcamera camera: an id as `cam -l` lists it, or an\n"
+          "                          index 0, 1, ...; implies --libcamera\n"
           "  --size WxH              wanted frame size (the driver may adjust it; default: current)\n"
           "  --format F[,F...]       pixel formats to try, in order (default: raw grey, raw Bayer,\n"
           "                          then NV12/YUYV/RGB; see --list-formats)\n"
@@ -137,6 +144,10 @@ static int apply_valued(options *o, const char *opt, const char *val)
     long v;
     double d;
     if (strcmp(opt, "--device") == 0) o->device = val;
+    else if (strcmp(opt, "--camera") == 0) {
+        o->camera = val;
+        o->libcamera = 1;
+    }
     else if (strcmp(opt, "--calib") == 0) o->calib = val;
     else if (strcmp(opt, "--out") == 0) o->out_dir = val;
     else if (strcmp(opt, "--z16") == 0) o->z16 = val;
@@ -174,7 +185,7 @@ static int parse_args(int argc, char **argv, options *o)
 {
     static const char *const valued[] = {"--device", "--calib", "--out",     "--z16",  "--size",
                                          "--format", "--frames", "--buffers", "--timeout", "--band-rows",
-                                         "--tile",   "--q",      "--conf-min"};
+                                         "--tile",   "--q",      "--conf-min", "--camera"};
     int i;
     memset(o, 0, sizeof *o);
     o->timeout_ms = 2000;
@@ -199,6 +210,10 @@ static int parse_args(int argc, char **argv, options *o)
         }
         if (strcmp(a, "--quiet") == 0) {
             o->quiet = 1;
+            continue;
+        }
+        if (strcmp(a, "--libcamera") == 0) {
+            o->libcamera = 1;
             continue;
         }
         if (strcmp(a, "--capture-only") == 0) {
@@ -229,8 +244,12 @@ static int parse_args(int argc, char **argv, options *o)
         r = apply_valued(o, opt, val);
         if (r != 0) return 2;
     }
-    if (!o->device || !o->device[0]) {
-        report("--device /dev/videoN is required (see --help)");
+    if (o->libcamera && o->device) {
+        report("--device is for V4L2, --libcamera/--camera for libcamera: give one of them");
+        return 2;
+    }
+    if (!o->libcamera && (!o->device || !o->device[0])) {
+        report("--device /dev/videoN is required, or --libcamera (see --help)");
         return 2;
     }
     if (!o->calib) {
@@ -451,12 +470,17 @@ int main(int argc, char **argv)
     cc.n_formats = o.n_formats;
     cc.buffers = o.buffers;
     cc.cancel = &stop_flag;
-    e = dhpsf_capture_open(&r.cap, DHPSF_CAPTURE_V4L2, o.device, &cc, err, sizeof err);
+    /* libcamera's INFO/WARN lines would drown ours: errors only, unless asked */
+    if (o.libcamera && !getenv("LIBCAMERA_LOG_LEVELS")) setenv("LIBCAMERA_LOG_LEVELS", "*:ERROR", 1);
+    e = dhpsf_capture_open(&r.cap, o.libcamera ? DHPSF_CAPTURE_LIBCAMERA : DHPSF_CAPTURE_V4L2,
+                           o.libcamera ? o.camera : o.device, &cc, err, sizeof err);
     if (e != DHPSF_OK) {
-        report("%s", err);
+        report("%s%s", err,
+               o.libcamera && e == DHPSF_ERR_ARG ? " (built without libcamera: install libcamera-dev, rebuild)" : "");
         goto done;
     }
     info = dhpsf_capture_get_info(r.cap);
+    if (o.libcamera) o.device = info->bus; /* the camera's id, in every message */
     fourcc_str(info->fourcc, fcc);
     fprintf(stderr, PROG ": %s: %s '%s', %s %dx%d, stride %zu, %d buffers%s%s\n", o.device, info->driver,
             info->card, fcc, info->width, info->height, info->stride[0], info->buffers,
