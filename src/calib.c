@@ -22,11 +22,11 @@ static dhpsf_err check_theta_p(const float *th, const float *p, int n, int *dir)
         if (!(G(p[i]) > 0 && G(p[i]) <= REAL(256))) return DHPSF_ERR_CAL_RANGE;
         if (G(th[i]) > REAL(3600) || G(th[i]) < -REAL(3600)) return DHPSF_ERR_CAL_RANGE;
     }
-    d = G(th[1]) > G(th[0]) ? 1 : -1;
+    d = real_order(th[1]) > real_order(th[0]) ? 1 : -1;
     if (*dir && d != *dir) return DHPSF_ERR_CAL_MONOTONE;
     for (i = 1; i < n; i++) {
-        dhpsf_real df = G(th[i]) - G(th[i - 1]);
-        if (!(d > 0 ? df > 0 : df < 0)) return DHPSF_ERR_CAL_MONOTONE;
+        dhpsf_order a = real_order(th[i - 1]), b = real_order(th[i]);
+        if (!(d > 0 ? b > a : b < a)) return DHPSF_ERR_CAL_MONOTONE;
     }
     {
         dhpsf_real span = G(th[n - 1]) - G(th[0]);
@@ -57,7 +57,7 @@ dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
     for (i = 0; i < cal->n; i++)
         if (!(G(cal->z_mm[i]) > 0 && G(cal->z_mm[i]) <= REAL(1e6))) return DHPSF_ERR_CAL_RANGE;
     for (i = 1; i < cal->n; i++)
-        if (!(G(cal->z_mm[i]) > G(cal->z_mm[i - 1]))) return DHPSF_ERR_CAL_MONOTONE;
+        if (!(real_order(cal->z_mm[i]) > real_order(cal->z_mm[i - 1]))) return DHPSF_ERR_CAL_MONOTONE;
     if (cal->channels != 0 && cal->channels != 1 && cal->channels != 3) return DHPSF_ERR_CAL_RANGE;
     if (cal->channels == 3)
         for (i = 0; i < 3; i++) {

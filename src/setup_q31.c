@@ -170,7 +170,7 @@ int dhpsf_lookup_z_q31(const dhpsf_ctx *ctx, int32_t theta, int32_t *z, int32_t 
     if (t > q->theta_max) return 0;
     lo = bracket(q->theta, n, (int32_t)t, q->dir);
     span = (int64_t)q->theta[lo + 1] - q->theta[lo];
-    f = span ? (int32_t)(((t - q->theta[lo]) << 16) / span) : 0;
+    f = span ? (int32_t)(((t - q->theta[lo]) * 65536) / span) : 0;
     if (f < 0) f = 0;
     if (f > 65536) f = 65536;
     *z = lerp(q->z[lo], q->z[lo + 1], f);
@@ -189,7 +189,8 @@ void dhpsf_lookup_channel_q31(const dhpsf_ctx *ctx, int c, int32_t z, int32_t *t
     if (z < q->z[0]) z = q->z[0];
     if (z > q->z[n - 1]) z = q->z[n - 1];
     lo = bracket(q->z, n, z, 1);
-    f = (int32_t)((((int64_t)z - q->z[lo]) << 16) / ((int64_t)q->z[lo + 1] - q->z[lo]));
+    /* samples closer than one Q8 step share a value: no division by zero */
+    f = q->z[lo + 1] > q->z[lo] ? (int32_t)((((int64_t)z - q->z[lo]) * 65536) / ((int64_t)q->z[lo + 1] - q->z[lo])) : 0;
     *theta = lerp(th[lo], th[lo + 1], f);
     *p = lerp(pp[lo], pp[lo + 1], f);
     /* back into [0, 180) like a measured orientation */
