@@ -5,7 +5,8 @@
 # line "N passed, N failed" (plus ", N skipped" when something was skipped)
 # and exits non-zero if any failed.
 #   B=build sh tests/run.sh build/tests/test_*
-# Environment: B (build dir, default build), TEST_TIMEOUT (seconds, default 300).
+# Environment: B (build dir, default build), TEST_TIMEOUT (seconds, default 300),
+# RUN_SCRIPTS=0 (only the arguments, not the tests/*_test.sh).
 
 B=${B:-build}
 export B
@@ -73,6 +74,7 @@ for t in "$@"; do
 done
 
 for s in "$here"/*_test.sh; do
+    [ "${RUN_SCRIPTS:-1}" = 0 ] && break
     [ -f "$s" ] || continue
     case " $ran_scripts " in
     *" $(basename "$s") "*) continue ;;
