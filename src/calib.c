@@ -82,8 +82,11 @@ dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
     if (G(cal->annulus_lo_px) < 0 || G(cal->annulus_hi_px) < 0 || G(cal->annulus_hi_px) > REAL(256) ||
         (G(cal->annulus_hi_px) > 0 && G(cal->annulus_lo_px) >= G(cal->annulus_hi_px)))
         return DHPSF_ERR_CAL_RANGE;
-    /* a lower annulus bound alone would be dropped by the writer */
+    /* a lower annulus bound alone would be dropped by the writer, and a
+     * suggested annulus must start above zero to be usable */
     if (real_is_zero(cal->annulus_hi_px) && !real_is_zero(cal->annulus_lo_px)) return DHPSF_ERR_CAL_RANGE;
+    if (!real_is_zero(cal->annulus_hi_px) && !(G(cal->annulus_lo_px) > 0)) return DHPSF_ERR_CAL_RANGE;
+    if (G(cal->wiener_snr) != 0 && G(cal->wiener_snr) < REAL(1)) return DHPSF_ERR_CAL_RANGE;
     /* per-colour tables: the depth table is the green one, bit for bit */
     if (cal->channels == 3 &&
         (memcmp(cal->theta_deg, cal->theta_ch[1], sizeof(float) * (size_t)cal->n) != 0 ||

@@ -93,11 +93,13 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out)
         const float *pk = cep + (bv + r) * w + (bu + r);
         float f0 = pk[0] - med, fl = pk[-1] - med, fr = pk[1] - med, fu = pk[-w] - med, fd = pk[w] - med;
         su = (float)bu; sv = (float)bv;
-        if (f0 > 0.0f && fl > 0.0f && fr > 0.0f) {
+        /* only through a true local maximum (its neighbours may lie outside
+         * the searched half-annulus), which bounds the offset by ±½ */
+        if (f0 > 0.0f && fl > 0.0f && fr > 0.0f && f0 >= fl && f0 >= fr) {
             float a = logf(fl), b = logf(f0), cc = logf(fr), den = a - 2.0f * b + cc;
             if (den < 0.0f) su += 0.5f * (a - cc) / den;
         }
-        if (f0 > 0.0f && fu > 0.0f && fd > 0.0f) {
+        if (f0 > 0.0f && fu > 0.0f && fd > 0.0f && f0 >= fu && f0 >= fd) {
             float a = logf(fu), b = logf(f0), cc = logf(fd), den = a - 2.0f * b + cc;
             if (den < 0.0f) sv += 0.5f * (a - cc) / den;
         }

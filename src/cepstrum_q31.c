@@ -33,7 +33,8 @@ static int32_t gauss_offset(int32_t fl, int32_t f0, int32_t fr)
 {
     int32_t a, b, c;
     int64_t den;
-    if (fl <= 0 || f0 <= 0 || fr <= 0) return 0;
+    /* only through a true local maximum, which bounds the offset by ±½ */
+    if (fl <= 0 || f0 <= 0 || fr <= 0 || f0 < fl || f0 < fr) return 0;
     a = dhpsf_log2_q24((uint64_t)fl);
     b = dhpsf_log2_q24((uint64_t)f0);
     c = dhpsf_log2_q24((uint64_t)fr);

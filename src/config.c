@@ -19,7 +19,8 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     if (c->planes == 0) c->planes = 1;
     if (c->tile_w == 0) c->tile_w = cal->tile ? cal->tile : 256;
     if (c->tile_h == 0) c->tile_h = cal->tile ? cal->tile : 256;
-    if (c->q == 0) c->q = cal->q ? cal->q : 4;
+    /* a calibration's q = 1 only suits depth-only processing (windows must overlap to restore) */
+    if (c->q == 0) c->q = (cal->q >= 2 || (cal->q == 1 && c->depth_only)) ? cal->q : 4;
     big = c->tile_w > c->tile_h ? c->tile_w : c->tile_h;
     small = c->tile_w < c->tile_h ? c->tile_w : c->tile_h;
     /* Annulus: the separations the table spans, with room for noise. */
@@ -65,8 +66,8 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     /* the annulus (radius 2p) plus smoothing must stay well inside the tile */
     if (!(2 * hi + 3 * sm + RINT(2) < RINT(small) / 2)) return DHPSF_ERR_ARG;
     if (!(sm >= REAL(0.25) && sm <= REAL(16))) return DHPSF_ERR_ARG;
-    if (!(sig > 0 && sig <= REAL(1e4))) return DHPSF_ERR_ARG;
-    if (!(snr > 0 && snr <= REAL(1e6))) return DHPSF_ERR_ARG;
+    if (!(sig >= REAL(0.5) && sig <= REAL(1e4))) return DHPSF_ERR_ARG;
+    if (!(snr >= REAL(1) && snr <= REAL(1e6))) return DHPSF_ERR_ARG;
     if (c->median != 1 && c->median != 3 && c->median != 5) return DHPSF_ERR_ARG;
     if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG) return DHPSF_ERR_ARG;
     if (!(conf >= 0 && conf <= REAL(1e6))) return DHPSF_ERR_ARG;

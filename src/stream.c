@@ -319,7 +319,7 @@ dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *b)
         ctx->frame_type = b->type;
 #if DHPSF_FIXED
         if (b->type == DHPSF_SAMPLE_F32) return DHPSF_ERR_FORMAT;
-        ctx->ring_shift = b->type == DHPSF_SAMPLE_U8 ? 19 : 11;
+        ctx->ring_shift = b->type == DHPSF_SAMPLE_U8 ? 16 : 8;
 #endif
     } else if (b->type != ctx->frame_type) {
         return DHPSF_ERR_FORMAT;

@@ -1,6 +1,7 @@
 /* Per-pixel work of the fixed build (see tile_f32.c for the method; Q
  * formats in docs/fixed-point.md):
- *  ring      input << ring_shift (19 for 8-bit, 11 for 16-bit): < 2^27
+ *  ring      input << ring_shift (16 for 8-bit, 8 for 16-bit): < 2^24, room
+ *            for the Wiener overshoot summed over up to (q/2)² windows
  *  window    Q30
  *  tile      (I − μ)·w in ring units, then << in_shift so its peak is
  *            just below 2^30 (block floating point per tile)
@@ -84,7 +85,7 @@ int32_t dhpsf_tile_extract_q31(dhpsf_ctx *ctx, int plane, int y0, int x0)
 }
 
 /* The float tile of dhpsf_estimate_tile: scaled by its largest exponent so
- * the peak lands below 2^27, converted through its bits. */
+ * the peak lands below 2^24, converted through its bits. */
 void dhpsf_tile_load_q31(dhpsf_ctx *ctx, const float *tile, size_t stride)
 {
     int emax = 0, r, c, frac;
@@ -97,7 +98,7 @@ void dhpsf_tile_load_q31(dhpsf_ctx *ctx, const float *tile, size_t stride)
             e = (int)((b >> 23) & 0xffu);
             if (e != 255 && e > emax) emax = e;
         }
-    frac = 26 - (emax - 127);            /* 2^(emax−127+1) · 2^frac <= 2^27 */
+    frac = 23 - (emax - 127);            /* 2^(emax−127+1) · 2^frac <= 2^24 */
     if (frac > 40) frac = 40;
     for (r = 0; r < ctx->m; r++)
         for (c = 0; c < ctx->n; c++) {
@@ -141,10 +142,10 @@ void dhpsf_row_store_q31(dhpsf_ctx *ctx, int32_t *dst, const void *row, dhpsf_sa
     int x;
     if (type == DHPSF_SAMPLE_U8) {
         const uint8_t *s = (const uint8_t *)row;
-        for (x = 0; x < w; x++) dst[x] = (int32_t)s[(size_t)x * ps] << 19;
+        for (x = 0; x < w; x++) dst[x] = (int32_t)s[(size_t)x * ps] << 16;
     } else {
         const uint16_t *s = (const uint16_t *)row;
-        for (x = 0; x < w; x++) dst[x] = (int32_t)s[(size_t)x * ps] << 11;
+        for (x = 0; x < w; x++) dst[x] = (int32_t)s[(size_t)x * ps] << 8;
     }
 }
 

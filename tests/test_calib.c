@@ -329,10 +329,11 @@ static void random_calib(tu_rng *r, tu_calib *c, int n)
     if (tu_rng_u64(r) & 1) {
         c->cal.tile = 32 << (tu_rng_u64(r) % 6);
         c->cal.q = (int)(tu_rng_u64(r) % 9);
-        c->cal.annulus_lo_px = (float)(tu_rng_uniform(r) * 10.0);
+        /* a suggested annulus starts above 0; a suggested SNR is >= 1 */
+        c->cal.annulus_lo_px = (float)(tu_rng_uniform(r) * 10.0) + 1e-3f;
         c->cal.annulus_hi_px = c->cal.annulus_lo_px + pos_rand(r, -3.0, 2.0);
         c->cal.smooth_px = pos_rand(r, -5.0, 1.5);
-        c->cal.wiener_snr = pos_rand(r, -3.0, 5.9);
+        c->cal.wiener_snr = 1.0f + pos_rand(r, -3.0, 5.9);
         c->cal.conf_min = pos_rand(r, -7.0, 5.9);
     }
 }

@@ -139,9 +139,16 @@ static void test_flat_restores_exactly(void **state)
             print_message("flat v %g: not an integer, skipped in the fixed build\n", (double)cases[i].v);
             continue;
         }
-        print_message("flat %dx%d tile %dx%d q %d v %g: max rel error %.3g (bound 1e-3)\n", cases[i].w,
-                      cases[i].h, cases[i].tw, cases[i].th, cases[i].q, (double)cases[i].v, err);
-        assert_true(err < 1e-3);
+        {
+            /* the fixed build's rounding is absolute: allow it 0.05 of an
+             * input step, which matters (relatively) only for tiny values */
+            double bound = 1e-3;
+            if (strcmp(dhpsf_arithmetic(), "fixed") == 0 && cases[i].v != 0.0f)
+                bound = fmax(1e-3, 0.05 / fabs((double)cases[i].v));
+            print_message("flat %dx%d tile %dx%d q %d v %g: max rel error %.3g (bound %.3g)\n", cases[i].w,
+                          cases[i].h, cases[i].tw, cases[i].th, cases[i].q, (double)cases[i].v, err, bound);
+            assert_true(err < bound);
+        }
     }
 }
 

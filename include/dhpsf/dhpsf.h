@@ -80,10 +80,10 @@ typedef struct {
     /* Suggested processing parameters (0 = no suggestion). */
     int tile;                 /* suggested tile size M = N (power of two) */
     int q;                    /* suggested sampling factor */
-    float annulus_lo_px;      /* suggested annulus, in p units (half-separation) */
+    float annulus_lo_px;      /* suggested annulus, in p units (half-separation); 0 0 or 0 < lo < hi */
     float annulus_hi_px;
     float smooth_px;          /* suggested cepstrum smoothing s */
-    float wiener_snr;         /* suggested Wiener SNR */
+    float wiener_snr;         /* suggested Wiener SNR, 0 or [1, 1e6] */
     float conf_min;           /* suggested confidence threshold */
     /* Per-colour tables (ALGORITHM.md §4, ours): channels = 3 gives θ and p of
      * the R, G, B lobe pairs at the same z_mm samples; each theta_ch[c] obeys
@@ -161,8 +161,9 @@ typedef struct {
                              radius plus smoothing must fit: 2·hi + 3·s + 2 < min(M,N)/2 */
     float smooth_px;      /* Gaussian smoothing s of the cepstrum (sd, px), [0.25, 16];
                              0 → calib or max(0.5, 0.75·σ_lobe) */
-    float wiener_sigma;   /* σ̂ of Ĥ0 in frequency-index units of max(M,N); 0 → 1.2·max(M,N)/(2πσ) */
-    float wiener_snr;     /* SNR of the Wiener filter, (0, 1e6]; 0 → calib or 33 */
+    float wiener_sigma;   /* σ̂ of Ĥ0 in frequency-index units of max(M,N), [0.5, 1e4];
+                             0 → 0.75·max(M,N)/(2πσ) (measured best on the simulator) */
+    float wiener_snr;     /* SNR of the Wiener filter, [1, 1e6]; 0 → calib or 33 */
     int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 */
     float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 6;
                              negative → 0 (every tile with a peak is valid) */
