@@ -6,35 +6,9 @@
 set -eu
 dest=${1:-build/kissfft}
 if [ -f "$dest/kiss_fft.c" ]; then exit 0; fi
-if ! command -v apt-get >/dev/null 2>&1; then
-  echo "fetch-kissfft: no apt-get here; pass KISSFFT_DIR=/path/to/kissfft to make" >&2
-  exit 1
-fi
-sudo=""
-if [ "$(id -u)" != 0 ]; then
-  if command -v sudo >/dev/null 2>&1; then sudo=sudo; else
-    echo "fetch-kissfft: need root to enable deb-src; run as root, or pass KISSFFT_DIR=" >&2; exit 1; fi
-fi
-have_src() {
-  grep -rqsE '^(Types:.*deb-src|deb-src )' /etc/apt/sources.list /etc/apt/sources.list.d/ 2>/dev/null
-}
-if ! have_src; then
-  echo "fetch-kissfft: enabling deb-src (derived from the existing apt sources)" >&2
-  for f in /etc/apt/sources.list.d/*.sources; do
-    [ -f "$f" ] || continue
-    grep -q 'debian' "$f" || continue
-    sed -e 's/^Types: deb$/Types: deb-src/' "$f" | $sudo tee /etc/apt/sources.list.d/dhpsf-deb-src.sources >/dev/null
-    break
-  done
-  if [ -f /etc/apt/sources.list ] && ! have_src; then
-    sed -n -e 's/^deb \(.*debian.*\)/deb-src \1/p' /etc/apt/sources.list | $sudo tee /etc/apt/sources.list.d/dhpsf-deb-src.list >/dev/null
-  fi
-  $sudo apt-get update -qq
-fi
-command -v dpkg-source >/dev/null 2>&1 || $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq dpkg-dev
 tmp=$(mktemp -d)
-( cd "$tmp" && apt-get source -qq kissfft >/dev/null 2>&1 ) || {
-  ( cd "$tmp" && $sudo apt-get update -qq && apt-get source -qq kissfft ) ; }
+sh "$(dirname "$0")/apt-source.sh" kissfft "$tmp" || {
+  echo "fetch-kissfft: could not fetch the source; pass KISSFFT_DIR=/path/to/kissfft to make" >&2; rm -rf "$tmp"; exit 1; }
 src=$(find "$tmp" -maxdepth 2 -name kiss_fft.c -printf '%h\n' | head -n 1)
 if [ -z "$src" ]; then echo "fetch-kissfft: apt-get source kissfft failed" >&2; exit 1; fi
 mkdir -p "$dest"
