@@ -129,7 +129,7 @@ demo: deps-build all
 	@B=$(B) sh scripts/demo.sh
 
 bench: deps-build $(LIB) $(B)/dhpsf-bench
-	@$(MAKE) --no-print-directory FIXED=1 build/fixed/dhpsf-bench >/dev/null
+	@$(MAKE) --no-print-directory FIXED=1 B=build/fixed build/fixed/dhpsf-bench >/dev/null
 	@B=$(B) sh scripts/bench.sh
 
 # ---------------------------------------------------------------- install

@@ -3,6 +3,6 @@
 # smaller set with bounds as part of make check.
 .PHONY: eval
 eval: deps-build all
-	@$(MAKE) --no-print-directory FIXED=1 build/fixed/dhpsf >/dev/null
+	@$(MAKE) --no-print-directory FIXED=1 B=build/fixed build/fixed/dhpsf >/dev/null
 	@B=$(B) sh scripts/eval.sh
 	@B=$(B) sh scripts/agree.sh
