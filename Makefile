@@ -48,6 +48,9 @@ TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
 all: lib tools
 
+# keep intermediate objects (test objects are made through pattern chains)
+.SECONDARY:
+
 # Feature fragments (ports, converters, evaluation) add to these lists.
 EXTRA_TOOLS :=
 EXTRA_TESTS :=
