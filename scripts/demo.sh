@@ -56,7 +56,7 @@ t0=$(now)
 # The design takes a couple of seconds; every later step reuses its files.
 step "CGH design" "$SIM" design --out "$OUT/cgh"
 CGH=$OUT/cgh/cgh.pfm
-step "calibration stack" "$SIM" stack --out "$OUT/stack" --cgh "$CGH" --z0 $Z0 --z1 $Z1 --step 5
+step "calibration stack" "$SIM" stack --out "$OUT/stack" --cgh "$CGH" --z0 $Z0 --z1 $Z1 --step 2
 step "calibration" "$CALIB" --stack "$OUT/stack/stack.csv" --out "$OUT/cal.txt"
 step "scene" "$SIM" scene --out "$OUT/scene" --cgh "$CGH" --texture leaves --shape steps --bands 4 \
     --size 1024x512 --z-near 950 --z-far 1050
