@@ -473,7 +473,7 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
             return -1;
         }
     }
-    if (op->restored && strcmp(ext_of(op->restored), ".pfm") == 0) {
+    if (op->restored) {
         int ch = img->channels, c;
         size_t i;
         float *pix = malloc(npix * (size_t)ch * sizeof *pix);
@@ -485,25 +485,13 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
         for (c = 0; c < ch; c++)
             for (i = 0; i < npix; i++)
                 pix[i * (size_t)ch + (size_t)c] = fb->restored[c][i];
-        rc = pfm_write(op->restored, pix, w, h, ch, err, sizeof err);
-        free(pix);
-        if (rc != 0)
-            goto fail;
-    } else if (op->restored) {
-        int ch = img->channels, c;
-        size_t i;
-        float *pix = malloc(npix * (size_t)ch * sizeof *pix);
-        int rc;
-        if (pix == NULL) {
-            report("%s: out of memory", op->restored);
-            return -1;
-        }
-        for (c = 0; c < ch; c++)
-            for (i = 0; i < npix; i++)
-                pix[i * (size_t)ch + (size_t)c] = fb->restored[c][i];
-        /* Identity map onto the input's range: the restoration keeps input units. */
-        rc = img_write_pnm_float(op->restored, pix, w, h, ch, 0.0f, (float)img->maxval,
-                                 img->maxval, err, sizeof err);
+        /* .pfm keeps the floats; PGM/PPM map the input's range onto itself
+         * (the restoration keeps input units). */
+        if (strcmp(ext_of(op->restored), ".pfm") == 0)
+            rc = pfm_write(op->restored, pix, w, h, ch, err, sizeof err);
+        else
+            rc = img_write_pnm_float(op->restored, pix, w, h, ch, 0.0f, (float)img->maxval, img->maxval, err,
+                                     sizeof err);
         free(pix);
         if (rc != 0)
             goto fail;
