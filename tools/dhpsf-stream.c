@@ -58,6 +58,13 @@ static void on_signal(int sig)
 
 #define report(...) tool_report(PROG, __VA_ARGS__)
 
+/* A toolutil call's message (in err) as this tool's one error line. */
+static int with_report(int rc, const char *err)
+{
+    if (rc != 0) report("%s", err);
+    return rc != 0;
+}
+
 static void usage(FILE *f)
 {
     fputs("usage: dhpsf-stream --device /dev/videoN --calib CAL.txt [options]\n"
@@ -265,30 +272,6 @@ static int parse_args(int argc, char **argv, options *o)
 
 /* ------------------------------------------------------------ helpers */
 
-static int load_calib(const char *path, dhpsf_calib_buf *cb)
-{
-    char err[ERRLEN];
-    if (tool_load_calib(path, cb, err, sizeof err) != 0) {
-        report("%s", err);
-        return -1;
-    }
-    return 0;
-}
-
-static int ensure_dir(const char *dir)
-{
-    struct stat st;
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        report("%s: cannot create directory: %s", dir, strerror(errno));
-        return -1;
-    }
-    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-        report("%s: not a directory", dir);
-        return -1;
-    }
-    return 0;
-}
-
 static double mono_now(void)
 {
     struct timespec ts;
@@ -451,8 +434,8 @@ int main(int argc, char **argv)
         report("out of memory");
         return 1;
     }
-    if (load_calib(o.calib, cb) != 0) goto done;
-    if (o.out_dir && ensure_dir(o.out_dir) != 0) goto done;
+    if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) goto done;
+    if (o.out_dir && with_report(tool_ensure_dir(o.out_dir, err, sizeof err), err)) goto done;
 
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;

@@ -66,6 +66,13 @@ static void report(const char *fmt, ...)
     fputc('\n', stderr);
 }
 
+/* A toolutil call's message (in err) as this tool's one error line. */
+static int with_report(int rc, const char *err)
+{
+    if (rc != 0) report("%s", err);
+    return rc != 0;
+}
+
 static void usage(FILE *f)
 {
     fputs("usage: dhpsf --calib CAL.txt --in CODED.pgm|.ppm [outputs] [options]\n"
@@ -313,16 +320,6 @@ static int parse_args(int argc, char **argv, options *o)
 }
 
 /* ----------------------------------------------------------- processing */
-
-static int load_calib(const char *path, dhpsf_calib_buf *cb)
-{
-    char err[ERRLEN];
-    if (tool_load_calib(path, cb, err, sizeof err) != 0) {
-        report("%s", err);
-        return -1;
-    }
-    return 0;
-}
 
 static void engine_free(engine *en)
 {
@@ -729,20 +726,6 @@ static void stem_of(const char *path, char *out, size_t cap)
     out[n] = '\0';
 }
 
-static int ensure_dir(const char *dir)
-{
-    struct stat st;
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        report("%s: cannot create directory: %s", dir, strerror(errno));
-        return -1;
-    }
-    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-        report("%s: not a directory", dir);
-        return -1;
-    }
-    return 0;
-}
-
 static int check_stems(const options *o)
 {
     char a[PATHLEN], b[PATHLEN];
@@ -793,9 +776,9 @@ static int batch_paths(const options *o, const char *in, char p[3][PATHLEN], out
 
 static int run_batch(const options *o, const dhpsf_calib *cal, engine *en)
 {
-    char p[3][PATHLEN];
+    char p[3][PATHLEN], err[ERRLEN];
     int i, failed = 0, tty = tool_stderr_is_tty();
-    if (ensure_dir(o->out_dir) != 0 || check_stems(o) != 0)
+    if (with_report(tool_ensure_dir(o->out_dir, err, sizeof err), err) || check_stems(o) != 0)
         return 1;
     for (i = 0; i < o->n_inputs; i++) {
         out_paths op;
@@ -823,6 +806,7 @@ int main(int argc, char **argv)
     options o;
     engine en;
     dhpsf_calib_buf *cb = NULL;
+    char err[ERRLEN];
     int rc = parse_args(argc, argv, &o);
 
     memset(&en, 0, sizeof en);
@@ -834,7 +818,7 @@ int main(int argc, char **argv)
     if (cb == NULL) {
         report("out of memory");
         rc = 1;
-    } else if (load_calib(o.calib, cb) != 0) {
+    } else if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) {
         rc = 1;
     } else if (o.out_dir != NULL || o.n_inputs > 1) {
         if (o.out_dir == NULL) {

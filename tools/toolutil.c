@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -192,4 +193,18 @@ int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t err
     if (line > 0) snprintf(err, errlen, "%s:%d: %s", path, line, dhpsf_strerror(e));
     else snprintf(err, errlen, "%s: %s", path, dhpsf_strerror(e));
     return -1;
+}
+
+int tool_ensure_dir(const char *dir, char *err, size_t errlen)
+{
+    struct stat st;
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        snprintf(err, errlen, "%s: cannot create directory: %s", dir, strerror(errno));
+        return -1;
+    }
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        snprintf(err, errlen, "%s: not a directory", dir);
+        return -1;
+    }
+    return 0;
 }

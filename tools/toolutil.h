@@ -15,6 +15,10 @@ void tool_report(const char *prog, const char *fmt, ...);
 #define TOOL_CAL_MAX_BYTES (4u << 20)
 int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t errlen);
 
+/* Creates dir if missing; 0 if it exists as a directory, else -1 with
+ * "DIR: what" in err. */
+int tool_ensure_dir(const char *dir, char *err, size_t errlen);
+
 /* Strict number parsing: whole string must be a finite number in [lo, hi].
  * 0 on success, -1 otherwise. */
 int tool_parse_int(const char *s, long lo, long hi, long *out);
