@@ -10,8 +10,10 @@ done
 if [ "$(id -u)" = 0 ]; then
   echo "deps: installing$missing" >&2
   export DEBIAN_FRONTEND=noninteractive
-  apt-get install -y -qq --no-install-recommends $missing >/dev/null 2>&1 || {
-    apt-get update -qq && apt-get install -y -qq --no-install-recommends $missing; }
+  # several builds may install at once: wait for dpkg's lock instead of failing
+  lock='-o DPkg::Lock::Timeout=900'
+  apt-get $lock install -y -qq --no-install-recommends $missing >/dev/null 2>&1 || {
+    apt-get $lock update -qq && apt-get $lock install -y -qq --no-install-recommends $missing; }
 else
   echo "deps: missing packages; run: sudo apt-get install -y --no-install-recommends$missing" >&2
   exit 1
