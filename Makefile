@@ -36,8 +36,10 @@ KISS_OBJ := $(B)/kiss/kiss_fft.o $(B)/kiss/kiss_fftr.o
 LIB := $(B)/libdhpsf.a
 SOLIB := $(B)/libdhpsf.so
 
-TOOL_COMMON_SRC := tools/imgio.c tools/preview.c tools/toolutil.c
+# the tools' shared helpers (tools/common/); the programs' rules are in mk/tools.mk
+TOOL_COMMON_SRC := $(wildcard tools/common/*.c)
 TOOL_COMMON_OBJ := $(TOOL_COMMON_SRC:tools/%.c=$(B)/tools/%.o)
+TOOL_HDRS := $(wildcard tools/*/*.h)
 TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim $(B)/dhpsf-agree
 TOOL_LIBS := $(LIB) -lpng -lm
 
@@ -90,30 +92,10 @@ $(LIB): $(CORE_OBJ) $(KISS_OBJ)
 $(SOLIB): $(CORE_OBJ) $(KISS_OBJ)
 	$(CC) -shared -o $@ $^ -lm
 
-$(B)/tools/%.o: tools/%.c $(wildcard tools/*.h) include/dhpsf/dhpsf.h | deps-build
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools -c $< -o $@
-
-$(B)/dhpsf: $(B)/tools/dhpsf.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-calib: $(B)/tools/dhpsf-calib.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-agree: $(B)/tools/dhpsf-agree.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-sim: $(B)/tools/dhpsf-sim.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-# the benchmark replays the pipeline's transforms, so it sees the internals
-$(B)/tools/dhpsf-bench.o: tools/dhpsf-bench.c src/internal.h src/fft.h include/dhpsf/dhpsf.h
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -c $< -o $@
-
-$(B)/dhpsf-bench: $(B)/tools/dhpsf-bench.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-
 # ------------------------------------------------------------------ tests
 $(B)/tests/%.o: tests/%.c $(wildcard tests/*.h) include/dhpsf/dhpsf.h | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -Itests -c $< -o $@
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools/common -Itools/golden -Itests -c $< -o $@
 
 $(B)/tests/test_%: $(B)/tests/test_%.o $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(TOOL_LIBS) -lcmocka

@@ -3,7 +3,7 @@
 #                      (with FIXED=1: build/fixed/cortex-m7, -mfloat-abi=soft); prints object
 #                      sizes, the code of a linked image using the whole pipeline, the float
 #                      and libm symbols the library needs, and the workspace for M = 128 and
-#                      256 computed by the target's own code (tools/cross-probe.c, qemu-arm)
+#                      256 computed by the target's own code (tools/cross-probe/cross-probe.c, qemu-arm)
 #   make check-cross   the CMocka tests built for aarch64 and armhf Linux with Debian's cross
 #                      compilers (static, CMocka built from Debian's source for the target)
 #                      and run under qemu-user; FIXED=1 passes through. make check runs it
@@ -28,7 +28,7 @@ cross: cross-deps $(KISSFFT_DIR)/kiss_fft.c
 	@$(MAKE) --no-print-directory B=$(M7_B) CROSS_COMPILE=$(M7_PREFIX) CC=$(M7_PREFIX)gcc PIC= \
 	    KISSFFT_DIR=$(KISSFFT_DIR) CFLAGS="$(M7_CFLAGS)" $(M7_B)/libdhpsf.a
 	@$(M7_PREFIX)gcc $(M7_CFLAGS) -std=c99 -Wall -Wextra -Werror -Iinclude \
-	    -c tools/cross-probe.c -o $(M7_B)/cross-probe.o
+	    -c tools/cross-probe/cross-probe.c -o $(M7_B)/cross-probe.o
 	@$(M7_PREFIX)gcc $(M7_CFLAGS) -nostartfiles -Wl,--gc-sections -Wl,-Map=$(M7_B)/cross-probe.map \
 	    -o $(M7_B)/cross-probe.elf $(M7_B)/cross-probe.o $(M7_B)/libdhpsf.a -lm -lc -lgcc
 	@sh scripts/cross-report.sh $(M7_PREFIX) $(M7_B) "$(M7_CFLAGS)"
@@ -48,7 +48,7 @@ CROSS_TEST_EXCLUDE ?= test_noalloc
 CROSS_TEST_SLOW ?= test_cepstrum test_bands test_e2e
 CROSS_TESTS ?= $(filter-out $(CROSS_TEST_EXCLUDE) $(if $(filter 1,$(CROSS_FULL)),,$(CROSS_TEST_SLOW)),$(TEST_NAMES))
 # -D flags of the core (e.g. the arithmetic) reach the tests that look at internals
-CROSS_TEST_CPPFLAGS = $(filter -D%,$(CPPFLAGS_CORE)) -Iinclude -Isrc -Itools -Itests
+CROSS_TEST_CPPFLAGS = $(filter -D%,$(CPPFLAGS_CORE)) -Iinclude -Isrc -Itools/common -Itools/golden -Itests
 CMOCKA_SRC := $(B)/cmocka-src
 CMOCKA_DEFS := -D_GNU_SOURCE -DHAVE_SIGNAL_H=1 -DHAVE_STRINGS_H=1 -DHAVE_INTTYPES_H=1 -DHAVE_MALLOC_H=1 \
     -DHAVE_GCC_THREAD_LOCAL_STORAGE=1 -DHAVE_CLOCK_REALTIME=1 -DHAVE_SIGLONGJMP=1 -DHAVE_STRSIGNAL=1 \
@@ -78,7 +78,7 @@ $$(XB_$(1))/libdhpsf.a: FORCE-cross $(KISSFFT_DIR)/kiss_fft.c | check-cross-deps
 	@$$(MAKE) --no-print-directory B=$$(XB_$(1)) CROSS_COMPILE=$(CROSS_TRIPLE_$(1))- CC=$(CROSS_TRIPLE_$(1))-gcc PIC= \
 	    KISSFFT_DIR=$(KISSFFT_DIR) CFLAGS="$(CROSS_CFLAGS)" $$@
 
-$$(XB_$(1))/t/%.o: tests/%.c $$(wildcard tests/*.h) $$(wildcard tools/*.h) include/dhpsf/dhpsf.h \
+$$(XB_$(1))/t/%.o: tests/%.c $$(wildcard tests/*.h) $$(wildcard tools/*/*.h) include/dhpsf/dhpsf.h \
                    $(CMOCKA_SRC)/src/cmocka.c | check-cross-deps
 	@mkdir -p $$(@D)
 	@echo "  CC      $$< ($(1))"
@@ -86,11 +86,11 @@ $$(XB_$(1))/t/%.o: tests/%.c $$(wildcard tests/*.h) $$(wildcard tools/*.h) inclu
 	    -c $$< -o $$@
 
 # the tools' helpers without the PNG previews (no libpng for the target)
-$$(XB_$(1))/tools/%.o: tools/%.c $$(wildcard tools/*.h) | check-cross-deps
+$$(XB_$(1))/tools/%.o: tools/%.c $$(wildcard tools/*/*.h) | check-cross-deps
 	@mkdir -p $$(@D)
-	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Itools -c $$< -o $$@
+	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Itools/common -c $$< -o $$@
 
-$$(XB_$(1))/libtools.a: $$(XB_$(1))/tools/imgio.o $$(XB_$(1))/tools/toolutil.o
+$$(XB_$(1))/libtools.a: $$(XB_$(1))/tools/common/imgio.o $$(XB_$(1))/tools/common/toolutil.o
 	@$(CROSS_TRIPLE_$(1))-ar rcs $$@ $$^
 
 $$(XB_$(1))/t/test_%: $$(XB_$(1))/t/test_%.o $$(XB_$(1))/t/testutil.o $$(XB_$(1))/libtools.a \

@@ -7,7 +7,7 @@ GOLDEN_COMMIT = $(shell git rev-parse --short=12 HEAD 2>/dev/null || echo unknow
 
 .PHONY: golden
 
-$(B)/dhpsf-golden: $(B)/tools/dhpsf-golden.o $(LIB)
+$(B)/dhpsf-golden: $(B)/tools/golden/dhpsf-golden.o $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(LIB) -lm
 
 golden: $(B)/dhpsf-golden

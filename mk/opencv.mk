@@ -21,11 +21,11 @@ opencv-deps:
 # Built only where OpenCV's headers are (otherwise the wrapper skips); a
 # compile error is a failure. The float kernels only: in the fixed build the
 # program reports a skip.
-$(OPENCV_BIN): tests/opencv_check.cpp tools/golden_fmt.h $(wildcard src/*.h) include/dhpsf/dhpsf.h $(LIB) | opencv-deps
+$(OPENCV_BIN): tests/opencv_check.cpp tools/golden/golden_fmt.h $(wildcard src/*.h) include/dhpsf/dhpsf.h $(LIB) | opencv-deps
 	@mkdir -p $(@D)
 	@if [ -f /usr/include/opencv4/opencv2/core.hpp ] || pkg-config --exists opencv4 2>/dev/null; then \
 	    echo "  CXX     $<"; \
-	    g++ -std=c++17 $(CFLAGS) -Wall -Wextra $(OPENCV_CFLAGS) -Iinclude -Isrc -Itools $(ARITH_DEF) \
+	    g++ -std=c++17 $(CFLAGS) -Wall -Wextra $(OPENCV_CFLAGS) -Iinclude -Isrc -Itools/golden $(ARITH_DEF) \
 	        -o $@ $< $(LIB) $(OPENCV_LIBS) -lm; \
 	else rm -f $@; fi
 

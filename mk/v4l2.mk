@@ -39,9 +39,9 @@ $(CAPTURE_LIB): $(CAPTURE_OBJ)
 	@rm -f $@
 	$(AR) rcs $@ $^
 
-$(B)/tools/dhpsf-stream.o: include/dhpsf/capture.h include/dhpsf/pixfmt.h
+$(B)/tools/stream/dhpsf-stream.o: include/dhpsf/capture.h include/dhpsf/pixfmt.h
 
-$(B)/dhpsf-stream: $(B)/tools/dhpsf-stream.o $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(LIB)
+$(B)/dhpsf-stream: $(B)/tools/stream/dhpsf-stream.o $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(TOOL_LIBS) $(LC_LDLIBS)
 
 $(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/fakev4l2/fakedev.h | deps-v4l2
@@ -56,7 +56,7 @@ $(B)/tests/v4l2_unit: tests/v4l2_unit.c tests/fakev4l2/fakedev.c tests/fakev4l2/
 
 $(B)/tests/z16tool: tests/z16tool.c $(TOOL_COMMON_OBJ) $(LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools/common -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 
 bench-stream: $(B)/dhpsf-stream $(FAKEV4L2_SO) $(B)/dhpsf-sim $(B)/dhpsf-calib
 	@B=$(B) sh scripts/bench-stream.sh

@@ -24,6 +24,22 @@ void tool_die(const char *prog, const char *fmt, ...)
     exit(1);
 }
 
+void *tool_xmalloc(const char *prog, size_t n)
+{
+    void *p = malloc(n ? n : 1);
+    if (!p)
+        tool_die(prog, "out of memory (%zu bytes)", n);
+    return p;
+}
+
+void *tool_xcalloc(const char *prog, size_t n, size_t size)
+{
+    void *p = calloc(n ? n : 1, size ? size : 1);
+    if (!p)
+        tool_die(prog, "out of memory (%zu x %zu bytes)", n, size);
+    return p;
+}
+
 /* strtol/strtod accept leading blanks; a command-line value with them is
  * almost certainly a quoting mistake, so refuse it. */
 static int starts_clean(const char *s)

@@ -10,6 +10,11 @@ void tool_die(const char *prog, const char *fmt, ...);
 /* "PROG: message" and a newline on stderr (one line, nothing else). */
 void tool_report(const char *prog, const char *fmt, ...);
 
+/* malloc / calloc that end the program with "PROG: out of memory (N bytes)"
+ * when the memory is not there (a size of 0 still returns a unique pointer). */
+void *tool_xmalloc(const char *prog, size_t n);
+void *tool_xcalloc(const char *prog, size_t n, size_t size);
+
 /* Reads a calibration file — the text format or a binary blob (recognised
  * by its "DHPC" magic) — into *cb. 0, or -1 with "PATH[:LINE]: what" in err. */
 #define TOOL_CAL_MAX_BYTES (4u << 20)
