@@ -43,7 +43,8 @@ TOOL_HDRS := $(wildcard tools/*/*.h)
 TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim $(B)/dhpsf-agree
 TOOL_LIBS := $(LIB) -lpng -lm
 
-TEST_NAMES := $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
+# tests/unit/test_*.c: the core's CMocka tests; tests/support/: what they share
+TEST_NAMES := $(patsubst tests/unit/%.c,%,$(wildcard tests/unit/test_*.c))
 TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
 .PHONY: all lib tools check test demo bench install clean deps-build deps-test kissfft
@@ -93,15 +94,19 @@ $(SOLIB): $(CORE_OBJ) $(KISS_OBJ)
 	$(CC) -shared -o $@ $^ -lm
 
 # ------------------------------------------------------------------ tests
-$(B)/tests/%.o: tests/%.c $(wildcard tests/*.h) include/dhpsf/dhpsf.h | deps-test
+TEST_CPPFLAGS := -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools/common -Itools/golden -Itests/support
+$(B)/tests/%.o: tests/unit/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools/common -Itools/golden -Itests -c $< -o $@
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
+$(B)/tests/%.o: tests/support/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h | deps-test
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
 
 $(B)/tests/test_%: $(B)/tests/test_%.o $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(TOOL_LIBS) -lcmocka
 
-# A libc malloc that aborts: the processing runs under it (tests/noalloc.c).
-$(B)/tests/noalloc.so: tests/noalloc.c
+# A libc malloc that aborts: the processing runs under it (tests/support/noalloc.c).
+$(B)/tests/noalloc.so: tests/support/noalloc.c
 	@mkdir -p $(@D)
 	$(CC) -O2 -shared -fPIC -o $@ $< -ldl
 

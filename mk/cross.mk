@@ -7,7 +7,7 @@
 #   make check-cross   the CMocka tests built for aarch64 and armhf Linux with Debian's cross
 #                      compilers (static, CMocka built from Debian's source for the target)
 #                      and run under qemu-user; FIXED=1 passes through. make check runs it
-#                      through tests/cross_test.sh (skipped when the tools cannot be installed).
+#                      through tests/platform/test_cross.sh (skipped when the tools cannot be installed).
 # Both reuse the top Makefile's library rules through a sub-make with B, CROSS_COMPILE,
 # CFLAGS and PIC set, so whatever FIXED changes there applies here too.
 
@@ -48,7 +48,7 @@ CROSS_TEST_EXCLUDE ?= test_noalloc
 CROSS_TEST_SLOW ?= test_cepstrum test_bands test_e2e
 CROSS_TESTS ?= $(filter-out $(CROSS_TEST_EXCLUDE) $(if $(filter 1,$(CROSS_FULL)),,$(CROSS_TEST_SLOW)),$(TEST_NAMES))
 # -D flags of the core (e.g. the arithmetic) reach the tests that look at internals
-CROSS_TEST_CPPFLAGS = $(filter -D%,$(CPPFLAGS_CORE)) -Iinclude -Isrc -Itools/common -Itools/golden -Itests
+CROSS_TEST_CPPFLAGS = $(filter -D%,$(CPPFLAGS_CORE)) -Iinclude -Isrc -Itools/common -Itools/golden -Itests/support
 CMOCKA_SRC := $(B)/cmocka-src
 CMOCKA_DEFS := -D_GNU_SOURCE -DHAVE_SIGNAL_H=1 -DHAVE_STRINGS_H=1 -DHAVE_INTTYPES_H=1 -DHAVE_MALLOC_H=1 \
     -DHAVE_GCC_THREAD_LOCAL_STORAGE=1 -DHAVE_CLOCK_REALTIME=1 -DHAVE_SIGLONGJMP=1 -DHAVE_STRSIGNAL=1 \
@@ -78,10 +78,15 @@ $$(XB_$(1))/libdhpsf.a: FORCE-cross $(KISSFFT_DIR)/kiss_fft.c | check-cross-deps
 	@$$(MAKE) --no-print-directory B=$$(XB_$(1)) CROSS_COMPILE=$(CROSS_TRIPLE_$(1))- CC=$(CROSS_TRIPLE_$(1))-gcc PIC= \
 	    KISSFFT_DIR=$(KISSFFT_DIR) CFLAGS="$(CROSS_CFLAGS)" $$@
 
-$$(XB_$(1))/t/%.o: tests/%.c $$(wildcard tests/*.h) $$(wildcard tools/*/*.h) include/dhpsf/dhpsf.h \
+$$(XB_$(1))/t/%.o: tests/unit/%.c $$(wildcard tests/support/*.h) $$(wildcard tools/*/*.h) include/dhpsf/dhpsf.h \
                    $(CMOCKA_SRC)/src/cmocka.c | check-cross-deps
 	@mkdir -p $$(@D)
 	@echo "  CC      $$< ($(1))"
+	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra $(CROSS_TEST_CPPFLAGS) -I$(CMOCKA_SRC)/include \
+	    -c $$< -o $$@
+$$(XB_$(1))/t/%.o: tests/support/%.c $$(wildcard tests/support/*.h) include/dhpsf/dhpsf.h \
+                   $(CMOCKA_SRC)/src/cmocka.c | check-cross-deps
+	@mkdir -p $$(@D)
 	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra $(CROSS_TEST_CPPFLAGS) -I$(CMOCKA_SRC)/include \
 	    -c $$< -o $$@
 

@@ -1,5 +1,5 @@
 # make eval: measured depth accuracy and restoration quality on simulated
-# scenes (scripts/eval.sh, docs/accuracy.md). tests/eval_test.sh runs a
+# scenes (scripts/eval.sh, docs/accuracy.md). tests/cli/test_eval.sh runs a
 # smaller set with bounds as part of make check.
 .PHONY: eval
 eval: deps-build all

@@ -3,7 +3,7 @@
 #   make fuzz                    20 s per harness
 #   make fuzz FUZZ_SECONDS=600   a longer session
 #   make fuzz FUZZ_DEFS=-DFUZZ_STRICT_TEXT=1   also the known text-form nits (fuzz/fuzz_common.h)
-# tests/fuzz_test.sh runs a short one inside make check (skipped without clang).
+# tests/platform/test_fuzz.sh runs a short one inside make check (skipped without clang).
 FUZZ_CC ?= clang
 FUZZ_SECONDS ?= 20
 FUZZ_DEFS ?=

@@ -1,7 +1,7 @@
 # Golden test vectors (docs/golden.md).
 #   make golden           regenerate tests/golden/*.bin with the library as built (float)
 #   make golden FIXED=1   the same for the fixed build: tests/golden/fixed/*.bin
-# The test (tests/test_golden.c) is a CMocka test like the others.
+# The test (tests/unit/test_golden.c) is a CMocka test like the others.
 GOLDEN_DIR := tests/golden
 GOLDEN_COMMIT = $(shell git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)$(shell git diff --quiet HEAD -- src include 2>/dev/null || echo +dirty)
 

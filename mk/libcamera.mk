@@ -3,8 +3,8 @@
 #   ports/libcamera/libcamera_backend.cpp the C++17 glue: built when `pkg-config libcamera` finds it
 #   build/libdhpsf_libcamera.a           both, for a C program (link it before libdhpsf_capture.a,
 #                                        then $(LC_LDLIBS))
-#   build/tests/libcamera_unit           CMocka, the bookkeeping against a fake camera (no libcamera)
-#   build/tests/libcamera_probe          the backend from C; tests/libcamera_*_test.sh use it
+#   build/tests/test_libcamera           CMocka, the bookkeeping against a fake camera (no libcamera)
+#   build/tests/libcamera_probe          the backend from C; tests/ports/test_libcamera_*.sh use it
 # Variables: LIBCAMERA=auto (default: build the port when pkg-config finds libcamera),
 # LIBCAMERA=0 (never), LIBCAMERA=1 (required: fail without it); CXX, CXXFLAGS, PKG_CONFIG.
 #
@@ -31,7 +31,7 @@ LC_DIR := $(B)/ports/libcamera
 LC_CORE_OBJ := $(LC_DIR)/lc_core.o
 LC_HDRS := ports/libcamera/lc_core.h ports/libcamera/dhpsf_libcamera.h include/dhpsf/capture.h \
 	include/dhpsf/pixfmt.h include/dhpsf/dhpsf.h
-LC_UNIT := $(B)/tests/libcamera_unit
+LC_UNIT := $(B)/tests/test_libcamera
 LC_PROBE := $(B)/tests/libcamera_probe
 LC_LIB := $(B)/libdhpsf_libcamera.a
 
@@ -93,18 +93,18 @@ $(B)/tests/lc_capture.o: ports/capture.c $(LC_HDRS) | deps-v4l2
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(STRICT) -D_DEFAULT_SOURCE -Iinclude -Iports -c $< -o $@
 
-# Own rule and a name outside test_*: the generic test rule must not claim it.
-$(LC_UNIT): tests/libcamera_unit.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \
-		$(B)/tests/testutil.o $(LIB) tests/testutil.h | deps-test
+# Own rule (an explicit rule: the generic one for tests/unit/ does not apply).
+$(LC_UNIT): tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \
+		$(B)/tests/testutil.o $(LIB) tests/support/testutil.h | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests -o $@ \
-		tests/libcamera_unit.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests/support -o $@ \
+		tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \
 		$(B)/tests/testutil.o $(LIB) -lcmocka -lm
 
 # A plain C program on the backend: gcc links, the C++ runtime comes from LC_LDLIBS.
 # (mk/v4l2.mk, read after this file, names the capture library: spelled out here.)
 LC_CAPTURE_LIB := $(B)/libdhpsf_capture.a
-$(LC_PROBE): tests/libcamera_probe.c $(LC_LIB) $(LC_CAPTURE_LIB) $(LIB) $(LC_HDRS)
+$(LC_PROBE): tests/ports/libcamera_probe.c $(LC_LIB) $(LC_CAPTURE_LIB) $(LIB) $(LC_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Iports -o $@ $< \
 		$(LC_LIB) $(LC_CAPTURE_LIB) $(LC_LIB) $(LIB) $(LC_LDLIBS) -lm

@@ -1,11 +1,11 @@
 # V4L2 capture port, live streaming and the fake camera (docs/v4l2.md).
 #   build/libdhpsf_capture.a   ports/capture.c + ports/v4l2/v4l2.c (include/dhpsf/capture.h)
 #   build/dhpsf-stream         live depth from /dev/videoN
-#   build/tests/fakev4l2.so    LD_PRELOAD fake V4L2 device (tests/fakev4l2/)
-#   build/tests/v4l2_unit      CMocka tests of the port, system calls wrapped with --wrap
-#   build/tests/z16tool        reads --z16 streams for tests/v4l2_stream_test.sh
+#   build/tests/fakev4l2.so    LD_PRELOAD fake V4L2 device (tests/ports/fakev4l2/)
+#   build/tests/test_v4l2       CMocka tests of the port, system calls wrapped with --wrap
+#   build/tests/z16tool        reads --z16 streams for tests/ports/test_v4l2_stream.sh
 #   make bench-stream          frames per second through the fake device (also part of make bench)
-# The pixel-format converters are core (src/pixfmt.c, tests/test_pixfmt.c) and
+# The pixel-format converters are core (src/pixfmt.c, tests/unit/test_pixfmt.c) and
 # ride on the Makefile's generic rules.
 
 # With libcamera (mk/libcamera.mk, read before this file) its backend joins
@@ -13,14 +13,14 @@
 CAPTURE_OBJ := $(B)/ports/capture.o $(B)/ports/v4l2/v4l2.o $(LC_CAPTURE_OBJ)
 CAPTURE_LIB := $(B)/libdhpsf_capture.a
 FAKEV4L2_SO := $(B)/tests/fakev4l2.so
-FAKEV4L2_SRC := tests/fakev4l2/fakev4l2.c tests/fakev4l2/fakedev.c
+FAKEV4L2_SRC := tests/ports/fakev4l2/fakev4l2.c tests/ports/fakev4l2/fakedev.c
 V4L2_HDRS := include/dhpsf/capture.h include/dhpsf/pixfmt.h include/dhpsf/dhpsf.h ports/v4l2/dhpsf_v4l2.h
 # Every name the port may reference for a system call: _FORTIFY_SOURCE turns
 # open into __open_2, _FILE_OFFSET_BITS=64 on 32-bit hosts adds the *64 ones.
 V4L2_WRAP := -Wl,--wrap=open,--wrap=open64,--wrap=__open_2,--wrap=__open64_2,--wrap=close,--wrap=ioctl,--wrap=mmap,--wrap=mmap64,--wrap=munmap,--wrap=poll,--wrap=__poll_chk
 
 EXTRA_TOOLS += $(B)/dhpsf-stream
-EXTRA_TESTS += $(B)/tests/v4l2_unit
+EXTRA_TESTS += $(B)/tests/test_v4l2
 EXTRA_CHECK_DEPS += $(FAKEV4L2_SO) $(B)/tests/z16tool
 
 .PHONY: deps-v4l2 bench-stream clean-v4l2 install-v4l2
@@ -44,17 +44,17 @@ $(B)/tools/stream/dhpsf-stream.o: include/dhpsf/capture.h include/dhpsf/pixfmt.h
 $(B)/dhpsf-stream: $(B)/tools/stream/dhpsf-stream.o $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(TOOL_LIBS) $(LC_LDLIBS)
 
-$(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/fakev4l2/fakedev.h | deps-v4l2
+$(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/ports/fakev4l2/fakedev.h | deps-v4l2
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -shared -fPIC -o $@ $(FAKEV4L2_SRC) -ldl -lm
 
-# Own rule and a name outside test_*: the generic test rule must not claim it.
-$(B)/tests/v4l2_unit: tests/v4l2_unit.c tests/fakev4l2/fakedev.c tests/fakev4l2/fakedev.h $(CAPTURE_OBJ) $(LIB) | deps-test
+# Own rule (an explicit rule: the generic one for tests/unit/ does not apply).
+$(B)/tests/test_v4l2: tests/ports/test_v4l2.c tests/ports/fakev4l2/fakedev.c tests/ports/fakev4l2/fakedev.h $(CAPTURE_OBJ) $(LIB) | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -Iinclude -Iports -Itests/fakev4l2 -o $@ \
-		tests/v4l2_unit.c tests/fakev4l2/fakedev.c $(CAPTURE_OBJ) $(LIB) -lcmocka -lm $(V4L2_WRAP) $(LC_LDLIBS)
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -Iinclude -Iports -Itests/ports/fakev4l2 -o $@ \
+		tests/ports/test_v4l2.c tests/ports/fakev4l2/fakedev.c $(CAPTURE_OBJ) $(LIB) -lcmocka -lm $(V4L2_WRAP) $(LC_LDLIBS)
 
-$(B)/tests/z16tool: tests/z16tool.c $(TOOL_COMMON_OBJ) $(LIB)
+$(B)/tests/z16tool: tests/ports/z16tool.c $(TOOL_COMMON_OBJ) $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools/common -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 

@@ -1,6 +1,6 @@
 #!/bin/sh
 # make bench-stream (and make bench): dhpsf-stream through the fake V4L2
-# device (tests/fakev4l2) at 640x480 and 1280x720, one "name value unit" per
+# device (tests/ports/fakev4l2) at 640x480 and 1280x720, one "name value unit" per
 # line: frames per second and per-frame processing for a format the core
 # reads in place (GREY) and one it converts (MIPI-packed 10-bit Bayer), the
 # time of processing alone (dhpsf on the same image), the ratio of a

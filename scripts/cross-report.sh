@@ -2,7 +2,7 @@
 # Report of `make cross` (mk/cross.mk): sizes of the Cortex-M7 static
 # library, of a linked image that uses the whole pipeline, the float and
 # libm symbols the library needs, and the workspace for M = 128 and 256 as
-# the target's own code computes it (tools/cross-probe.c under qemu-arm).
+# the target's own code computes it (tools/cross-probe/cross-probe.c under qemu-arm).
 #   sh scripts/cross-report.sh PREFIX BUILD_DIR CFLAGS
 set -eu
 prefix=$1
@@ -22,7 +22,7 @@ echo "-- library objects (${prefix}size, bytes)"
 ${prefix}size -t "$lib" | sed -e "s| (ex $lib)||" -e 's/^/   /'
 echo
 # Code the firmware pays for: input sections of the linked probe image by origin.
-echo "-- linked image: tools/cross-probe.c + every processing call, -Wl,--gc-sections"
+echo "-- linked image: tools/cross-probe/cross-probe.c + every processing call, -Wl,--gc-sections"
 ${prefix}size -A "$elf" | awk '$1 == ".text" || $1 == ".rodata" || $1 == ".data" || $1 == ".bss" { printf "   %-8s %8d\n", $1, $2 }'
 awk '
 /^Linker script and memory map/ { go = 1; next }

@@ -1,12 +1,12 @@
 #!/bin/sh
 # Runs the test binaries (or .sh scripts) given as arguments, then every
-# tests/*_test.sh not already given, one at a time, each under a time limit.
+# tests/KIND/test_*.sh not already given, one at a time, each under a time limit.
 # Exit status 0 = passed, 77 = skipped, anything else = failed. Ends with the
 # line "N passed, N failed" (plus ", N skipped" when something was skipped)
 # and exits non-zero if any failed.
 #   B=build sh tests/run.sh build/tests/test_*
 # Environment: B (build dir, default build), TEST_TIMEOUT (seconds, default 300),
-# RUN_SCRIPTS=0 (only the arguments, not the tests/*_test.sh).
+# RUN_SCRIPTS=0 (only the arguments, not the tests/KIND/test_*.sh).
 
 B=${B:-build}
 export B
@@ -73,7 +73,7 @@ for t in "$@"; do
     run_one "$(basename "$t")" "$t"
 done
 
-for s in "$here"/*_test.sh; do
+for s in "$here"/*/test_*.sh; do
     [ "${RUN_SCRIPTS:-1}" = 0 ] && break
     [ -f "$s" ] || continue
     case " $ran_scripts " in

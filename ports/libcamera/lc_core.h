@@ -4,7 +4,7 @@
  * paths past "no camera" cannot run. So the C++ glue
  * (libcamera_backend.cpp) stays thin: it talks to libcamera and forwards
  * what it learns to this file, which holds every decision a test should
- * see (tests/libcamera_unit.c drives it with a fake camera):
+ * see (tests/ports/test_libcamera.c drives it with a fake camera):
  *
  *   formats   libcamera's pixel formats (DRM fourcc + modifier) <-> the
  *             core's converters (pixfmt.h, V4L2 fourccs);

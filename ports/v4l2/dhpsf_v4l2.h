@@ -4,7 +4,7 @@
  * here. The backend calls the C library's open/ioctl/mmap/munmap/poll/close
  * (never libv4l2, which converts to 8-bit only and has no multi-planar API),
  * so LD_PRELOAD shims such as libcamera's v4l2-compat, or the test fake
- * tests/fakev4l2, see every call. An integrator may route the calls
+ * tests/ports/fakev4l2, see every call. An integrator may route the calls
  * elsewhere (libv4l2's v4l2_open/v4l2_ioctl/..., a sandbox) by passing a
  * dhpsf_v4l2_sys table to dhpsf_v4l2_open. */
 #ifndef DHPSF_PORTS_V4L2_H

@@ -47,7 +47,7 @@ static void out_u(unsigned long v)
     out(b + i);
 }
 
-/* The project's standard test camera (tests/testutil.c): z 950..1050 mm,
+/* The project's standard test camera (tests/support/testutil.c): z 950..1050 mm,
  * θ 5..175°, p 6.5..7.5 px, σ 1.3 px, 21 samples. The workspace depends on
  * it only through the annulus and the smoothing width. Constant tables, so
  * that the probe itself does no floating point: in the fixed build every

@@ -1,7 +1,7 @@
 /*
  * The golden test vector file format (docs/golden.md), shared by the
- * generator (tools/dhpsf-golden.c), the golden test (tests/test_golden.c) and
- * the OpenCV cross-check (tests/opencv_check.cpp). Header-only, C99 and C++.
+ * generator (tools/golden/dhpsf-golden.c), the golden test (tests/unit/test_golden.c) and
+ * the OpenCV cross-check (tests/unit/test_opencv.cpp). Header-only, C99 and C++.
  *
  *   file    := "DHPSGOLD" u32 version(=1) u32 nsections section*
  *   section := char name[24] (NUL-padded) u32 type u32 count

@@ -8,7 +8,7 @@
 #  - an unknown camera id and a format the camera lacks fail in one line.
 # The calibration is the committed example: the depth is not meaningful
 # here (no double-helix optics), the capture path is what is tested.
-#   B=build sh tests/libcamera_stream_test.sh
+#   B=build sh tests/ports/test_libcamera_stream.sh
 # LIBCAMERA_TEST_CAMERA=ID picks a camera (default: the first listed).
 
 B=${B:-build}
@@ -20,7 +20,7 @@ if [ "${DHPSF_LIBCAMERA_PORT:-}" = 0 ] || [ ! -x "$PROBE" ]; then
 fi
 export LIBCAMERA_LOG_LEVELS=${LIBCAMERA_LOG_LEVELS:-*:ERROR}
 here=$(cd "$(dirname "$0")" && pwd)
-CAL=$here/data/good.cal
+CAL=$here/../data/good.cal
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-lcstream.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT INT TERM
 
@@ -31,7 +31,7 @@ trap 'rm -rf "$tmp"' EXIT INT TERM
 }
 if [ ! -s "$tmp/ids" ]; then
     echo "SKIP: no libcamera camera attached (libcamera lists none); this test needs a real camera" \
-        "(tests/libcamera_nocamera_test.sh covers this machine)"
+        "(tests/ports/test_libcamera_nocamera.sh covers this machine)"
     exit 77
 fi
 ID=${LIBCAMERA_TEST_CAMERA:-$(head -n 1 "$tmp/ids")}

@@ -1,4 +1,4 @@
-/* The blob on a big-endian host (tests/calblob_be_test.sh runs it on s390x
+/* The blob on a big-endian host (tests/platform/test_calblob_be.sh runs it on s390x
  * under qemu-user, and natively as a control): a blob written on a
  * little-endian machine must load bit-identically to the text, the
  * zero-copy view must refuse with DHPSF_ERR_FORMAT (on little-endian: work),

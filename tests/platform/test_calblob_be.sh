@@ -1,10 +1,10 @@
 #!/bin/sh
-# The calibration blob on a big-endian host: tests/calblob_be.c built for
+# The calibration blob on a big-endian host: tests/platform/calblob_be.c built for
 # s390x and run under qemu-user (and natively, as the control). Installs the
 # cross compiler through scripts/deps.sh when root; skipped (77) when it or
 # qemu-s390x cannot be had.
 B=${B:-build}
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 TOOL=$B/dhpsf-caltool
 CC=${CC:-cc}
 XCC=s390x-linux-gnu-gcc
@@ -18,8 +18,8 @@ T=$(mktemp -d "${TMPDIR:-/tmp}/calblobbe.XXXXXX") || exit 1
 trap 'rm -rf "$T"' EXIT INT TERM
 SRC="$root/src/calib.c $root/src/calib_blob.c $root/src/fmt.c $root/src/errors.c"
 FLAGS="-std=c99 -O2 -Wall -Wextra -Werror -I$root/include -I$root/src"
-$XCC $FLAGS -static -o "$T/be" "$root/tests/calblob_be.c" $SRC -lm || exit 1
-$CC $FLAGS -o "$T/le" "$root/tests/calblob_be.c" $SRC -lm || exit 1
+$XCC $FLAGS -static -o "$T/be" "$root/tests/platform/calblob_be.c" $SRC -lm || exit 1
+$CC $FLAGS -o "$T/le" "$root/tests/platform/calblob_be.c" $SRC -lm || exit 1
 fails=0
 for f in "$root"/fuzz/corpus/text/*.txt; do
     name=$(basename "$f" .txt)

@@ -3,7 +3,7 @@
  * truncation and every single-bit flip of a valid blob is an error; a
  * misaligned view is refused while the copying loader works; the layout is
  * frozen by a golden header. (The C-header form is compared with these two
- * in tests/caltool_test.sh, which compiles a generated header.) */
+ * in tests/cli/test_caltool.sh, which compiles a generated header.) */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>

@@ -1,7 +1,7 @@
 #!/bin/sh
 # dhpsf-caltool: text -> blob -> text is the identity; text and blob give the
 # same C headers; the headers compile with -std=c99 -Wall -Wextra -Wpedantic
-# -Werror (gcc and, if present, clang) and, compiled into tests/caltool_forms.c,
+# -Werror (gcc and, if present, clang) and, compiled into tests/cli/caltool_forms.c,
 # give the same calibration, lookups and processed frame as the text and the
 # blob; damaged inputs fail with one line on stderr and a non-zero exit.
 # Needs $B/dhpsf-caltool and $B/libdhpsf.a (make check builds both).
@@ -9,7 +9,7 @@ B=${B:-build}
 TOOL=$B/dhpsf-caltool
 CC=${CC:-cc}
 here=$(cd "$(dirname "$0")" && pwd)
-root=$(dirname "$here")
+root=$(dirname "$(dirname "$here")")
 [ -x "$TOOL" ] && [ -f "$B/libdhpsf.a" ] || { echo "caltool_test: build $TOOL and $B/libdhpsf.a first"; exit 1; }
 T=$(mktemp -d "${TMPDIR:-/tmp}/caltool.XXXXXX") || exit 1
 trap 'rm -rf "$T"' EXIT INT TERM

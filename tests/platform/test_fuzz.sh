@@ -3,7 +3,7 @@
 # make check. Skipped (77) when clang or its libFuzzer runtime is missing.
 # FUZZ_CHECK_SECONDS (default 10) per harness.
 B=${B:-build}
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 command -v "${FUZZ_CC:-clang}" >/dev/null 2>&1 || { echo "fuzz_test: no ${FUZZ_CC:-clang}; skipped"; exit 77; }
 t=$(mktemp -d "${TMPDIR:-/tmp}/fuzzprobe.XXXXXX") || exit 1
 printf 'int LLVMFuzzerTestOneInput(const unsigned char *d, unsigned long n);\nint LLVMFuzzerTestOneInput(const unsigned char *d, unsigned long n) { (void)d; (void)n; return 0; }\n' >"$t/p.c"

@@ -4,7 +4,7 @@
 # and the fixed build's golden vectors bit for bit on x86-64, aarch64, armhf
 # (mk/cross.mk, docs/cross.md). Skipped (77) when the cross tools are missing
 # and cannot be installed (not root). B and FIXED come from the calling make.
-cd "$(dirname "$0")/.." || exit 1
+cd "$(dirname "$0")/../.." || exit 1
 missing=
 for t in aarch64-linux-gnu-gcc arm-linux-gnueabihf-gcc qemu-aarch64 qemu-arm; do
   command -v "$t" >/dev/null 2>&1 || missing="$missing $t"

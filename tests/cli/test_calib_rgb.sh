@@ -1,6 +1,6 @@
 #!/bin/sh
 # dhpsf-calib per-colour calibration: point-source stacks with known θ(z),
-# p(z) per colour (tests/calib_rgb_gen.c) give a 'channels 3' table close to
+# p(z) per colour (tests/cli/calib_rgb_gen.c) give a 'channels 3' table close to
 # the truth; three PGM stacks, their index CSV and one PPM stack with --rgb
 # give the same table; the fit residuals are reported per colour; mismatched
 # stacks are one-line errors.

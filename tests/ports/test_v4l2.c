@@ -1,7 +1,7 @@
 /* The V4L2 port against a strict fake driver, with the C library's system
  * calls wrapped at link time (-Wl,--wrap=open,...: see mk/v4l2.mk): the port
  * runs its real code path, open/ioctl/mmap/poll/close land in
- * tests/fakev4l2/fakedev.c for the fake path and in the C library for any
+ * tests/ports/fakev4l2/fakedev.c for the fake path and in the C library for any
  * other. Covers negotiation (a driver that changes size and stride),
  * buffer cycling, EINTR/EAGAIN, ENODEV/EIO mid-stream, corrupt and short
  * frames, multi-planar devices, unsupported formats, every error path's

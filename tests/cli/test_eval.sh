@@ -29,7 +29,7 @@ check() { # check FILE KEY OP BOUND
     fi
 }
 
-if ! EVAL_QUICK=1 OUT="$OUT" B="$B" sh "$(dirname "$0")/../scripts/eval.sh" >"$OUT/table.md" 2>"$OUT/err"; then
+if ! EVAL_QUICK=1 OUT="$OUT" B="$B" sh "$(dirname "$0")/../../scripts/eval.sh" >"$OUT/table.md" 2>"$OUT/err"; then
     cat "$OUT/err"
     echo "eval_test: scripts/eval.sh failed"
     exit 1

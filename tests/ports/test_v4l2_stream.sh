@@ -1,6 +1,6 @@
 #!/bin/sh
 # dhpsf-stream end to end, exactly as a user runs it against a camera, with
-# the fake V4L2 device (tests/fakev4l2, LD_PRELOAD) serving a simulated coded
+# the fake V4L2 device (tests/ports/fakev4l2, LD_PRELOAD) serving a simulated coded
 # scene in many pixel formats:
 #  - depth (--z16 and --out) equals the dhpsf CLI's on the same image (grey,
 #    YUV and RGB formats, 8..16 bits, packed or not, single- and multi-planar,
@@ -15,7 +15,7 @@
 #  - the fake's exit check (status 97) proves every run closed the device,
 #    unmapped every buffer and stopped streaming, on every exit path.
 # Exit 77 (skipped) while the tools are not built.
-#   B=build sh tests/v4l2_stream_test.sh
+#   B=build sh tests/ports/test_v4l2_stream.sh
 
 B=${B:-build}
 for t in dhpsf-stream dhpsf dhpsf-sim dhpsf-calib tests/fakev4l2.so tests/z16tool; do

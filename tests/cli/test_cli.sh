@@ -3,11 +3,11 @@
 # crashing (status < 128) and says exactly one line on stderr; a good run
 # exits 0 and writes a PFM (and PGM) of the input's size.
 # Exit 77 (skipped) while $B/dhpsf does not exist.
-#   B=build sh tests/cli_test.sh
+#   B=build sh tests/cli/test_cli.sh
 
 B=${B:-build}
 here=$(cd "$(dirname "$0")" && pwd)
-DATA=$here/data
+DATA=$here/../data
 DHPSF=$B/dhpsf
 
 if [ ! -x "$DHPSF" ]; then

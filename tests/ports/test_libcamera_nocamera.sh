@@ -9,8 +9,8 @@
 #  - under valgrind when it is installed: no invalid access, nothing lost
 #    (the manager is started, asked and stopped on that path).
 # Exit 77 (skipped) when the port is not built, or when a camera IS
-# attached (tests/libcamera_stream_test.sh is then the one that runs).
-#   B=build sh tests/libcamera_nocamera_test.sh
+# attached (tests/ports/test_libcamera_stream.sh is then the one that runs).
+#   B=build sh tests/ports/test_libcamera_nocamera.sh
 
 B=${B:-build}
 PROBE=$B/tests/libcamera_probe
@@ -24,7 +24,7 @@ if [ ! -x "$PROBE" ]; then
     exit 77
 fi
 here=$(cd "$(dirname "$0")" && pwd)
-CAL=$here/data/good.cal
+CAL=$here/../data/good.cal
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-lcnocam.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT INT TERM
@@ -43,7 +43,7 @@ LIBCAMERA_LOG_LEVELS='*:ERROR' "$PROBE" --list >"$tmp/ids" 2>"$tmp/err" || {
 }
 if [ -s "$tmp/ids" ]; then
     echo "SKIP: a libcamera camera is attached ($(tr '\n' ' ' <"$tmp/ids")); this test needs none," \
-        "tests/libcamera_stream_test.sh streams from it"
+        "tests/ports/test_libcamera_stream.sh streams from it"
     exit 77
 fi
 ok "libcamera lists no camera, and listing succeeds"

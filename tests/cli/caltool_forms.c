@@ -1,4 +1,4 @@
-/* The calibration's forms side by side, for tests/caltool_test.sh: the text
+/* The calibration's forms side by side, for tests/cli/test_caltool.sh: the text
  * file (dhpsf_calib_parse), the blob file (dhpsf_calib_blob_view and _load),
  * and two generated C headers compiled into this program — calform.h
  * (const arrays + const dhpsf_calib) and calblobh.h (const uint8_t blob +

@@ -1,6 +1,6 @@
 /* A fake V4L2 capture device in user space: the driver model behind
- * tests/fakev4l2/fakev4l2.c (an LD_PRELOAD shim configured by environment
- * variables) and tests/v4l2_unit.c (CMocka, system calls wrapped with
+ * tests/ports/fakev4l2/fakev4l2.c (an LD_PRELOAD shim configured by environment
+ * variables) and tests/ports/test_v4l2.c (CMocka, system calls wrapped with
  * -Wl,--wrap). It behaves like a strict vb2 driver:
  *
  *  - S_FMT adjusts: unknown pixel formats are replaced by the first offered

@@ -1,5 +1,5 @@
 /* Point-source calibration stacks with known per-colour θ(z), p(z), for
- * tests/calib_rgb_test.sh: two pixel-integrated Gaussian lobes per colour on
+ * tests/cli/test_calib_rgb.sh: two pixel-integrated Gaussian lobes per colour on
  * a flat background with mild deterministic noise, 16 bit.
  *
  *   calib_rgb_gen DIR
