@@ -587,7 +587,13 @@ static int op_next(dhpsf_capture *cap, dhpsf_capture_frame *frame, int timeout_m
         }
         c->buf[b.index].queued = 0;
         seq = b.sequence;
-        if (c->have_seq && seq != c->last_seq + 1u) c->stats.dropped += (uint32_t)(seq - c->last_seq - 1u);
+        if (c->have_seq) {
+            /* modulo 2^32, so the counter wraps without a gap; a number seen
+             * again (delta 0) or one behind (a driver that restarted its
+             * count) drops nothing: only a forward jump counts */
+            uint32_t delta = seq - c->last_seq;
+            if (delta > 1u && delta < 0x80000000u) c->stats.dropped += delta - 1u;
+        }
         c->have_seq = 1;
         c->last_seq = seq;
         memset(&f, 0, sizeof f);

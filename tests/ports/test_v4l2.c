@@ -418,6 +418,45 @@ static void test_lost_on_release(void **state)
     assert_clean();
 }
 
+/* Frames with the given sequence numbers (the fake starting at seq0 with
+ * `faults`), then the port's count of dropped frames. */
+static uint64_t dropped_after(uint32_t seq0, const char *faults, const uint32_t *want, int n)
+{
+    dhpsf_capture *cap;
+    dhpsf_capture_frame f;
+    uint64_t dropped;
+    int i;
+    dev(faults);
+    C.seq_start = seq0;
+    dev_start();
+    cap = open_ok(NULL);
+    assert_int_equal(dhpsf_capture_start(cap), DHPSF_OK);
+    for (i = 0; i < n; i++) {
+        assert_int_equal(dhpsf_capture_next(cap, &f, 1000), DHPSF_OK);
+        assert_int_equal(f.sequence, want[i]);
+        assert_int_equal(dhpsf_capture_release(cap, &f), DHPSF_OK);
+    }
+    dropped = dhpsf_capture_get_stats(cap)->dropped;
+    dhpsf_capture_close(cap);
+    assert_clean();
+    return dropped;
+}
+
+/* A driver that hands out a sequence number twice dropped nothing (the
+ * count once went up by 2^32 - 1); the 32-bit counter wraps without a gap. */
+static void test_sequence_repeat_and_wrap(void **state)
+{
+    static const uint32_t repeat[] = {5, 6, 6, 7, 8};
+    static const uint32_t wrap[] = {0xfffffffeu, 0xffffffffu, 0, 1};
+    static const uint32_t wrap_repeat[] = {0xffffffffu, 0xffffffffu, 0, 1};
+    static const uint32_t wrap_drop[] = {0xfffffffeu, 0xffffffffu, 1, 2};
+    (void)state;
+    assert_int_equal(dropped_after(5, "dqbuf:3=repeat", repeat, 5), 0);
+    assert_int_equal(dropped_after(0xfffffffeu, NULL, wrap, 4), 0);
+    assert_int_equal(dropped_after(0xffffffffu, "dqbuf:2=repeat", wrap_repeat, 4), 0);
+    assert_int_equal(dropped_after(0xfffffffeu, "dqbuf:3=drop", wrap_drop, 4), 1);
+}
+
 static void test_corrupt_and_short_skipped(void **state)
 {
     static const uint32_t grey[] = {DHPSF_PIX_GREY};
@@ -984,6 +1023,7 @@ int main(void)
         cmocka_unit_test(test_eio_midstream),
         cmocka_unit_test(test_lost_on_release),
         cmocka_unit_test(test_corrupt_and_short_skipped),
+        cmocka_unit_test(test_sequence_repeat_and_wrap),
         cmocka_unit_test(test_only_bad_frames_time_out),
         cmocka_unit_test(test_timeout_and_pacing),
         cmocka_unit_test(test_cancel_while_waiting),

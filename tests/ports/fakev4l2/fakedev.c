@@ -136,6 +136,7 @@ static struct {
     unsigned long qcounter;
     int streaming, lost, qerror;
     uint32_t seq;
+    int delivered_any; /* a frame was handed out since STREAMON (repeat needs one) */
     double t0;            /* STREAMON: frame k is captured at t0 + k/fps */
     fmap maps[4 * FAKEDEV_MAX_BUFFERS];
     int nmaps;
@@ -235,6 +236,7 @@ int fakedev_parse_faults(fakedev_config *cfg, const char *spec, char *err, size_
         else if (strcmp(eq + 1, "short") == 0) f.action = FA_SHORT;
         else if (strcmp(eq + 1, "zero") == 0) f.action = FA_ZERO;
         else if (strcmp(eq + 1, "drop") == 0) f.action = FA_DROP;
+        else if (strcmp(eq + 1, "repeat") == 0) f.action = FA_REPEAT;
         else {
             for (i = 0; i < (int)(sizeof errnames / sizeof errnames[0]); i++)
                 if (strcmp(eq + 1, errnames[i].name) == 0) {
@@ -716,10 +718,12 @@ static int dqbuf(struct v4l2_buffer *b)
     }
     fb = &S.buf[best];
     if (f && f->action == FA_DROP) k++;
+    if (f && f->action == FA_REPEAT && S.delivered_any) k--;
     S.seq = k;
     render(fb);
     fb->queued = 0;
     fb->sequence = S.seq++;
+    S.delivered_any = 1;
     /* capture time: the frame's slot when paced, now otherwise */
     t = S.cfg.fps > 0 ? due : now_s();
     fb->ts.tv_sec = (time_t)t;
@@ -899,7 +903,8 @@ int fakedev_ioctl(int fd, unsigned long req, void *arg)
             if (S.nbuf == 0) return refuse(EINVAL, "STREAMON without buffers");
             S.streaming = 1;
             S.t0 = now_s();
-            S.seq = 0;
+            S.seq = S.cfg.seq_start;
+            S.delivered_any = 0;
         }
         S.rep.streaming = S.streaming;
         logf_("%s", on ? "STREAMON" : "STREAMOFF");

@@ -20,7 +20,8 @@
  *    EIO, ENODEV, EINVAL, EBUSY, ENOMEM, ENOTTY, ENOENT, EACCES) — ENODEV
  *    unplugs the device for good, EIO puts the queue in its error state —
  *    or, for dqbuf, error (V4L2_BUF_FLAG_ERROR), short (half the
- *    bytesused), zero (bytesused 0), drop (a sequence number skipped).
+ *    bytesused), zero (bytesused 0), drop (a sequence number skipped),
+ *    repeat (the previous frame's sequence number again, as some drivers do).
  *
  * One device, one open at a time, single-threaded. */
 #ifndef FAKEDEV_H
@@ -53,7 +54,7 @@ enum {
     FD_OP_N
 };
 
-enum { FA_ERRNO = 1, FA_FLAG_ERROR, FA_SHORT, FA_ZERO, FA_DROP };
+enum { FA_ERRNO = 1, FA_FLAG_ERROR, FA_SHORT, FA_ZERO, FA_DROP, FA_REPEAT };
 
 typedef struct {
     int op, nth, repeat, action, err;
@@ -76,6 +77,7 @@ typedef struct {
                                   buffer is queued for it */
     const uint16_t *image;     /* native_w × native_h samples of image_bits; NULL: pattern */
     int image_bits;
+    uint32_t seq_start;        /* the first sequence number after STREAMON (wrap-around tests) */
     fakedev_fault faults[FAKEDEV_MAX_FAULTS];
     int n_faults;
     int log;                   /* 1: every call on stderr */
