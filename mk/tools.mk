@@ -33,3 +33,10 @@ $(B)/core/calib_blob.o $(B)/tools/caltool/dhpsf-caltool.o $(B)/tests/test_calblo
 # the benchmark replays the pipeline's transforms, so it sees the internals
 $(B)/tools/bench/dhpsf-bench.o: TOOL_CFLAGS += -Isrc
 $(B)/tools/bench/dhpsf-bench.o: src/internal.h src/fft.h
+
+# tests/cli/test_outputs.sh: a full disk where no tmpfs can be mounted
+FAILWRITE_SO := $(B)/tests/failwrite.so
+EXTRA_CHECK_DEPS += $(FAILWRITE_SO)
+$(FAILWRITE_SO): tests/support/failwrite.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -shared -fPIC -o $@ $< -ldl

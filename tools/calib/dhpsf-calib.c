@@ -22,6 +22,7 @@
 
 #include "dhpsf/dhpsf.h"
 #include "imgio.h"
+#include "outfile.h"
 #include "toolutil.h"
 
 #define PROG "dhpsf-calib"
@@ -752,16 +753,9 @@ static void report_fit(const char *tag, const float *theta, const float *z, int 
 
 static int write_text(const char *path, const char *text, size_t len)
 {
-    FILE *f = fopen(path, "wb");
-    int bad;
-    if (f == NULL) {
-        fail("%s: %s", path, strerror(errno));
-        return -1;
-    }
-    bad = fwrite(text, 1, len, f) != len;
-    bad |= ferror(f);
-    if (fclose(f) != 0 || bad) {
-        fail("%s: write error: %s", path, strerror(errno));
+    char err[4200];
+    if (outfile_write_all(path, text, len, 0, err, sizeof err) != 0) {
+        fail("%s", err);
         return -1;
     }
     return 0;

@@ -2,6 +2,7 @@
  * that is not exactly what its header claims is refused with a message
  * naming the path and the problem, never half-read. */
 #include "imgio.h"
+#include "outfile.h"
 
 #include <errno.h>
 #include <math.h>
@@ -261,24 +262,6 @@ int img_read_pnm(const char *path, img_t *img, char *err, size_t errlen)
     return rc;
 }
 
-static int finish_write(FILE *f, const char *path, char *err, size_t errlen)
-{
-    int bad = ferror(f);
-    if (fclose(f) != 0 || bad) {
-        snprintf(err, errlen, "%s: write error: %s", path, strerror(errno));
-        return -1;
-    }
-    return 0;
-}
-
-static FILE *open_write(const char *path, char *err, size_t errlen)
-{
-    FILE *f = fopen(path, "wb");
-    if (f == NULL)
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
-    return f;
-}
-
 /* Samples in, one row of file bytes out: rows keep memory bounded for any
  * image size and handle the 16-bit byte order in one place. */
 static int write_pnm_rows(FILE *f, const img_t *img, const float *fdata, float lo, float hi)
@@ -324,20 +307,17 @@ static int write_pnm_rows(FILE *f, const img_t *img, const float *fdata, float l
 static int write_pnm_any(const char *path, const img_t *img, const float *fdata, float lo, float hi,
                          char *err, size_t errlen)
 {
-    FILE *f = open_write(path, err, errlen);
-    int rc;
-    if (f == NULL)
+    outfile o;
+    if (outfile_open(&o, path, 0, err, errlen) != 0)
         return -1;
-    fprintf(f, "P%c\n%d %d\n%d\n", img->channels == 3 ? '6' : '5', img->width, img->height,
+    fprintf(o.f, "P%c\n%d %d\n%d\n", img->channels == 3 ? '6' : '5', img->width, img->height,
             img->maxval);
-    rc = write_pnm_rows(f, img, fdata, lo, hi);
-    if (finish_write(f, path, err, errlen) != 0)
-        return -1;
-    if (rc != 0) {
-        snprintf(err, errlen, "%s: write error (out of memory or disk full)", path);
+    if (write_pnm_rows(o.f, img, fdata, lo, hi) != 0 && o.err == 0) {
+        outfile_abort(&o);
+        snprintf(err, errlen, "%s: out of memory", path);
         return -1;
     }
-    return 0;
+    return outfile_commit(&o, err, errlen);
 }
 
 int img_write_pnm(const char *path, const img_t *img, char *err, size_t errlen)
@@ -385,10 +365,10 @@ static void swap4(unsigned char *b)
 int pfm_write(const char *path, const float *data, int width, int height, int channels, char *err,
               size_t errlen)
 {
-    FILE *f;
+    outfile o;
     size_t rowlen = (size_t)width * (size_t)channels;
     unsigned char *row;
-    int y, ok = 1, swap = !host_is_le();
+    int y, swap = !host_is_le();
 
     if (data == NULL || width <= 0 || height <= 0 || (channels != 1 && channels != 3)) {
         snprintf(err, errlen, "%s: invalid PFM to write", path);
@@ -399,30 +379,23 @@ int pfm_write(const char *path, const float *data, int width, int height, int ch
         snprintf(err, errlen, "%s: out of memory", path);
         return -1;
     }
-    f = open_write(path, err, errlen);
-    if (f == NULL) {
+    if (outfile_open(&o, path, 0, err, errlen) != 0) {
         free(row);
         return -1;
     }
     /* Negative scale = little endian, the byte order nearly every reader expects. */
-    fprintf(f, "P%c\n%d %d\n-1.0\n", channels == 3 ? 'F' : 'f', width, height);
-    for (y = height - 1; y >= 0 && ok; y--) {
+    fprintf(o.f, "P%c\n%d %d\n-1.0\n", channels == 3 ? 'F' : 'f', width, height);
+    for (y = height - 1; y >= 0 && o.err == 0; y--) {
         memcpy(row, data + (size_t)y * rowlen, rowlen * 4);
         if (swap) {
             size_t i;
             for (i = 0; i < rowlen; i++)
                 swap4(row + 4 * i);
         }
-        ok = fwrite(row, 4, rowlen, f) == rowlen;
+        (void)fwrite(row, 4, rowlen, o.f); /* a short write is the commit's error */
     }
     free(row);
-    if (finish_write(f, path, err, errlen) != 0)
-        return -1;
-    if (!ok) {
-        snprintf(err, errlen, "%s: write error", path);
-        return -1;
-    }
-    return 0;
+    return outfile_commit(&o, err, errlen);
 }
 
 /* The scale field is a real number whose sign gives the byte order. */

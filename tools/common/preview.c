@@ -4,6 +4,7 @@
  * distinct from the black used for invalid pixels:
  *   near (zmin) = dark red -> orange -> yellow -> green -> cyan -> blue -> indigo = far (zmax). */
 #include "preview.h"
+#include "outfile.h"
 
 #include <errno.h>
 #include <math.h>
@@ -57,40 +58,52 @@ void preview_colour(float t, unsigned char rgb[3])
  * only one row is ever held in memory. */
 typedef void (*row_fn)(const void *ctx, int y, unsigned char *row);
 
+/* libpng's own handlers print to stderr; the tools say one line themselves. */
+static void png_quiet_error(png_structp png, png_const_charp msg)
+{
+    (void)msg;
+    png_longjmp(png, 1);
+}
+
+static void png_quiet_warning(png_structp png, png_const_charp msg)
+{
+    (void)png;
+    (void)msg;
+}
+
 static int write_png(const char *path, int width, int height, int channels, row_fn fill,
                      const void *ctx, char *err, size_t errlen)
 {
-    FILE *f;
+    outfile o;
     png_structp png;
     png_infop info;
     unsigned char *volatile row = NULL;
     int y;
 
-    f = fopen(path, "wb");
-    if (f == NULL) {
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+    if (outfile_open(&o, path, 0, err, errlen) != 0)
         return -1;
-    }
-    png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, png_quiet_error, png_quiet_warning);
     info = png ? png_create_info_struct(png) : NULL;
     if (info == NULL) {
         png_destroy_write_struct(&png, NULL);
-        fclose(f);
+        outfile_abort(&o);
         snprintf(err, errlen, "%s: out of memory", path);
         return -1;
     }
     /* libpng reports errors by longjmp-ing back here. */
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
-        fclose(f);
         free(row);
+        if (o.err != 0) /* the file's own error, said by the commit */
+            return outfile_commit(&o, err, errlen);
+        outfile_abort(&o);
         snprintf(err, errlen, "%s: PNG write error", path);
         return -1;
     }
     row = malloc((size_t)width * (size_t)channels);
     if (row == NULL)
         png_error(png, "out of memory");
-    png_init_io(png, f);
+    png_init_io(png, o.f);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8,
                  channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
@@ -102,11 +115,7 @@ static int write_png(const char *path, int width, int height, int channels, row_
     png_write_end(png, NULL);
     png_destroy_write_struct(&png, &info);
     free(row);
-    if (fclose(f) != 0) {
-        snprintf(err, errlen, "%s: write error: %s", path, strerror(errno));
-        return -1;
-    }
-    return 0;
+    return outfile_commit(&o, err, errlen);
 }
 
 typedef struct {

@@ -24,6 +24,12 @@ void tool_die(const char *prog, const char *fmt, ...)
     exit(1);
 }
 
+int tool_ends_with(const char *s, const char *suffix)
+{
+    size_t a = strlen(s), b = strlen(suffix);
+    return a >= b && strcmp(s + a - b, suffix) == 0;
+}
+
 void *tool_xmalloc(const char *prog, size_t n)
 {
     void *p = malloc(n ? n : 1);
@@ -213,10 +219,26 @@ int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t err
 
 int tool_ensure_dir(const char *dir, char *err, size_t errlen)
 {
+    char buf[4096];
     struct stat st;
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        snprintf(err, errlen, "%s: cannot create directory: %s", dir, strerror(errno));
+    size_t i, n = strlen(dir);
+    if (n == 0 || n >= sizeof buf) {
+        snprintf(err, errlen, "%.64s%s: %s", dir, n ? "..." : "(empty directory name)",
+                 strerror(n ? ENAMETOOLONG : ENOENT));
         return -1;
+    }
+    /* every parent first, as mkdir -p */
+    memcpy(buf, dir, n + 1);
+    for (i = 1; i <= n; i++) {
+        char c = buf[i];
+        if (c != '/' && c != '\0')
+            continue;
+        buf[i] = '\0';
+        if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
+            snprintf(err, errlen, "%s: cannot create directory: %s", buf, strerror(errno));
+            return -1;
+        }
+        buf[i] = c;
     }
     if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
         snprintf(err, errlen, "%s: not a directory", dir);

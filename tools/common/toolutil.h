@@ -10,6 +10,9 @@ void tool_die(const char *prog, const char *fmt, ...);
 /* "PROG: message" and a newline on stderr (one line, nothing else). */
 void tool_report(const char *prog, const char *fmt, ...);
 
+/* 1 if s ends with suffix. */
+int tool_ends_with(const char *s, const char *suffix);
+
 /* malloc / calloc that end the program with "PROG: out of memory (N bytes)"
  * when the memory is not there (a size of 0 still returns a unique pointer). */
 void *tool_xmalloc(const char *prog, size_t n);
@@ -20,8 +23,8 @@ void *tool_xcalloc(const char *prog, size_t n, size_t size);
 #define TOOL_CAL_MAX_BYTES (4u << 20)
 int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t errlen);
 
-/* Creates dir if missing; 0 if it exists as a directory, else -1 with
- * "DIR: what" in err. */
+/* Creates dir and its missing parents (mkdir -p); 0 if it exists as a
+ * directory, else -1 with "DIR: what" in err. */
 int tool_ensure_dir(const char *dir, char *err, size_t errlen);
 
 /* Strict number parsing: whole string must be a finite number in [lo, hi].

@@ -18,6 +18,7 @@
 #include "dhpsf/dhpsf.h"
 #include "dhpsf/pixfmt.h"
 #include "imgio.h"
+#include "outfile.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -452,12 +453,12 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
             goto fail;
     }
     if (op->tiles) {
-        FILE *f = fopen(op->tiles, "w");
+        outfile out;
+        FILE *f;
         int r, c2;
-        if (f == NULL) {
-            report("%s: cannot write", op->tiles);
-            return -1;
-        }
+        if (outfile_open(&out, op->tiles, 0, err, sizeof err) != 0)
+            goto fail;
+        f = out.f;
         fprintf(f, "row,col,theta_deg,p_px,conf,z_mm,valid\n");
         for (r = 0; r < g->rows; r++)
             for (c2 = 0; c2 < g->cols; c2++) {
@@ -465,10 +466,8 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
                 fprintf(f, "%d,%d,%.9g,%.9g,%.9g,%.9g,%d\n", r, c2, t->theta_deg, t->p_px, t->conf,
                         t->z_mm, (int)t->valid);
             }
-        if (fclose(f) != 0) {
-            report("%s: write failed", op->tiles);
-            return -1;
-        }
+        if (outfile_commit(&out, err, sizeof err) != 0)
+            goto fail;
     }
     if (op->restored) {
         int ch = img->channels, c;

@@ -59,7 +59,7 @@ int cmd_design(int argc, char **argv)
     m.buf = xmalloc(sizeof(double) * (size_t)m.cgh.n * m.cgh.n);
 
     join(path, sizeof path, out, "design.csv");
-    FILE *csv = xfopen(path, "w");
+    FILE *csv = xfopen(path);
     if (cgh_evaluate(&m.cgh, m.op.lambda_nm, (int)nz, &rep, csv, err, sizeof err) != 0)
         die("%s", err);
     cgh_report rc[3];
@@ -89,7 +89,7 @@ int cmd_design(int argc, char **argv)
     const optics_params *op = &m.op;
     double um = op->pixel_um, rl = 1.22 * op->lambda_nm * 1e-3 * op->fnum / um;
     join(path, sizeof path, out, "design.txt");
-    FILE *rf = xfopen(path, "w");
+    FILE *rf = xfopen(path);
     for (int pass = 0; pass < 2; pass++) {
         FILE *f = pass == 0 ? stdout : rf;
         fprintf(f, "element: phase-only, %.1f samples across the %.3g mm pupil (nfft %d), oversized %.2fx\n",

@@ -109,7 +109,7 @@ int cmd_evaluate(int argc, char **argv)
 
     FILE *df = NULL;
     if (dump) {
-        df = xfopen(dump, "w");
+        df = xfopen(dump);
         fprintf(df, "row,col,truth_mm,truth_span_mm,flat,z_mm,theta_deg,conf,error_mm\n");
     }
     long ntiles = 0, nvalid = 0, nsingle = 0, nsvalid = 0, w1 = 0, w2 = 0, nflat = 0, nfvalid = 0;

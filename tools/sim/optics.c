@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "imgio.h"
+#include "outfile.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -555,11 +556,10 @@ int cgh_save(const cgh_t *c, const char *pfm_path, const cgh_report *rep, char *
         return -1;
 
     stem_path(path, sizeof path, pfm_path, ".txt");
-    FILE *f = fopen(path, "w");
-    if (!f) {
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+    outfile out;
+    if (outfile_open(&out, path, 0, err, errlen) != 0)
         return -1;
-    }
+    FILE *f = out.f;
     fprintf(f, "dhpsf-cgh 1\n");
     fprintf(f, "# phase-only double-helix element; phase in the .pfm, radians at lambda_nm\n");
     fprintf(f, "lambda_nm %.17g\nfnum %.17g\nfocal_mm %.17g\npixel_um %.17g\nz0_mm %.17g\n", op->lambda_nm, op->fnum,
@@ -580,11 +580,7 @@ int cgh_save(const cgh_t *c, const char *pfm_path, const cgh_report *rep, char *
         fprintf(f, "# GS window share %.1f%% -> %.1f%%, %.2f s\n", 100 * rep->gs_start, 100 * rep->gs_end,
                 rep->seconds);
     }
-    if (ferror(f) | fclose(f)) {
-        snprintf(err, errlen, "%s: write error", path);
-        return -1;
-    }
-    return 0;
+    return outfile_commit(&out, err, errlen);
 }
 
 int cgh_load(cgh_t *c, const char *pfm_path, char *err, size_t errlen)

@@ -279,7 +279,7 @@ int cmd_scene(int argc, char **argv)
     }
 
     join(path, sizeof path, out, "params.txt");
-    FILE *pf = xfopen(path, "w");
+    FILE *pf = xfopen(path);
     fprintf(pf, "kind scene\nseed %ld\nsize %dx%d\ntexture %s\nshape %s\n", seed, w, h, texture, shape);
     if (strcmp(shape, "steps") == 0)
         fprintf(pf, "bands %ld\n", bands);

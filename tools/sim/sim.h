@@ -13,6 +13,7 @@
 #include "cfft.h"
 #include "imgio.h"
 #include "optics.h"
+#include "outfile.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -90,7 +91,8 @@ double rng_poisson(rng_t *r, double mean);
 /* simio.c */
 void mkdir_p(const char *path);
 void join(char *out, size_t cap, const char *dir, const char *name);
-FILE *xfopen(const char *path, const char *mode);
+/* a file written whole or not at all (outfile.h); the program ends on an error */
+FILE *xfopen(const char *path);
 void xfclose(FILE *f, const char *path);
 void progress(const char *what, long done, long total);
 int mirror(int i, int n);
@@ -98,7 +100,7 @@ void write_pnm(const char *path, float *const *planes, int nch, int w, int h, in
 void write_pgm(const char *path, const float *dn, int w, int h, int maxval);
 void read_pnm(const char *path, img_t *img);
 void read_pfm1(const char *path, float **data, int *w, int *h);
-int ends_with(const char *s, const char *suffix);
+#define ends_with tool_ends_with
 
 /* psf.c */
 void psf_model_default(psf_model *m);

@@ -3,23 +3,9 @@
 
 void mkdir_p(const char *path)
 {
-    char buf[4096];
-    size_t n = strlen(path);
-    if (n == 0 || n >= sizeof buf)
-        die("bad output directory '%s'", path);
-    memcpy(buf, path, n + 1);
-    for (size_t i = 1; i <= n; i++) {
-        if (buf[i] != '/' && buf[i] != 0)
-            continue;
-        char c = buf[i];
-        buf[i] = 0;
-        if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-            die("cannot create directory '%s': %s", buf, strerror(errno));
-        buf[i] = c;
-    }
-    struct stat st;
-    if (stat(path, &st) != 0 || !S_ISDIR(st.st_mode))
-        die("'%s' is not a directory", path);
+    char err[4200];
+    if (tool_ensure_dir(path, err, sizeof err) != 0)
+        die("%s", err);
 }
 
 void join(char *out, size_t cap, const char *dir, const char *name)
@@ -28,18 +14,39 @@ void join(char *out, size_t cap, const char *dir, const char *name)
         die("path too long: %s/%s", dir, name);
 }
 
-FILE *xfopen(const char *path, const char *mode)
+/* The text files being written (outfile.h: renamed into place when
+ * complete), found again by their stream. */
+static outfile *writing[8];
+
+FILE *xfopen(const char *path)
 {
-    FILE *f = fopen(path, mode);
-    if (!f)
-        die("cannot open '%s': %s", path, strerror(errno));
-    return f;
+    char err[4200];
+    size_t i;
+    for (i = 0; i < sizeof writing / sizeof *writing && writing[i]; i++)
+        ;
+    if (i == sizeof writing / sizeof *writing)
+        die("internal: too many files open for writing");
+    writing[i] = xmalloc(sizeof **writing);
+    if (outfile_open(writing[i], path, 0, err, sizeof err) != 0)
+        die("%s", err);
+    return writing[i]->f;
 }
 
 void xfclose(FILE *f, const char *path)
 {
-    if (ferror(f) | fclose(f))
-        die("error writing '%s'", path);
+    char err[4200];
+    size_t i;
+    (void)path;
+    for (i = 0; i < sizeof writing / sizeof *writing; i++)
+        if (writing[i] && writing[i]->f == f) {
+            outfile *o = writing[i];
+            writing[i] = NULL;
+            if (outfile_commit(o, err, sizeof err) != 0)
+                die("%s", err);
+            free(o);
+            return;
+        }
+    die("internal: %s was not opened by xfopen", path);
 }
 
 /* Progress on stderr, only for a terminal and only once a step has run for
@@ -130,8 +137,3 @@ void read_pfm1(const char *path, float **data, int *w, int *h)
         die("%s: expected a 1-channel PFM, got %d channels", path, c);
 }
 
-int ends_with(const char *s, const char *suffix)
-{
-    size_t a = strlen(s), b = strlen(suffix);
-    return a >= b && strcmp(s + a - b, suffix) == 0;
-}

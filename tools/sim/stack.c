@@ -37,11 +37,11 @@ static void write_stack(psf_model *m, const stack_opts *so, const char *dir, con
 
     char path[4096], name[64];
     join(path, sizeof path, dir, "stack.csv");
-    FILE *csv = xfopen(path, "w");
+    FILE *csv = xfopen(path);
     fprintf(csv, "file,z_mm\n");
     char tpath[4096];
     join(tpath, sizeof tpath, dir, "psf_truth.csv");
-    FILE *truth = xfopen(tpath, "w");
+    FILE *truth = xfopen(tpath);
     fprintf(truth, "file,z_mm,theta_deg,p_px,sigma_px,cx_px,cy_px\n");
 
     for (long k = 0; k < nz; k++) {
@@ -76,7 +76,7 @@ static void write_stack(psf_model *m, const stack_opts *so, const char *dir, con
     xfclose(truth, tpath);
 
     join(path, sizeof path, dir, "params.txt");
-    FILE *pf = xfopen(path, "w");
+    FILE *pf = xfopen(path);
     fprintf(pf, "kind stack\nseed %ld\nsize %dx%d\nplanes %ld (z %.6g .. %.6g step %.6g mm)\n", so->seed, w, h, nz,
             so->z0, so->z0 + (nz - 1) * so->step, so->step);
     if (m->kind == PSF_OPTICS)
@@ -148,7 +148,7 @@ int cmd_stack(int argc, char **argv)
             write_stack(&m, &so, dir, channel_names[c]);
         }
         join(dir, sizeof dir, out, "channels.csv");
-        FILE *f = xfopen(dir, "w");
+        FILE *f = xfopen(dir);
         fprintf(f, "channel,lambda_nm,stack\n");
         for (int c = 0; c < 3; c++)
             fprintf(f, "%s,%.6g,%s/stack.csv\n", channel_names[c], wl[c], channel_names[c]);

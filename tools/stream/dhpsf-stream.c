@@ -28,6 +28,7 @@
 #include "dhpsf/dhpsf.h"
 #include "dhpsf/pixfmt.h"
 #include "imgio.h"
+#include "outfile.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -388,7 +389,8 @@ typedef struct {
     float *scratch, *depth, *zsort;
     uint16_t *z16;
     dhpsf_tile *tiles;
-    FILE *z16f;
+    FILE *z16f;  /* z16o.f while the stream is open */
+    outfile z16o;
     window sec, all;
 } resources;
 
@@ -403,7 +405,7 @@ static void release_all(resources *r)
     free(r->tiles);
     free(r->sec.medians);
     free(r->all.medians);
-    if (r->z16f && r->z16f != stdout) fclose(r->z16f);
+    if (r->z16f) outfile_abort(&r->z16o);
     r->z16f = NULL;
 }
 
@@ -436,6 +438,8 @@ int main(int argc, char **argv)
     }
     if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) goto done;
     if (o.out_dir && with_report(tool_ensure_dir(o.out_dir, err, sizeof err), err)) goto done;
+    /* a frame's files are renamed into place when complete; not synced one by one */
+    if (o.out_dir) outfile_set_default_flags(OUTFILE_NOSYNC);
 
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -516,11 +520,11 @@ int main(int argc, char **argv)
         goto done;
     }
     if (o.z16) {
-        r.z16f = strcmp(o.z16, "-") == 0 ? stdout : fopen(o.z16, "wb");
-        if (!r.z16f) {
-            report("%s: cannot create: %s", o.z16, strerror(errno));
+        if (outfile_open(&r.z16o, o.z16, 0, err, sizeof err) != 0) {
+            report("%s", err);
             goto done;
         }
+        r.z16f = r.z16o.f;
     }
     memset(&fb, 0, sizeof fb);
     fb.width = info->width;
@@ -590,14 +594,20 @@ int main(int argc, char **argv)
         if (o.out_dir) {
             char name[64], path[PATHLEN];
             snprintf(name, sizeof name, "frame_%06ld.depth.pfm", processed);
-            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0 ||
-                pfm_write(path, r.depth, info->width, info->height, 1, err, sizeof err) != 0) {
+            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0) {
+                report("%s/%s: %s", o.out_dir, name, strerror(ENAMETOOLONG));
+                goto done;
+            }
+            if (pfm_write(path, r.depth, info->width, info->height, 1, err, sizeof err) != 0) {
                 report("%s", err);
                 goto done;
             }
             snprintf(name, sizeof name, "frame_%06ld.depth.png", processed);
-            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0 ||
-                preview_depth_png(path, r.depth, info->width, info->height, cb->cal.z_mm[0],
+            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0) {
+                report("%s/%s: %s", o.out_dir, name, strerror(ENAMETOOLONG));
+                goto done;
+            }
+            if (preview_depth_png(path, r.depth, info->width, info->height, cb->cal.z_mm[0],
                                   cb->cal.z_mm[cb->cal.n - 1], err, sizeof err) != 0) {
                 report("%s", err);
                 goto done;
@@ -611,12 +621,16 @@ int main(int argc, char **argv)
                 ((unsigned char *)r.z16)[2 * j + 1] = (unsigned char)(v >> 8);
             }
             if (fwrite(r.z16, 2, npix, r.z16f) != npix || fflush(r.z16f) != 0) {
-                if (errno == EPIPE) {
+                int we = r.z16o.err ? r.z16o.err : EIO;
+                /* the file's own error: nothing of it is kept (outfile.h) */
+                outfile_abort(&r.z16o);
+                r.z16f = NULL;
+                if (we == EPIPE) {
                     report("%s: the reader went away; stopping", o.z16);
                     processed++;
                     break;
                 }
-                report("%s: write failed: %s", o.z16, strerror(errno));
+                report("%s: %s", o.z16, strerror(we));
                 goto done;
             }
         }
@@ -655,12 +669,13 @@ done:
                 (unsigned long long)st->skipped_short, (unsigned long long)st->dropped,
                 (unsigned long long)(st->retried_eintr + st->retried_eagain));
     }
-    if (r.z16f && r.z16f != stdout) {
-        if (fclose(r.z16f) != 0 && exit_code == 0) {
-            report("%s: write failed: %s", o.z16, strerror(errno));
+    /* the frames written are complete ones: kept however the capture ended */
+    if (r.z16f) {
+        r.z16f = NULL;
+        if (outfile_commit(&r.z16o, err, sizeof err) != 0) {
+            report("%s", err);
             exit_code = 1;
         }
-        r.z16f = NULL;
     }
     release_all(&r);
     free(cb);
