@@ -112,6 +112,37 @@ expect_error 2 "$TOOL" convert "$T/rgb.txt" "$T/x.h" --name 9lives
 expect_error 2 "$TOOL" frobnicate
 expect_error 1 "$TOOL" convert "$T/rgb.txt" "$T/no/such/dir/x.bin"
 
+# Generated headers compile whatever the names: a C keyword, a reserved name
+# or one of the library's or <stdint.h>'s as --name is refused; as OUT's base
+# name it gets the prefix cal_; a source path holding comment delimiters is
+# escaped in the header's comment.
+for n in int while _Bool __x size_t uint8_t INT8_MAX dhpsf dhpsf_calib DHPSF_X; do
+    expect_error 2 "$TOOL" convert "$T/mono.txt" "$T/x.h" --name $n
+done
+odd="$T/odd/a*/*b"
+mkdir -p "$odd" "$T/gen"
+cp "$T/mono.txt" "$odd/x.txt"
+for out in int _Bool dhpsf size_t; do
+    want=cal_${out#_}
+    for form in header blob-header; do
+        if [ $form = header ]; then
+            use="const dhpsf_calib *use(void) { return &$want; }"
+        else
+            use="dhpsf_err use(dhpsf_calib_buf *b) { return ${want}_load(b); }"
+        fi
+        rm -f "$T/gen/$out.h"
+        printf '#include "%s.h"\n%s\n' "$out" "$use" >"$T/gen/tu.c"
+        if "$TOOL" convert "$odd/x.txt" "$T/gen/$out.h" --to $form 2>"$T/err" &&
+            "$CC" -std=c99 -Wall -Wextra -Wpedantic -Werror -I"$root/include" -I"$T/gen" -c "$T/gen/tu.c" \
+                -o "$T/gen/tu.o" 2>>"$T/err"; then
+            ok "$form for OUT $out.h from a path with '*/' and '/*': compiles, named $want"
+        else
+            ko "$form for OUT $out.h from '$odd/x.txt' does not compile:"
+            head -5 "$T/err"
+        fi
+    done
+done
+
 echo
 if [ "$fails" -eq 0 ]; then echo "caltool_test: all passed"; exit 0; fi
 echo "caltool_test: $fails failed"
