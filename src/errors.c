@@ -20,6 +20,7 @@ const char *dhpsf_strerror(int err)
     case DHPSF_ERR_DEVICE_LOST: return "device lost";
     case DHPSF_ERR_FRAME_SIZE: return "frame size does not fit the configuration";
     case DHPSF_ERR_CAL_CRC: return "calibration: checksum mismatch";
+    case DHPSF_ERR_SAMPLE: return "an input sample is not a finite number (NaN or infinity)";
     default: return "unknown error";
     }
 }

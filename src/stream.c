@@ -284,6 +284,23 @@ static void process_ready(dhpsf_ctx *ctx)
     }
 }
 
+#if !DHPSF_FIXED
+/* Float samples must be finite: one NaN would spread over a whole tile
+ * neighbourhood of the outputs. The band is refused before any of it is
+ * taken, so the caller can repair it and push it again. */
+static dhpsf_err check_finite(const dhpsf_band *b)
+{
+    int pl, y, x;
+    for (pl = 0; pl < b->planes; pl++)
+        for (y = 0; y < b->rows; y++) {
+            const float *row = (const float *)((const unsigned char *)b->plane[pl] + (size_t)y * b->row_stride);
+            for (x = 0; x < b->width; x++)
+                if (!isfinite(row[(size_t)x * b->pixel_stride])) return DHPSF_ERR_SAMPLE;
+        }
+    return DHPSF_OK;
+}
+#endif
+
 static dhpsf_err check_band(const dhpsf_ctx *ctx, const dhpsf_band *b)
 {
     int pl;
@@ -295,11 +312,21 @@ static dhpsf_err check_band(const dhpsf_ctx *ctx, const dhpsf_band *b)
     if (b->rows < 0 || b->pixel_stride < 1) return DHPSF_ERR_ARG;
     if (b->rows > 0) {
         size_t bps = b->type == DHPSF_SAMPLE_U8 ? 1 : (b->type == DHPSF_SAMPLE_U16 ? 2 : 4);
-        if (b->row_stride < bps * ((size_t)(b->width - 1) * b->pixel_stride + 1) && b->rows > 1) return DHPSF_ERR_ARG;
+        size_t last = (size_t)(b->width - 1), span;
+        /* the bytes one row spans and the offset of the last row, each a
+         * pointer offset that must not wrap (the band is inside one object) */
+        if (last > 0 && b->pixel_stride > ((size_t)PTRDIFF_MAX / bps - 1) / last) return DHPSF_ERR_ARG;
+        span = bps * (last * b->pixel_stride + 1);
+        if (b->rows > 1 &&
+            (b->row_stride < span || b->row_stride > ((size_t)PTRDIFF_MAX - span) / (size_t)(b->rows - 1)))
+            return DHPSF_ERR_ARG;
         for (pl = 0; pl < b->planes; pl++) {
             if (!b->plane[pl]) return DHPSF_ERR_ARG;
             if (((uintptr_t)b->plane[pl]) % bps || b->row_stride % bps) return DHPSF_ERR_ALIGN;
         }
+#if !DHPSF_FIXED
+        if (b->type == DHPSF_SAMPLE_F32) return check_finite(b);
+#endif
     }
     return DHPSF_OK;
 }

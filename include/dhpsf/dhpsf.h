@@ -46,7 +46,8 @@ typedef enum {
     DHPSF_ERR_IO = -12,            /* reserved for ports and tools */
     DHPSF_ERR_DEVICE_LOST = -13,   /* reserved for ports: device vanished mid-stream */
     DHPSF_ERR_FRAME_SIZE = -14,    /* frame smaller than one tile, or wider than configured */
-    DHPSF_ERR_CAL_CRC = -15        /* calibration blob: checksum mismatch */
+    DHPSF_ERR_CAL_CRC = -15,       /* calibration blob: checksum mismatch */
+    DHPSF_ERR_SAMPLE = -16         /* a float input sample is NaN or infinite (the band is not taken) */
 } dhpsf_err;
 
 /* A static, human-readable string for any value (unknown codes included). */
@@ -212,7 +213,11 @@ typedef enum {
  * plane[c] points at the first sample of the band's first row of plane c;
  * samples of one row are pixel_stride samples apart (1 = planar, 3 =
  * interleaved RGB with plane[c] = base + c); rows are row_stride bytes apart.
- * The band is only read during the call.
+ * The band is only read during the call. dhpsf_push_rows refuses the whole
+ * band (nothing of it is taken; push it again once repaired) with
+ * DHPSF_ERR_SAMPLE when a float sample is NaN or infinite, and with
+ * DHPSF_ERR_ARG when the strides do not fit in one object (a row's span or
+ * the last row's offset beyond PTRDIFF_MAX).
  */
 typedef struct {
     int width;

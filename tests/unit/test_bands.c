@@ -375,6 +375,98 @@ static void test_depth_only_same_depth(void **state)
     tu_ws_free(&w2);
 }
 
+/* A NaN or an infinity in a float band is refused with DHPSF_ERR_SAMPLE
+ * before any of the band is taken (it once spread over a tile
+ * neighbourhood of the restored image): the same band, repaired, then
+ * completes the frame with the outputs of a clean one. */
+static void test_f32_nonfinite_refused(void **state)
+{
+    tu_calib tc;
+    dhpsf_config cfg = tu_config(W, T, Q);
+    tu_ws w;
+    dhpsf_ctx *ctx;
+    frame_set f;
+    tu_capture ref, cap;
+    dhpsf_grid g;
+    dhpsf_sink sink;
+    dhpsf_band b;
+    const float bad[] = {NAN, INFINITY, -INFINITY};
+    size_t at = ((size_t)200 * W * 3 + (size_t)77 * 3 + 2) * 2; /* row 200, column 77, plane 2 */
+    float keep;
+    int k;
+    (void)state;
+    if (tu_fixed()) skip(); /* the fixed build takes no float samples (DHPSF_ERR_FORMAT) */
+    tu_calib_default(&tc);
+    cfg.planes = 3;
+    ctx = tu_ctx_new(&w, &cfg, &tc.cal, NULL);
+    assert_non_null(ctx);
+    make_frame(&f, 3, 77);
+    run(ctx, &f, DHPSF_SAMPLE_F32, 0, &ref);
+    keep = f.f32[at];
+    for (k = 0; k < 3; k++) {
+        f.f32[at] = bad[k];
+        b = band_of(&f, DHPSF_SAMPLE_F32, 0, H);
+        assert_int_equal(dhpsf_process_frame(ctx, &b, NULL), DHPSF_ERR_SAMPLE);
+    }
+    /* streaming: the bad band is refused whole, the frame goes on */
+    assert_int_equal(dhpsf_grid_for(ctx, H, &g), DHPSF_OK);
+    tu_capture_init(&cap, W, H, 3, g.cols, g.rows);
+    tu_capture_sink(&cap, &sink);
+    assert_int_equal(dhpsf_frame_begin(ctx, H, &sink), DHPSF_OK);
+    b = band_of(&f, DHPSF_SAMPLE_F32, 0, 150);
+    assert_int_equal(dhpsf_push_rows(ctx, &b), DHPSF_OK);
+    b = band_of(&f, DHPSF_SAMPLE_F32, 150, H - 150);
+    assert_int_equal(dhpsf_push_rows(ctx, &b), DHPSF_ERR_SAMPLE);
+    f.f32[at] = keep;
+    assert_int_equal(dhpsf_push_rows(ctx, &b), DHPSF_OK);
+    assert_int_equal(dhpsf_frame_end(ctx), DHPSF_OK);
+    assert_true(tu_capture_complete(&cap, 0));
+    assert_same(&ref, &cap, "float, a refused band pushed again");
+    /* the junk between samples (pixel stride 2) is never looked at */
+    f.f32[at + 1] = NAN;
+    b = band_of(&f, DHPSF_SAMPLE_F32, 0, H);
+    assert_int_equal(dhpsf_process_frame(ctx, &b, NULL), DHPSF_OK);
+    tu_capture_free(&ref);
+    tu_capture_free(&cap);
+    free_frame(&f);
+    tu_ws_free(&w);
+}
+
+/* Strides whose size arithmetic wraps around are refused, not followed
+ * out of the buffer. */
+static void test_stride_overflow_refused(void **state)
+{
+    tu_calib tc;
+    dhpsf_config cfg = tu_config(W, T, Q);
+    tu_ws w;
+    dhpsf_ctx *ctx;
+    frame_set f;
+    dhpsf_band b;
+    (void)state;
+    tu_calib_default(&tc);
+    ctx = tu_ctx_new(&w, &cfg, &tc.cal, NULL);
+    assert_non_null(ctx);
+    make_frame(&f, 1, 5);
+    assert_int_equal(dhpsf_frame_begin(ctx, H, NULL), DHPSF_OK);
+    /* (width − 1) · pixel_stride wraps to a few hundred */
+    b = band_of(&f, DHPSF_SAMPLE_U8, 0, 1);
+    b.pixel_stride = SIZE_MAX / (W - 1) + 2;
+    assert_int_equal(dhpsf_push_rows(ctx, &b), DHPSF_ERR_ARG);
+    b.rows = 4;
+    b.row_stride = SIZE_MAX;
+    assert_int_equal(dhpsf_push_rows(ctx, &b), DHPSF_ERR_ARG);
+    /* a row stride the rows cannot all be reached with */
+    b = band_of(&f, DHPSF_SAMPLE_U8, 0, 3);
+    b.row_stride = SIZE_MAX / 2 + 1;
+    assert_int_equal(dhpsf_push_rows(ctx, &b), DHPSF_ERR_ARG);
+    /* and nothing was taken: the whole frame still goes in */
+    b = band_of(&f, DHPSF_SAMPLE_U8, 0, H);
+    assert_int_equal(dhpsf_push_rows(ctx, &b), DHPSF_OK);
+    assert_int_equal(dhpsf_frame_end(ctx), DHPSF_OK);
+    free_frame(&f);
+    tu_ws_free(&w);
+}
+
 /* The grid geometry the header promises. */
 static void test_grid_geometry(void **state)
 {
@@ -406,6 +498,7 @@ int main(void)
         cmocka_unit_test(test_bands_grey), cmocka_unit_test(test_bands_rgb),
         cmocka_unit_test(test_rgb_planar), cmocka_unit_test(test_latency),
         cmocka_unit_test(test_depth_only_same_depth), cmocka_unit_test(test_grid_geometry),
+        cmocka_unit_test(test_f32_nonfinite_refused), cmocka_unit_test(test_stride_overflow_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

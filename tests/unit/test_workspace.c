@@ -522,7 +522,7 @@ static void test_strerror(void **state)
 {
     int e;
     (void)state;
-    for (e = 0; e >= -14; e--) {
+    for (e = 0; e >= -16; e--) {
         const char *s = dhpsf_strerror(e);
         assert_non_null(s);
         assert_true(strlen(s) > 3);
