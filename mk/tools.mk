@@ -40,3 +40,16 @@ EXTRA_CHECK_DEPS += $(FAILWRITE_SO)
 $(FAILWRITE_SO): tests/support/failwrite.c
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -shared -fPIC -o $@ $< -ldl
+
+# The simulator's FFT: KissFFT in double precision, compiled for it alone
+# (tools/sim/cfft.c; the library's KissFFT objects are float or fixed and
+# their symbols renamed, so the two never meet).
+SIM_KISS_OBJ := $(B)/tools/sim/kiss_fft_double.o
+SIM_KISS_DEFS := -Dkiss_fft_scalar=double
+$(SIM_KISS_OBJ): $(KISSFFT_DIR)/kiss_fft.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -w $(SIM_KISS_DEFS) -I$(KISSFFT_DIR) -c $< -o $@
+$(B)/tools/sim/cfft.o: $(KISSFFT_DIR)/kiss_fft.c
+$(B)/tools/sim/cfft.o: TOOL_CFLAGS += $(SIM_KISS_DEFS) -I$(KISSFFT_DIR)
+$(B)/dhpsf-sim: $(SIM_KISS_OBJ)
+$(B)/dhpsf-sim: TOOL_LIBS := $(SIM_KISS_OBJ) $(TOOL_LIBS)

@@ -1,6 +1,7 @@
-/* A small complex radix-2 FFT for the simulator (a tool, not the core: it
- * allocates its plan and works in double precision). The core's FFT wrapper
- * is real-input only and internal; Fourier optics needs complex fields.
+/* The simulator's complex FFT (a tool, not the core: it allocates its plan
+ * and works in double precision), on KissFFT built with double samples. The
+ * core's FFT wrapper is real-input only and internal; Fourier optics needs
+ * complex fields.
  *
  * Convention: forward X[k] = Σ x[n]·exp(−2πi·nk/N), inverse with +i and no
  * 1/N (the caller scales). Sizes are powers of two, 2 .. 2^16. */
@@ -12,10 +13,10 @@ typedef struct {
 } cpx;
 
 typedef struct {
-    int n, log2n;
-    cpx *tw;  /* n/2 twiddles exp(−2πi·k/n) */
-    int *rev; /* bit reversal permutation */
-    cpx *col; /* n samples: one column while transforming a 2-D array */
+    int n;
+    void *fwd, *inv; /* KissFFT's plans (kiss_fft_cfg) for each direction */
+    cpx *col;        /* n samples: one column while transforming a 2-D array */
+    cpx *tmp;        /* n samples: the out-of-place result of one row */
 } cfft_plan;
 
 /* 0 on success; -1 when n is not a power of two in range or memory is short. */
