@@ -631,12 +631,6 @@ static int unwrap(const stack *st, const meas *m, int n, const char *tag, float 
     return 0;
 }
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
 static int suggested_tile(float p_max)
 {
     int t = 64;
@@ -771,8 +765,7 @@ static float median_sigma(const meas *m, int n, float *scratch, int *count)
     *count = ns;
     if (ns == 0)
         return NAN;
-    qsort(scratch, (size_t)ns, sizeof *scratch, cmp_float);
-    return ns % 2 ? scratch[ns / 2] : 0.5f * (scratch[ns / 2 - 1] + scratch[ns / 2]);
+    return (float)tool_median(scratch, (size_t)ns);
 }
 
 /* nch = 1: m[0] is the table. nch = 3: m[c] is colour c's, measured in the

@@ -24,6 +24,27 @@ void tool_die(const char *prog, const char *fmt, ...)
     exit(1);
 }
 
+int tool_is_pow2(long v)
+{
+    return v > 0 && (v & (v - 1)) == 0;
+}
+
+int tool_cmp_float(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+double tool_median(float *v, size_t n)
+{
+    if (n == 0)
+        return NAN;
+    qsort(v, n, sizeof *v, tool_cmp_float);
+    /* the mean of two floats in double is exact, so one rounding to float
+     * afterwards gives what float arithmetic would */
+    return n % 2 ? v[n / 2] : 0.5 * ((double)v[n / 2 - 1] + v[n / 2]);
+}
+
 int tool_ends_with(const char *s, const char *suffix)
 {
     size_t a = strlen(s), b = strlen(suffix);
@@ -44,6 +65,12 @@ void *tool_xcalloc(const char *prog, size_t n, size_t size)
     if (!p)
         tool_die(prog, "out of memory (%zu x %zu bytes)", n, size);
     return p;
+}
+
+int tool_bad_value(const char *prog, const char *opt, const char *val, const char *want)
+{
+    tool_report(prog, "%s: invalid value '%s' (expected %s)", opt, val, want);
+    return -1;
 }
 
 /* strtol/strtod accept leading blanks; a command-line value with them is

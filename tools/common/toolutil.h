@@ -10,6 +10,15 @@ void tool_die(const char *prog, const char *fmt, ...);
 /* "PROG: message" and a newline on stderr (one line, nothing else). */
 void tool_report(const char *prog, const char *fmt, ...);
 
+/* 1 if v is a power of two (1, 2, 4, ...). */
+int tool_is_pow2(long v);
+
+/* qsort comparison of floats, ascending (no NaN in the array). */
+int tool_cmp_float(const void *a, const void *b);
+
+/* Median of v[0..n) (sorted in place; no NaN), NaN when n == 0. */
+double tool_median(float *v, size_t n);
+
 /* 1 if s ends with suffix. */
 int tool_ends_with(const char *s, const char *suffix);
 
@@ -26,6 +35,9 @@ int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t err
 /* Creates dir and its missing parents (mkdir -p); 0 if it exists as a
  * directory, else -1 with "DIR: what" in err. */
 int tool_ensure_dir(const char *dir, char *err, size_t errlen);
+
+/* "PROG: OPT: invalid value 'VAL' (expected WANT)" on stderr; returns -1. */
+int tool_bad_value(const char *prog, const char *opt, const char *val, const char *want);
 
 /* Strict number parsing: whole string must be a finite number in [lo, hi].
  * 0 on success, -1 otherwise. */

@@ -108,21 +108,12 @@ static void usage(FILE *f)
 
 /* ------------------------------------------------------------ arguments */
 
-static int bad_value(const char *opt, const char *val, const char *want)
-{
-    report("%s: invalid value '%s' (expected %s)", opt, val, want);
-    return -1;
-}
-
-static int is_pow2(long v)
-{
-    return v > 0 && (v & (v - 1)) == 0;
-}
+#define bad_value(opt, val, want) tool_bad_value(PROG, opt, val, want)
 
 static int parse_tile(const char *opt, const char *val, int *out)
 {
     long v;
-    if (tool_parse_int(val, 32, 1024, &v) != 0 || !is_pow2(v))
+    if (tool_parse_int(val, 32, 1024, &v) != 0 || !tool_is_pow2(v))
         return bad_value(opt, val, "a power of two in 32..1024");
     *out = (int)v;
     return 0;
@@ -383,12 +374,6 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
     return 0;
 }
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
 static void print_summary(const char *in, int w, int h, const dhpsf_tile *t, int n)
 {
     float *z = malloc(((size_t)n + 1) * sizeof *z);
@@ -403,8 +388,7 @@ static void print_summary(const char *in, int w, int h, const dhpsf_tile *t, int
             z[k++] = t[i].z_mm;
     printf("%s: %dx%d, %d tiles, %.1f%% valid", in, w, h, n, n > 0 ? 100.0 * k / n : 0.0);
     if (k > 0) {
-        qsort(z, (size_t)k, sizeof *z, cmp_float);
-        printf(", median z %.1f mm\n", k % 2 ? z[k / 2] : 0.5 * (z[k / 2 - 1] + z[k / 2]));
+        printf(", median z %.1f mm\n", tool_median(z, (size_t)k));
     } else {
         printf(", median z n/a\n");
     }

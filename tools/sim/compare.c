@@ -7,19 +7,7 @@ typedef struct {
     double sumsq, sum, worst;
 } band_stat;
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
-static double median_of(float *v, size_t n)
-{
-    if (n == 0)
-        return NAN;
-    qsort(v, n, sizeof(float), cmp_float);
-    return n & 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+#define median_of tool_median
 
 double pct(long a, long b)
 {
@@ -67,7 +55,7 @@ static void compare_depth(const char *tpath, const char *dpath, long margin, dou
     int nb;
     double b0 = 0.0;
     if (few) {
-        qsort(distinct, (size_t)nd, sizeof(float), cmp_float);
+        qsort(distinct, (size_t)nd, sizeof(float), tool_cmp_float);
         nb = nd;
     } else {
         b0 = floor(tmin / band_mm) * band_mm;

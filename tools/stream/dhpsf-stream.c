@@ -94,11 +94,7 @@ static void usage(FILE *f)
           f);
 }
 
-static int bad_value(const char *opt, const char *val, const char *want)
-{
-    report("%s: invalid value '%s' (expected %s)", opt, val, want);
-    return -1;
-}
+#define bad_value(opt, val, want) tool_bad_value(PROG, opt, val, want)
 
 static int parse_size(const char *opt, const char *val, int *w, int *h)
 {
@@ -145,8 +141,6 @@ static void list_formats(void)
                f->layout == DHPSF_PIXFMT_BAYER ? " (depth from bilinear green)" : "");
 }
 
-static int is_pow2(long v) { return v > 0 && (v & (v - 1)) == 0; }
-
 static int apply_valued(options *o, const char *opt, const char *val)
 {
     long v;
@@ -174,7 +168,7 @@ static int apply_valued(options *o, const char *opt, const char *val)
         if (tool_parse_int(val, 1, 65536, &v) != 0) return bad_value(opt, val, "an integer >= 1");
         o->band_rows = (int)v;
     } else if (strcmp(opt, "--tile") == 0) {
-        if (tool_parse_int(val, 32, 1024, &v) != 0 || !is_pow2(v))
+        if (tool_parse_int(val, 32, 1024, &v) != 0 || !tool_is_pow2(v))
             return bad_value(opt, val, "a power of two in 32..1024");
         o->cfg.tile_w = o->cfg.tile_h = (int)v;
     } else if (strcmp(opt, "--q") == 0) {
@@ -280,17 +274,9 @@ static double mono_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
 static float median_of(float *v, int n)
 {
-    if (n <= 0) return NAN;
-    qsort(v, (size_t)n, sizeof *v, cmp_float);
-    return n % 2 ? v[n / 2] : 0.5f * (v[n / 2 - 1] + v[n / 2]);
+    return n <= 0 ? NAN : (float)tool_median(v, (size_t)n);
 }
 
 /* Depth (mm) to the z16 code: 0.1 mm units, 0 invalid, saturating. */
