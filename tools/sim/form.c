@@ -204,7 +204,3 @@ void form_optics(psf_model *m, const float *o, const int32_t *kidx, long qlo, lo
     free(kw);
     free(node);
 }
-
-/* Bilinear demosaic of an RGGB mosaic (PGM) into a PPM at the same maxval:
- * every missing sample is the mean of the same colour's samples in its 3×3
- * neighbourhood, the textbook reference a coded Bayer frame is judged by. */
