@@ -87,19 +87,16 @@ $(LC_LIB): $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
 	@rm -f $@
 	$(AR) rcs $@ $^
 
-# The unit test takes ports/capture.c compiled without the libcamera
-# dispatch, so that it never needs libcamera, whatever the tree's build does.
-$(B)/tests/lc_capture.o: ports/capture.c $(LC_HDRS) | deps-v4l2
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(STRICT) -D_DEFAULT_SOURCE -Iinclude -Iports -c $< -o $@
-
+# The bookkeeping with the layer below it and the core: no dispatcher, no
+# V4L2 back-end, no libcamera (the back-ends depend only downwards).
+# (mk/v4l2.mk, read after this file, names the handle object: spelled out here.)
+LC_HANDLE_OBJ := $(B)/ports/capture_handle.o
 # Own rule and a name outside test_*: the generic test rule must not claim it.
-$(LC_UNIT): tests/libcamera_unit.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \
-		$(B)/tests/testutil.o $(LIB) tests/testutil.h | deps-test
+$(LC_UNIT): tests/libcamera_unit.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) \
+		tests/testutil.h | deps-test
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests -o $@ \
-		tests/libcamera_unit.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \
-		$(B)/tests/testutil.o $(LIB) -lcmocka -lm
+		tests/libcamera_unit.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) -lcmocka -lm
 
 # A plain C program on the backend: gcc links, the C++ runtime comes from LC_LDLIBS.
 # (mk/v4l2.mk, read after this file, names the capture library: spelled out here.)
@@ -111,4 +108,4 @@ $(LC_PROBE): tests/libcamera_probe.c $(LC_LIB) $(LC_CAPTURE_LIB) $(LIB) $(LC_HDR
 
 clean: clean-libcamera
 clean-libcamera:
-	rm -rf $(LC_DIR) $(LC_LIB) $(LC_UNIT) $(LC_PROBE) $(B)/tests/lc_capture.o
+	rm -rf $(LC_DIR) $(LC_LIB) $(LC_UNIT) $(LC_PROBE)

@@ -1,5 +1,6 @@
 # V4L2 capture port, live streaming and the fake camera (docs/v4l2.md).
-#   build/libdhpsf_capture.a   ports/capture.c + ports/v4l2/v4l2.c (include/dhpsf/capture.h)
+#   build/libdhpsf_capture.a   ports/capture.c (the dispatcher) over ports/v4l2/v4l2.c over
+#                              ports/capture_handle.c (include/dhpsf/capture.h)
 #   build/dhpsf-stream         live depth from /dev/videoN
 #   build/tests/fakev4l2.so    LD_PRELOAD fake V4L2 device (tests/fakev4l2/)
 #   build/tests/v4l2_unit      CMocka tests of the port, system calls wrapped with --wrap
@@ -10,7 +11,10 @@
 
 # With libcamera (mk/libcamera.mk, read before this file) its backend joins
 # the library and capture.c dispatches to it; LC_* are empty without it.
-CAPTURE_OBJ := $(B)/ports/capture.o $(B)/ports/v4l2/v4l2.o $(LC_CAPTURE_OBJ)
+# One way down: capture.o calls the back-ends, they call capture_handle.o
+# (tests/ports_layers_test.sh checks the objects).
+CAPTURE_HANDLE_OBJ := $(B)/ports/capture_handle.o
+CAPTURE_OBJ := $(B)/ports/capture.o $(B)/ports/v4l2/v4l2.o $(LC_CAPTURE_OBJ) $(CAPTURE_HANDLE_OBJ)
 CAPTURE_LIB := $(B)/libdhpsf_capture.a
 FAKEV4L2_SO := $(B)/tests/fakev4l2.so
 FAKEV4L2_SRC := tests/fakev4l2/fakev4l2.c tests/fakev4l2/fakedev.c

@@ -1,30 +1,16 @@
-/* Backend-neutral half of include/dhpsf/capture.h: dispatch through the
- * handle's ops, the callback loop, and captured frames into the core. */
+/* The dispatcher of include/dhpsf/capture.h: dhpsf_capture_open picks the
+ * back-end. It sits above the back-ends (ports/v4l2/, ports/libcamera/),
+ * which never call up into it: what they share with it — the default
+ * format list, the calls on an open handle, frames into the core — is in
+ * ports/capture_handle.c, below them. tests/ports_layers_test.sh checks
+ * that the objects keep to this. */
 #include <stdio.h>
-#include <string.h>
 
 #include "dhpsf/capture.h"
 #include "v4l2/dhpsf_v4l2.h"
 #ifdef DHPSF_HAVE_LIBCAMERA
 #include "libcamera/dhpsf_libcamera.h"
 #endif
-
-/* Raw grey deepest first, raw Bayer, then what an ISP makes of a frame. */
-static const uint32_t default_formats[] = {
-    DHPSF_PIX_Y16,     DHPSF_PIX_Y12,     DHPSF_PIX_Y12P,     DHPSF_PIX_Y10,     DHPSF_PIX_Y10P,
-    DHPSF_PIX_GREY,    DHPSF_PIX_SRGGB16, DHPSF_PIX_SGRBG16,  DHPSF_PIX_SGBRG16, DHPSF_PIX_SBGGR16,
-    DHPSF_PIX_SRGGB12, DHPSF_PIX_SGRBG12, DHPSF_PIX_SGBRG12,  DHPSF_PIX_SBGGR12, DHPSF_PIX_SRGGB12P,
-    DHPSF_PIX_SGRBG12P, DHPSF_PIX_SGBRG12P, DHPSF_PIX_SBGGR12P, DHPSF_PIX_SRGGB10, DHPSF_PIX_SGRBG10,
-    DHPSF_PIX_SGBRG10, DHPSF_PIX_SBGGR10, DHPSF_PIX_SRGGB10P, DHPSF_PIX_SGRBG10P, DHPSF_PIX_SGBRG10P,
-    DHPSF_PIX_SBGGR10P, DHPSF_PIX_SRGGB8, DHPSF_PIX_SGRBG8,   DHPSF_PIX_SGBRG8,  DHPSF_PIX_SBGGR8,
-    DHPSF_PIX_NV12,    DHPSF_PIX_NV21,    DHPSF_PIX_NV12M,    DHPSF_PIX_NV21M,   DHPSF_PIX_YUYV,
-    DHPSF_PIX_UYVY,    DHPSF_PIX_RGB24,   DHPSF_PIX_BGR24};
-
-const uint32_t *dhpsf_capture_default_formats(int *n)
-{
-    if (n) *n = (int)(sizeof default_formats / sizeof default_formats[0]);
-    return default_formats;
-}
 
 dhpsf_err dhpsf_capture_open(dhpsf_capture **cap, dhpsf_capture_backend backend, const char *device,
                              const dhpsf_capture_config *cfg, char *err, size_t errlen)
@@ -41,130 +27,4 @@ dhpsf_err dhpsf_capture_open(dhpsf_capture **cap, dhpsf_capture_backend backend,
         if (err && errlen) snprintf(err, errlen, "capture backend %d is not built in", (int)backend);
         return DHPSF_ERR_ARG;
     }
-}
-
-const dhpsf_capture_info *dhpsf_capture_get_info(const dhpsf_capture *cap)
-{
-    return cap ? cap->ops->info(cap) : NULL;
-}
-
-dhpsf_err dhpsf_capture_start(dhpsf_capture *cap)
-{
-    return cap ? cap->ops->start(cap) : DHPSF_ERR_ARG;
-}
-
-int dhpsf_capture_next(dhpsf_capture *cap, dhpsf_capture_frame *frame, int timeout_ms)
-{
-    return cap && frame ? cap->ops->next(cap, frame, timeout_ms) : DHPSF_ERR_ARG;
-}
-
-dhpsf_err dhpsf_capture_release(dhpsf_capture *cap, const dhpsf_capture_frame *frame)
-{
-    return cap && frame ? cap->ops->release(cap, frame) : DHPSF_ERR_ARG;
-}
-
-dhpsf_err dhpsf_capture_stop(dhpsf_capture *cap)
-{
-    return cap ? cap->ops->stop(cap) : DHPSF_ERR_ARG;
-}
-
-void dhpsf_capture_close(dhpsf_capture *cap)
-{
-    if (cap) cap->ops->close(cap);
-}
-
-const dhpsf_capture_stats *dhpsf_capture_get_stats(const dhpsf_capture *cap)
-{
-    return cap ? cap->ops->stats(cap) : NULL;
-}
-
-const char *dhpsf_capture_error(const dhpsf_capture *cap)
-{
-    return cap ? cap->ops->error(cap) : "no capture handle";
-}
-
-int dhpsf_capture_run(dhpsf_capture *cap, long max_frames, int timeout_ms, dhpsf_capture_fn fn, void *user)
-{
-    long done = 0;
-    if (!cap || !fn || max_frames < 0) return DHPSF_ERR_ARG;
-    while (max_frames == 0 || done < max_frames) {
-        dhpsf_capture_frame f;
-        int r = dhpsf_capture_next(cap, &f, timeout_ms), stop;
-        dhpsf_err e;
-        if (r != DHPSF_OK) return r;
-        stop = fn(user, &f);
-        e = dhpsf_capture_release(cap, &f);
-        if (e) return e;
-        done++;
-        if (stop) break;
-    }
-    return DHPSF_OK;
-}
-
-/* ------------------------------------------------ frames into the core */
-
-dhpsf_err dhpsf_capture_frame_image(const dhpsf_capture_frame *frame, dhpsf_pixfmt_image *img)
-{
-    if (!frame || !img || frame->mem_planes < 1) return DHPSF_ERR_ARG;
-    img->fourcc = frame->fourcc;
-    img->width = frame->width;
-    img->height = frame->height;
-    img->data = frame->plane[0].data;
-    img->stride = frame->plane[0].stride;
-    img->size = frame->plane[0].bytesused;
-    return dhpsf_pixfmt_image_check(img);
-}
-
-size_t dhpsf_capture_scratch_floats(uint32_t fourcc, int width, int planes, int band_rows)
-{
-    const dhpsf_pixfmt_info *f = dhpsf_pixfmt_find(fourcc);
-    if (!f || width < 1 || band_rows < 1 || (planes != 1 && planes != 3) || planes > f->max_planes)
-        return 0;
-    /* Direct formats too: a frame with a misaligned 16-bit stride falls back. */
-    return (size_t)planes * (size_t)width * (size_t)band_rows;
-}
-
-dhpsf_err dhpsf_capture_process(dhpsf_ctx *ctx, const dhpsf_capture_frame *frame, const dhpsf_sink *sink,
-                                int band_rows, float *scratch, size_t scratch_floats, int *converted)
-{
-    const dhpsf_config *cfg;
-    dhpsf_pixfmt_image img;
-    dhpsf_band band;
-    dhpsf_err e;
-    size_t plane_n;
-    int planes, y, fixed;
-    if (converted) *converted = 0;
-    if (!ctx || !frame) return DHPSF_ERR_ARG;
-    cfg = dhpsf_get_config(ctx);
-    planes = cfg->planes;
-    e = dhpsf_capture_frame_image(frame, &img);
-    if (e) return e;
-    if (img.width != cfg->width) return DHPSF_ERR_FRAME_SIZE;
-    if (dhpsf_pixfmt_band_direct(&img, planes, 0, img.height, &band) == DHPSF_OK)
-        return dhpsf_process_frame(ctx, &band, sink);
-    if (band_rows < 1 || !scratch) return DHPSF_ERR_SIZE;
-    plane_n = (size_t)img.width * (size_t)band_rows;
-    if (scratch_floats < (size_t)planes * plane_n) return DHPSF_ERR_SIZE;
-    /* The fixed-point core takes no float band: integers, in the same memory. */
-    fixed = strcmp(dhpsf_arithmetic(), "fixed") == 0;
-    if (converted) *converted = 1;
-    e = dhpsf_frame_begin(ctx, img.height, sink);
-    if (e) return e;
-    for (y = 0; y < img.height; y += band_rows) {
-        const int rows = img.height - y < band_rows ? img.height - y : band_rows;
-        int c;
-        if (fixed) {
-            uint16_t *out[3];
-            for (c = 0; c < 3; c++) out[c] = (uint16_t *)(void *)scratch + (size_t)(c < planes ? c : 0) * plane_n;
-            e = dhpsf_pixfmt_convert_band_u16(&img, planes, y, rows, out, (size_t)img.width, &band);
-        } else {
-            float *out[3];
-            for (c = 0; c < 3; c++) out[c] = scratch + (size_t)(c < planes ? c : 0) * plane_n;
-            e = dhpsf_pixfmt_convert_band(&img, planes, y, rows, out, (size_t)img.width, &band);
-        }
-        if (e) return e;
-        e = dhpsf_push_rows(ctx, &band);
-        if (e) return e;
-    }
-    return dhpsf_frame_end(ctx);
 }

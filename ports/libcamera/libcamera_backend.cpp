@@ -10,11 +10,28 @@
 // blocking libcamera call (stop, configure ...), which may wait for the
 // very thread that runs the callbacks.
 //
-// libcamera versions: written against Debian's 0.0.3 and for the later API:
-// generateConfiguration takes a Span<const StreamRole> from 0.1 (a vector
-// converts to it, so one call serves both); the transform / orientation of
-// CameraConfiguration (Transform until 0.1, Orientation from 0.2) is not
-// touched, so each version's default (no rotation asked) applies.
+// libcamera versions: one source for Debian's 0.0.3 up to 0.7.x. The API
+// changes on this file's path, each checked in the headers of 0.0.3
+// (Debian's libcamera-dev), 0.5.2 and 0.7.2 (../shared/third-party/), and
+// how the code meets them (docs/libcamera.md, "libcamera versions"):
+//  - FrameBuffer::planes(): const std::vector<Plane> & up to 0.5.x, a
+//    Span<const Plane> by value from 0.6 (0.5.2 has the vector, 0.7.2 the
+//    Span): PlaneList below, at that version.
+//  - Camera::generateConfiguration(): const StreamRoles & (a vector) in
+//    0.0.3, Span<const StreamRole> plus an initializer_list overload from
+//    0.1 (StreamRoles is gone by 0.5.2): called with a braced list, which
+//    both take.
+//  - CameraConfiguration::transform (0.0.3, 0.1) became orientation (0.2):
+//    not touched, so each release's default (no rotation or flip asked)
+//    applies; see the orientation note in docs/libcamera.md.
+//  - FrameMetadata::FrameStartup (in 0.5.2, not in 0.0.3): a frame the IPA
+//    marks unusable while it starts; falls into "not FrameSuccess" below,
+//    so it is re-queued and counted as skipped_error, as libcamera advises.
+//  - control renames (0.5) and Request::metadata() const (0.7): the port
+//    reads no control and no request metadata, only properties::Model,
+//    which every release has.
+//  - the soname is libcamera.so.MAJOR.MINOR: a build runs only with the
+//    release it was built against.
 
 #include <cerrno>
 #include <cstdarg>
@@ -58,6 +75,13 @@ extern "C" {
 #define LC_AT_LEAST(a, b, c) \
     (LC_MAJOR > (a) || (LC_MAJOR == (a) && (LC_MINOR > (b) || (LC_MINOR == (b) && LC_PATCH >= (c)))))
 static_assert(LC_AT_LEAST(0, 0, 3), "the libcamera port needs libcamera 0.0.3 or later");
+
+// FrameBuffer::planes(): a vector by reference until 0.6, a Span from 0.6.
+#if LC_AT_LEAST(0, 6, 0)
+using PlaneList = libcamera::Span<const libcamera::FrameBuffer::Plane>;
+#else
+using PlaneList = const std::vector<libcamera::FrameBuffer::Plane> &;
+#endif
 
 #define LC_STR2(x) #x
 #define LC_STR(x) LC_STR2(x)
@@ -300,10 +324,9 @@ const lc_config_ops config_ops = {cfg_formats, cfg_validate};
 
 std::unique_ptr<CameraConfiguration> generate(Camera *camera, StreamRole role)
 {
-    // 0.0.3: const StreamRoles &; 0.1 and later: Span<const StreamRole>,
-    // which a vector converts to.
-    std::vector<StreamRole> roles{role};
-    return camera->generateConfiguration(roles);
+    // 0.0.3 builds a StreamRoles vector from the list, 0.1+ takes it as an
+    // initializer_list.
+    return camera->generateConfiguration({role});
 }
 
 std::string list_ids(const std::vector<std::shared_ptr<Camera>> &cams)
@@ -432,7 +455,7 @@ dhpsf_err open_glue(Glue *g, dhpsf_capture **out, const char *camera_id, const d
     }
     std::vector<lc_plane_desc> planes;
     for (int b = 0; b < nbuf; b++) {
-        const std::vector<FrameBuffer::Plane> &pl = bufs[(size_t)b]->planes();
+        PlaneList pl = bufs[(size_t)b]->planes();
         if ((int)pl.size() != np) {
             put(err, errlen, "%s: buffer %d has %zu planes, buffer 0 has %d", id, b, pl.size(), np);
             return DHPSF_ERR_FORMAT;
