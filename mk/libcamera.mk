@@ -14,12 +14,30 @@
 #   LC_LDLIBS            libcamera's libraries and the C++ runtime (empty without it)
 
 LIBCAMERA ?= auto
+comma := ,
 PKG_CONFIG ?= pkg-config
 CXX := $(CROSS_COMPILE)$(if $(filter default,$(origin CXX)),g++,$(CXX))
 CXXFLAGS ?= -O2 -g
 
 ifneq ($(LIBCAMERA),0)
 LC_VERSION := $(shell $(PKG_CONFIG) --modversion libcamera 2>/dev/null)
+endif
+# make check tests the port, so it installs libcamera-dev when pkg-config
+# does not find it (as root; else deps.sh prints the apt-get line): the rule
+# of an included makefile installs, and make reads the makefiles again,
+# this time with the package (first pass only: MAKE_RESTARTS is then set).
+ifneq ($(filter check test,$(MAKECMDGOALS)),)
+ifeq ($(LC_VERSION)$(MAKE_RESTARTS),)
+ifneq ($(LIBCAMERA),0)
+LC_DEPS_MK := $(B)/.libcamera-deps.mk
+-include $(LC_DEPS_MK)
+.PHONY: lc-deps-force
+lc-deps-force:
+$(LC_DEPS_MK): lc-deps-force
+	@sh scripts/deps.sh libcamera-dev pkg-config g++
+	@mkdir -p $(@D) && echo '# written by mk/libcamera.mk after installing libcamera-dev' >$@
+endif
+endif
 endif
 ifeq ($(LIBCAMERA),1)
 ifeq ($(LC_VERSION),)
@@ -44,6 +62,12 @@ LC_VDEFS := -DDHPSF_LC_MAJOR=$(or $(word 1,$(LC_VWORDS)),0) -DDHPSF_LC_MINOR=$(o
 	-DDHPSF_LC_PATCH=$(or $(firstword $(subst +, ,$(subst -, ,$(word 3,$(LC_VWORDS))))),0)
 LC_CFLAGS := $(shell $(PKG_CONFIG) --cflags libcamera)
 LC_LIBS := $(shell $(PKG_CONFIG) --libs libcamera)
+# A libcamera outside the system's library directories (a custom prefix, the
+# archive builds of check-libcamera-versions): programs find it at run time
+# through an rpath. LC_RPATH= turns that off (e.g. for a sysroot's paths).
+LC_LIBDIR := $(shell $(PKG_CONFIG) --variable=libdir libcamera)
+LC_RPATH ?= $(if $(filter /usr/lib /usr/lib/% /lib /lib/%,$(LC_LIBDIR)),,$(LC_LIBDIR))
+LC_LIBS += $(if $(LC_RPATH),-Wl$(comma)-rpath$(comma)$(LC_RPATH))
 LC_GLUE_OBJ := $(LC_DIR)/libcamera_backend.o
 LC_CAPTURE_CPPFLAGS := -DDHPSF_HAVE_LIBCAMERA
 LC_CAPTURE_OBJ := $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
@@ -109,3 +133,30 @@ $(LC_PROBE): tests/libcamera_probe.c $(LC_LIB) $(LC_CAPTURE_LIB) $(LIB) $(LC_HDR
 clean: clean-libcamera
 clean-libcamera:
 	rm -rf $(LC_DIR) $(LC_LIB) $(LC_UNIT) $(LC_PROBE)
+
+# ------------------------------------------- other libcamera releases
+# make check also builds and tests the port against libcamera releases built
+# from the source archives in LC_ARCHIVE_DIR (../shared/third-party/ from the
+# project root), each built once into a cache by scripts/libcamera-build.sh:
+# per release, the port, its unit test, the no-camera test and the virtual
+# camera test, in $(B)/libcamera-VERSION. A missing archive is skipped with a
+# message. LC_ARCHIVE_VERSIONS= skips them all (the Debian build is tested
+# either way); DHPSF_LC_CACHE and DHPSF_LC_JOBS as in the script.
+LC_ARCHIVE_DIR ?= ../shared/third-party
+LC_ARCHIVE_VERSIONS ?= 0.7.2 0.5.2
+LC_CHECK_TESTS := $(LC_UNIT) tests/libcamera_nocamera_test.sh tests/libcamera_virtual_test.sh \
+	tests/ports_layers_test.sh
+
+.PHONY: check-libcamera-versions check-libcamera-one
+ifneq ($(LIBCAMERA),0)
+check: check-libcamera-versions
+endif
+check-libcamera-versions: deps-libcamera all
+	@MAKE="$(MAKE)" B=$(B) sh scripts/check-libcamera-versions.sh "$(LC_ARCHIVE_DIR)" $(LC_ARCHIVE_VERSIONS)
+
+# One release, in a sub-make with PKG_CONFIG_PATH at it (the script's call).
+# The archive builds list the virtual test-pattern cameras; the no-camera
+# test wants a machine without cameras, so no pipeline handler is matched
+# ("none" names none); libcamera_virtual_test.sh asks for "virtual" itself.
+check-libcamera-one: $(LC_UNIT) $(LC_PROBE) $(B)/dhpsf-stream
+	@LIBCAMERA_PIPELINES_MATCH_LIST=none B=$(B) RUN_SCRIPTS=0 sh tests/run.sh $(LC_CHECK_TESTS)
