@@ -3,8 +3,8 @@
 #   ports/libcamera/libcamera_backend.cpp the C++17 glue: built when `pkg-config libcamera` finds it
 #   build/libdhpsf_libcamera.a           both, for a C program (link it before libdhpsf_capture.a,
 #                                        then $(LC_LDLIBS))
-#   build/tests/libcamera_unit           CMocka, the bookkeeping against a fake camera (no libcamera)
-#   build/tests/libcamera_probe          the backend from C; tests/libcamera_*_test.sh use it
+#   build/tests/test_libcamera           CMocka, the bookkeeping against a fake camera (no libcamera)
+#   build/tests/libcamera_probe          the backend from C; tests/ports/test_libcamera_*.sh use it
 # Variables: LIBCAMERA=auto (default: build the port when pkg-config finds libcamera),
 # LIBCAMERA=0 (never), LIBCAMERA=1 (required: fail without it); CXX, CXXFLAGS, PKG_CONFIG.
 #
@@ -49,7 +49,7 @@ LC_DIR := $(B)/ports/libcamera
 LC_CORE_OBJ := $(LC_DIR)/lc_core.o
 LC_HDRS := ports/libcamera/lc_core.h ports/libcamera/dhpsf_libcamera.h include/dhpsf/capture.h \
 	include/dhpsf/pixfmt.h include/dhpsf/dhpsf.h
-LC_UNIT := $(B)/tests/libcamera_unit
+LC_UNIT := $(B)/tests/test_libcamera
 LC_PROBE := $(B)/tests/libcamera_probe
 LC_LIB := $(B)/libdhpsf_libcamera.a
 
@@ -115,17 +115,17 @@ $(LC_LIB): $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
 # V4L2 back-end, no libcamera (the back-ends depend only downwards).
 # (mk/v4l2.mk, read after this file, names the handle object: spelled out here.)
 LC_HANDLE_OBJ := $(B)/ports/capture_handle.o
-# Own rule and a name outside test_*: the generic test rule must not claim it.
-$(LC_UNIT): tests/libcamera_unit.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) \
-		tests/testutil.h | deps-test
+# Own rule (an explicit rule: the generic one for tests/unit/ does not apply).
+$(LC_UNIT): tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) \
+		tests/support/testutil.h | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests -o $@ \
-		tests/libcamera_unit.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) -lcmocka -lm
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests/support -o $@ \
+		tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) -lcmocka -lm
 
 # A plain C program on the backend: gcc links, the C++ runtime comes from LC_LDLIBS.
 # (mk/v4l2.mk, read after this file, names the capture library: spelled out here.)
 LC_CAPTURE_LIB := $(B)/libdhpsf_capture.a
-$(LC_PROBE): tests/libcamera_probe.c $(LC_LIB) $(LC_CAPTURE_LIB) $(LIB) $(LC_HDRS)
+$(LC_PROBE): tests/ports/libcamera_probe.c $(LC_LIB) $(LC_CAPTURE_LIB) $(LIB) $(LC_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Iports -o $@ $< \
 		$(LC_LIB) $(LC_CAPTURE_LIB) $(LC_LIB) $(LIB) $(LC_LDLIBS) -lm
@@ -144,8 +144,8 @@ clean-libcamera:
 # either way); DHPSF_LC_CACHE and DHPSF_LC_JOBS as in the script.
 LC_ARCHIVE_DIR ?= ../shared/third-party
 LC_ARCHIVE_VERSIONS ?= 0.7.2 0.5.2
-LC_CHECK_TESTS := $(LC_UNIT) tests/libcamera_nocamera_test.sh tests/libcamera_virtual_test.sh \
-	tests/ports_layers_test.sh
+LC_CHECK_TESTS := $(LC_UNIT) tests/ports/test_libcamera_nocamera.sh tests/ports/test_libcamera_virtual.sh \
+	tests/ports/test_layers.sh
 
 .PHONY: check-libcamera-versions check-libcamera-one
 ifneq ($(LIBCAMERA),0)
@@ -157,6 +157,6 @@ check-libcamera-versions: deps-libcamera all
 # One release, in a sub-make with PKG_CONFIG_PATH at it (the script's call).
 # The archive builds list the virtual test-pattern cameras; the no-camera
 # test wants a machine without cameras, so no pipeline handler is matched
-# ("none" names none); libcamera_virtual_test.sh asks for "virtual" itself.
+# ("none" names none); tests/ports/test_libcamera_virtual.sh asks for "virtual".
 check-libcamera-one: $(LC_UNIT) $(LC_PROBE) $(B)/dhpsf-stream
 	@LIBCAMERA_PIPELINES_MATCH_LIST=none B=$(B) RUN_SCRIPTS=0 sh tests/run.sh $(LC_CHECK_TESTS)

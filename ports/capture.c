@@ -2,7 +2,7 @@
  * back-end. It sits above the back-ends (ports/v4l2/, ports/libcamera/),
  * which never call up into it: what they share with it — the default
  * format list, the calls on an open handle, frames into the core — is in
- * ports/capture_handle.c, below them. tests/ports_layers_test.sh checks
+ * ports/capture_handle.c, below them. tests/ports/test_layers.sh checks
  * that the objects keep to this. */
 #include <stdio.h>
 
