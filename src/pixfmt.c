@@ -432,6 +432,8 @@ static dhpsf_err check_band_args(const dhpsf_pixfmt_image *img, int planes, int 
     e = check_rows(img, y0, rows);
     if (e) return e;
     if (out_stride < (size_t)img->width) return DHPSF_ERR_ARG;
+    /* every row's offset, in bytes of the wider output type, a valid pointer offset */
+    if (rows > 1 && out_stride > (size_t)PTRDIFF_MAX / sizeof(float) / (size_t)rows) return DHPSF_ERR_ARG;
     return DHPSF_OK;
 }
 

@@ -493,6 +493,21 @@ static void test_image_check(void **state)
     assert_int_equal(dhpsf_pixfmt_image_check(NULL), DHPSF_ERR_ARG);
 }
 
+/* An output stride the band's rows cannot all be reached with is refused
+ * (it once made the converter write far outside the caller's buffer). */
+static void test_convert_stride_overflow(void **state)
+{
+    static unsigned char buf[10 * 10];
+    static float out[10 * 10];
+    float *o[3] = {out, NULL, NULL};
+    dhpsf_pixfmt_image img = {DHPSF_PIX_GREY, 10, 10, buf, 10, sizeof buf};
+    dhpsf_band b;
+    (void)state;
+    assert_int_equal(dhpsf_pixfmt_convert_band(&img, 1, 0, 10, o, 10, &b), DHPSF_OK);
+    assert_int_equal(dhpsf_pixfmt_convert_band(&img, 1, 0, 2, o, SIZE_MAX / 2, &b), DHPSF_ERR_ARG);
+    assert_int_equal(dhpsf_pixfmt_convert_band(&img, 1, 0, 3, o, SIZE_MAX / 8, &b), DHPSF_ERR_ARG);
+}
+
 static void test_band_direct(void **state)
 {
     static unsigned char buf[4096];
@@ -609,6 +624,7 @@ int main(void)
         cmocka_unit_test(test_demosaic_exact_fields),
         cmocka_unit_test(test_demosaic_bands_and_rows),
         cmocka_unit_test(test_image_check),
+        cmocka_unit_test(test_convert_stride_overflow),
         cmocka_unit_test(test_band_direct),
         cmocka_unit_test(test_direct_equals_converted),
     };
