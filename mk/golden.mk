@@ -7,8 +7,8 @@ GOLDEN_COMMIT = $(shell git rev-parse --short=12 HEAD 2>/dev/null || echo unknow
 
 .PHONY: golden
 
-$(B)/dhpsf-golden: $(B)/tools/golden/dhpsf-golden.o $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(LIB) -lm
+$(B)/dhpsf-golden: $(B)/tools/golden/dhpsf-golden.o $(TOOL_COMMON_OBJ) $(LIB)
+	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
 
 golden: $(B)/dhpsf-golden
 	@mkdir -p $(GOLDEN_DIR)/fixed

@@ -23,6 +23,8 @@
 #include <string.h>
 #include "dhpsf/dhpsf.h"
 #include "golden_fmt.h"
+#include "outfile.h"
+#include "toolutil.h"
 
 #define MASTER_SEED 0x64687073676f6c64ull /* "dhpsgold" */
 #define GEN_VERSION 1
@@ -32,6 +34,7 @@ static const char *commit = "unknown";
 static int coin_tosses;
 static int fixed_lib;   /* the library is the fixed build: outputs only, float vector's config */
 static FILE *manifest;
+static outfile manifest_out;
 
 static void die(const char *msg)
 {
@@ -39,12 +42,8 @@ static void die(const char *msg)
     exit(1);
 }
 
-static void *xmalloc(size_t n)
-{
-    void *p = calloc(1, n ? n : 1);
-    if (!p) die("out of memory");
-    return p;
-}
+/* zeroed: the generator relies on it */
+#define xmalloc(n) tool_xcalloc(prog, 1, (n))
 
 /* ------------------------------------------------------------------ PRNG */
 
@@ -649,8 +648,9 @@ int main(int argc, char **argv)
         /* MANIFEST: what a regeneration changed shows in one small text diff */
         char path[4096];
         snprintf(path, sizeof path, "%s/%sMANIFEST", dir, fixed_lib ? "fixed/" : "");
-        manifest = fopen(path, "w");
-        if (!manifest) die("cannot write the MANIFEST");
+        char err[4200];
+        if (outfile_open(&manifest_out, path, 0, err, sizeof err) != 0) die(err);
+        manifest = manifest_out.f;
         fprintf(manifest, "# golden vectors (docs/golden.md): tools/dhpsf-golden.c version %d, format %u, seed 0x%016llx\n"
                           "# library dhpsf %d.%d.%d, arithmetic %s, commit %s; FNV-1a 64 digests\n",
                 GEN_VERSION, GF_VERSION, (unsigned long long)MASTER_SEED, DHPSF_VERSION_MAJOR, DHPSF_VERSION_MINOR,
@@ -660,7 +660,10 @@ int main(int argc, char **argv)
     gen_tiles(dir, "tile128", 128, &m128, cases128, (int)(sizeof cases128 / sizeof cases128[0]));
     gen_frame(dir, "frame_grey", 192, 160, 1, DHPSF_SAMPLE_U16, 4095.0, &mgrey, depth_grey, flat_grey);
     gen_frame(dir, "frame_rgb", 128, 96, 3, DHPSF_SAMPLE_U8, 255.0, &mrgb, depth_rgb, flat_none);
-    if (fclose(manifest) != 0) die("cannot write the MANIFEST");
+    {
+        char err[4200];
+        if (outfile_commit(&manifest_out, err, sizeof err) != 0) die(err);
+    }
     if (coin_tosses) {
         fprintf(stderr, "%s: %d tile(s) too close to a validity threshold; change the scene or seed\n", prog,
                 coin_tosses);
