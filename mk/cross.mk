@@ -100,7 +100,7 @@ $$(XB_$(1))/tools/%.o: tools/%.c $$(wildcard tools/*/*.h) | check-cross-deps
 	@mkdir -p $$(@D)
 	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Itools/common -c $$< -o $$@
 
-$$(XB_$(1))/libtools.a: $$(XB_$(1))/tools/common/imgio.o $$(XB_$(1))/tools/common/outfile.o $$(XB_$(1))/tools/common/toolutil.o
+$$(XB_$(1))/libtools.a: $(patsubst tools/%.c,$$(XB_$(1))/tools/%.o,$(filter-out %/preview.c,$(TOOL_COMMON_SRC)))
 	@$(CROSS_TRIPLE_$(1))-ar rcs $$@ $$^
 
 $$(XB_$(1))/t/test_%: $$(XB_$(1))/t/test_%.o $$(XB_$(1))/t/testutil.o $$(XB_$(1))/libtools.a \

@@ -1,4 +1,8 @@
-/* Small helpers shared by the command-line tools. */
+/* Small helpers shared by the command-line tools, one file per kind:
+ * report.c (errors), alloc.c, parse.c (option values), paths.c (paths,
+ * directories, whole files), stats.c (medians), calibfile.c (a calibration
+ * file into a buffer), clock.c. Output files: outfile.h; images: imgio.h;
+ * previews: preview.h. */
 #ifndef DHPSF_TOOLS_TOOLUTIL_H
 #define DHPSF_TOOLS_TOOLUTIL_H
 #include <stddef.h>

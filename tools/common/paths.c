@@ -1,4 +1,4 @@
-/* Small helpers shared by the command-line tools. */
+/* Paths, directories and whole-file reads. (toolutil.h) */
 #include "toolutil.h"
 #include "dhpsf/calib_blob.h"
 
@@ -12,101 +12,6 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
-
-void tool_die(const char *prog, const char *fmt, ...)
-{
-    va_list ap;
-    fprintf(stderr, "%s: ", prog);
-    va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
-    va_end(ap);
-    fputc('\n', stderr);
-    exit(1);
-}
-
-int tool_is_pow2(long v)
-{
-    return v > 0 && (v & (v - 1)) == 0;
-}
-
-int tool_cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
-double tool_median(float *v, size_t n)
-{
-    if (n == 0)
-        return NAN;
-    qsort(v, n, sizeof *v, tool_cmp_float);
-    /* the mean of two floats in double is exact, so one rounding to float
-     * afterwards gives what float arithmetic would */
-    return n % 2 ? v[n / 2] : 0.5 * ((double)v[n / 2 - 1] + v[n / 2]);
-}
-
-int tool_ends_with(const char *s, const char *suffix)
-{
-    size_t a = strlen(s), b = strlen(suffix);
-    return a >= b && strcmp(s + a - b, suffix) == 0;
-}
-
-void *tool_xmalloc(const char *prog, size_t n)
-{
-    void *p = malloc(n ? n : 1);
-    if (!p)
-        tool_die(prog, "out of memory (%zu bytes)", n);
-    return p;
-}
-
-void *tool_xcalloc(const char *prog, size_t n, size_t size)
-{
-    void *p = calloc(n ? n : 1, size ? size : 1);
-    if (!p)
-        tool_die(prog, "out of memory (%zu x %zu bytes)", n, size);
-    return p;
-}
-
-int tool_bad_value(const char *prog, const char *opt, const char *val, const char *want)
-{
-    tool_report(prog, "%s: invalid value '%s' (expected %s)", opt, val, want);
-    return -1;
-}
-
-/* strtol/strtod accept leading blanks; a command-line value with them is
- * almost certainly a quoting mistake, so refuse it. */
-static int starts_clean(const char *s)
-{
-    return s != NULL && s[0] != '\0' && !isspace((unsigned char)s[0]);
-}
-
-int tool_parse_int(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    long v;
-    if (!starts_clean(s))
-        return -1;
-    errno = 0;
-    v = strtol(s, &end, 10);
-    if (errno != 0 || *end != '\0' || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
-}
-
-int tool_parse_float(const char *s, double lo, double hi, double *out)
-{
-    char *end;
-    double v;
-    if (!starts_clean(s))
-        return -1;
-    errno = 0;
-    v = strtod(s, &end);
-    if (errno != 0 || *end != '\0' || !isfinite(v) || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
-}
 
 int tool_read_file(const char *path, size_t maxbytes, char **buf, size_t *len, char *err, size_t errlen)
 {
@@ -205,45 +110,6 @@ void tool_dirname(char *out, size_t cap, const char *path)
     out[n] = '\0';
 }
 
-double tool_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-int tool_stderr_is_tty(void)
-{
-    return isatty(STDERR_FILENO);
-}
-
-void tool_report(const char *prog, const char *fmt, ...)
-{
-    va_list ap;
-    fputs(prog, stderr);
-    fputs(": ", stderr);
-    va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
-    va_end(ap);
-    fputc('\n', stderr);
-}
-
-int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t errlen)
-{
-    char *text;
-    size_t len;
-    int line = 0;
-    dhpsf_err e;
-    if (tool_read_file(path, TOOL_CAL_MAX_BYTES, &text, &len, err, errlen) != 0) return -1;
-    if (len >= 4 && memcmp(text, "DHPC", 4) == 0) e = dhpsf_calib_blob_load(text, len, cb);
-    else e = dhpsf_calib_parse(text, len, cb, &line);
-    free(text);
-    if (e == DHPSF_OK) return 0;
-    if (line > 0) snprintf(err, errlen, "%s:%d: %s", path, line, dhpsf_strerror(e));
-    else snprintf(err, errlen, "%s: %s", path, dhpsf_strerror(e));
-    return -1;
-}
-
 int tool_ensure_dir(const char *dir, char *err, size_t errlen)
 {
     char buf[4096];
@@ -272,4 +138,10 @@ int tool_ensure_dir(const char *dir, char *err, size_t errlen)
         return -1;
     }
     return 0;
+}
+
+int tool_ends_with(const char *s, const char *suffix)
+{
+    size_t a = strlen(s), b = strlen(suffix);
+    return a >= b && strcmp(s + a - b, suffix) == 0;
 }
