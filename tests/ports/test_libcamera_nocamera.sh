@@ -12,30 +12,8 @@
 # attached (tests/ports/test_libcamera_stream.sh is then the one that runs).
 #   B=build sh tests/ports/test_libcamera_nocamera.sh
 
-B=${B:-build}
-PROBE=$B/tests/libcamera_probe
-STREAM=$B/dhpsf-stream
-if [ "${DHPSF_LIBCAMERA_PORT:-}" = 0 ]; then
-    echo "SKIP: libcamera port not built ('pkg-config libcamera' finds nothing; sh scripts/deps.sh libcamera-dev)"
-    exit 77
-fi
-if [ ! -x "$PROBE" ]; then
-    echo "SKIP: $PROBE not built (libcamera port not built; make $PROBE with libcamera-dev installed)"
-    exit 77
-fi
 here=$(cd "$(dirname "$0")" && pwd)
-CAL=$here/../data/good.cal
-
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-lcnocam.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-
-failed=0
-ok() { echo "ok   $1"; }
-bad() {
-    echo "FAIL $1"
-    [ -f "$tmp/err" ] && sed 's/^/     | /' "$tmp/err" | head -20
-    failed=$((failed + 1))
-}
+. "$here/libcamera_common.sh"
 
 LIBCAMERA_LOG_LEVELS='*:ERROR' "$PROBE" --list >"$tmp/ids" 2>"$tmp/err" || {
     bad "libcamera_probe --list (the camera manager does not start)"
@@ -95,19 +73,5 @@ else
     echo "note $STREAM not built: the backend alone was checked"
 fi
 
-if command -v valgrind >/dev/null 2>&1; then
-    valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
-        "$PROBE" >"$tmp/out" 2>"$tmp/err"
-    rc=$?
-    if [ "$rc" -eq 1 ] && grep -q "no camera found" "$tmp/err"; then
-        ok "valgrind: the no-camera path is clean"
-    else
-        bad "valgrind on the no-camera path: exit $rc"
-    fi
-fi
-
-[ "$failed" -eq 0 ] || {
-    echo "$failed failed"
-    exit 1
-}
-exit 0
+valgrind_probe "the no-camera path" "no camera found"
+finish

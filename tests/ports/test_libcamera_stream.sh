@@ -11,18 +11,9 @@
 #   B=build sh tests/ports/test_libcamera_stream.sh
 # LIBCAMERA_TEST_CAMERA=ID picks a camera (default: the first listed).
 
-B=${B:-build}
-PROBE=$B/tests/libcamera_probe
-STREAM=$B/dhpsf-stream
-if [ "${DHPSF_LIBCAMERA_PORT:-}" = 0 ] || [ ! -x "$PROBE" ]; then
-    echo "SKIP: libcamera port not built ('pkg-config libcamera' finds nothing; sh scripts/deps.sh libcamera-dev)"
-    exit 77
-fi
-export LIBCAMERA_LOG_LEVELS=${LIBCAMERA_LOG_LEVELS:-*:ERROR}
 here=$(cd "$(dirname "$0")" && pwd)
-CAL=$here/../data/good.cal
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-lcstream.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
+. "$here/libcamera_common.sh"
+export LIBCAMERA_LOG_LEVELS=${LIBCAMERA_LOG_LEVELS:-*:ERROR}
 
 "$PROBE" --list >"$tmp/ids" 2>"$tmp/err" || {
     cat "$tmp/err"
@@ -37,13 +28,6 @@ fi
 ID=${LIBCAMERA_TEST_CAMERA:-$(head -n 1 "$tmp/ids")}
 echo "camera: $ID"
 
-failed=0
-ok() { echo "ok   $1"; }
-bad() {
-    echo "FAIL $1"
-    [ -f "$tmp/err" ] && sed 's/^/     | /' "$tmp/err" | head -20
-    failed=$((failed + 1))
-}
 
 if "$PROBE" --camera "$ID" --frames 10 >"$tmp/out" 2>"$tmp/err" && [ "$(grep -c '^frame ' "$tmp/out")" -eq 10 ]; then
     ok "backend: 10 frames from $ID ($(grep '^format\|^size' "$tmp/out" | tr '\n' ' '))"
@@ -78,7 +62,7 @@ if [ -x "$STREAM" ] && "$STREAM" --help 2>&1 | grep -q -- --libcamera; then
     rc=$?
     if [ "$rc" -eq 0 ]; then
         ok "--format Y16: the camera has it"
-    elif [ "$rc" -eq 1 ] && [ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "does not capture Y16" "$tmp/err"; then
+    elif [ "$rc" -eq 1 ] && [ "$(ours "$tmp/err" | wc -l)" -eq 1 ] && grep -q "does not capture Y16" "$tmp/err"; then
         ok "--format Y16 the camera lacks: exit 1, one line"
     else
         bad "--format Y16: exit $rc"
@@ -87,8 +71,4 @@ else
     echo "note $STREAM has no --libcamera (the tool's patch is not applied): the backend alone was checked"
 fi
 
-[ "$failed" -eq 0 ] || {
-    echo "$failed failed"
-    exit 1
-}
-exit 0
+finish

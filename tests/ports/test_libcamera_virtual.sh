@@ -14,17 +14,8 @@
 # handler (Debian's 0.0.3) or without its cameras configured.
 #   B=build sh tests/ports/test_libcamera_virtual.sh
 
-B=${B:-build}
-PROBE=$B/tests/libcamera_probe
-STREAM=$B/dhpsf-stream
-if [ "${DHPSF_LIBCAMERA_PORT:-}" = 0 ] || [ ! -x "$PROBE" ]; then
-    echo "SKIP: libcamera port not built ('pkg-config libcamera' finds nothing; sh scripts/deps.sh libcamera-dev)"
-    exit 77
-fi
 here=$(cd "$(dirname "$0")" && pwd)
-CAL=$here/../data/good.cal
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-lcvirt.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
+. "$here/libcamera_common.sh"
 
 # The virtual cameras only, whatever else the machine has.
 export LIBCAMERA_PIPELINES_MATCH_LIST=virtual
@@ -51,13 +42,6 @@ if [ -n "$heap" ]; then
     LIBCAMERA_TEST_CAMERA=$ID exec sh "$here/test_libcamera_stream.sh"
 fi
 
-failed=0
-ok() { echo "ok   $1"; }
-bad() {
-    echo "FAIL $1"
-    sed 's/^/     | /' "$tmp/err" | head -20
-    failed=$((failed + 1))
-}
 # Our line is the last; libcamera may log its own ERROR lines before it
 # (the virtual handler has no raw stream and says so when asked for one).
 # expect_nobufs NAME CMD...
@@ -87,18 +71,5 @@ if [ -x "$STREAM" ]; then
         bad "--format Y16 (not offered): exit $rc"
     fi
 fi
-if command -v valgrind >/dev/null 2>&1; then
-    valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
-        "$PROBE" --camera "$ID" >"$tmp/out" 2>"$tmp/err"
-    rc=$?
-    if [ "$rc" -eq 1 ] && grep -q "cannot allocate buffers" "$tmp/err"; then
-        ok "valgrind: open, configure and the failed allocation are clean"
-    else
-        bad "valgrind on the configure path: exit $rc"
-    fi
-fi
-[ "$failed" -eq 0 ] || {
-    echo "$failed failed"
-    exit 1
-}
-exit 0
+valgrind_probe "open, configure and the failed allocation" "cannot allocate buffers" --camera "$ID"
+finish
