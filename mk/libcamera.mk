@@ -80,8 +80,11 @@ LC_CAPTURE_CPPFLAGS :=
 LC_CAPTURE_OBJ :=
 LC_LDLIBS :=
 export DHPSF_LIBCAMERA_PORT := 0
+# (not on the pass that is about to install it for make check)
 ifneq ($(LIBCAMERA),0)
+ifeq ($(LC_DEPS_MK),)
 $(info libcamera port skipped: '$(PKG_CONFIG) libcamera' finds nothing (install libcamera-dev: sh scripts/deps.sh libcamera-dev; LIBCAMERA=0 silences this))
+endif
 endif
 endif
 
