@@ -18,6 +18,7 @@
 #include "dhpsf/dhpsf.h"
 #include "dhpsf/pixfmt.h"
 #include "imgio.h"
+#include "outfile.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -107,21 +108,12 @@ static void usage(FILE *f)
 
 /* ------------------------------------------------------------ arguments */
 
-static int bad_value(const char *opt, const char *val, const char *want)
-{
-    report("%s: invalid value '%s' (expected %s)", opt, val, want);
-    return -1;
-}
-
-static int is_pow2(long v)
-{
-    return v > 0 && (v & (v - 1)) == 0;
-}
+#define bad_value(opt, val, want) tool_bad_value(PROG, opt, val, want)
 
 static int parse_tile(const char *opt, const char *val, int *out)
 {
     long v;
-    if (tool_parse_int(val, 32, 1024, &v) != 0 || !is_pow2(v))
+    if (tool_parse_int(val, 32, 1024, &v) != 0 || !tool_is_pow2(v))
         return bad_value(opt, val, "a power of two in 32..1024");
     *out = (int)v;
     return 0;
@@ -382,12 +374,6 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
     return 0;
 }
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
 static void print_summary(const char *in, int w, int h, const dhpsf_tile *t, int n)
 {
     float *z = malloc(((size_t)n + 1) * sizeof *z);
@@ -402,8 +388,7 @@ static void print_summary(const char *in, int w, int h, const dhpsf_tile *t, int
             z[k++] = t[i].z_mm;
     printf("%s: %dx%d, %d tiles, %.1f%% valid", in, w, h, n, n > 0 ? 100.0 * k / n : 0.0);
     if (k > 0) {
-        qsort(z, (size_t)k, sizeof *z, cmp_float);
-        printf(", median z %.1f mm\n", k % 2 ? z[k / 2] : 0.5 * (z[k / 2 - 1] + z[k / 2]));
+        printf(", median z %.1f mm\n", tool_median(z, (size_t)k));
     } else {
         printf(", median z n/a\n");
     }
@@ -452,12 +437,12 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
             goto fail;
     }
     if (op->tiles) {
-        FILE *f = fopen(op->tiles, "w");
+        outfile out;
+        FILE *f;
         int r, c2;
-        if (f == NULL) {
-            report("%s: cannot write", op->tiles);
-            return -1;
-        }
+        if (outfile_open(&out, op->tiles, 0, err, sizeof err) != 0)
+            goto fail;
+        f = out.f;
         fprintf(f, "row,col,theta_deg,p_px,conf,z_mm,valid\n");
         for (r = 0; r < g->rows; r++)
             for (c2 = 0; c2 < g->cols; c2++) {
@@ -465,10 +450,8 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
                 fprintf(f, "%d,%d,%.9g,%.9g,%.9g,%.9g,%d\n", r, c2, t->theta_deg, t->p_px, t->conf,
                         t->z_mm, (int)t->valid);
             }
-        if (fclose(f) != 0) {
-            report("%s: write failed", op->tiles);
-            return -1;
-        }
+        if (outfile_commit(&out, err, sizeof err) != 0)
+            goto fail;
     }
     if (op->restored) {
         int ch = img->channels, c;

@@ -28,6 +28,7 @@
 #include "dhpsf/dhpsf.h"
 #include "dhpsf/pixfmt.h"
 #include "imgio.h"
+#include "outfile.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -93,11 +94,7 @@ static void usage(FILE *f)
           f);
 }
 
-static int bad_value(const char *opt, const char *val, const char *want)
-{
-    report("%s: invalid value '%s' (expected %s)", opt, val, want);
-    return -1;
-}
+#define bad_value(opt, val, want) tool_bad_value(PROG, opt, val, want)
 
 static int parse_size(const char *opt, const char *val, int *w, int *h)
 {
@@ -144,8 +141,6 @@ static void list_formats(void)
                f->layout == DHPSF_PIXFMT_BAYER ? " (depth from bilinear green)" : "");
 }
 
-static int is_pow2(long v) { return v > 0 && (v & (v - 1)) == 0; }
-
 static int apply_valued(options *o, const char *opt, const char *val)
 {
     long v;
@@ -173,7 +168,7 @@ static int apply_valued(options *o, const char *opt, const char *val)
         if (tool_parse_int(val, 1, 65536, &v) != 0) return bad_value(opt, val, "an integer >= 1");
         o->band_rows = (int)v;
     } else if (strcmp(opt, "--tile") == 0) {
-        if (tool_parse_int(val, 32, 1024, &v) != 0 || !is_pow2(v))
+        if (tool_parse_int(val, 32, 1024, &v) != 0 || !tool_is_pow2(v))
             return bad_value(opt, val, "a power of two in 32..1024");
         o->cfg.tile_w = o->cfg.tile_h = (int)v;
     } else if (strcmp(opt, "--q") == 0) {
@@ -279,17 +274,9 @@ static double mono_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
 static float median_of(float *v, int n)
 {
-    if (n <= 0) return NAN;
-    qsort(v, (size_t)n, sizeof *v, cmp_float);
-    return n % 2 ? v[n / 2] : 0.5f * (v[n / 2 - 1] + v[n / 2]);
+    return n <= 0 ? NAN : (float)tool_median(v, (size_t)n);
 }
 
 /* Depth (mm) to the z16 code: 0.1 mm units, 0 invalid, saturating. */
@@ -388,7 +375,8 @@ typedef struct {
     float *scratch, *depth, *zsort;
     uint16_t *z16;
     dhpsf_tile *tiles;
-    FILE *z16f;
+    FILE *z16f;  /* z16o.f while the stream is open */
+    outfile z16o;
     window sec, all;
 } resources;
 
@@ -403,7 +391,7 @@ static void release_all(resources *r)
     free(r->tiles);
     free(r->sec.medians);
     free(r->all.medians);
-    if (r->z16f && r->z16f != stdout) fclose(r->z16f);
+    if (r->z16f) outfile_abort(&r->z16o);
     r->z16f = NULL;
 }
 
@@ -436,6 +424,8 @@ int main(int argc, char **argv)
     }
     if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) goto done;
     if (o.out_dir && with_report(tool_ensure_dir(o.out_dir, err, sizeof err), err)) goto done;
+    /* a frame's files are renamed into place when complete; not synced one by one */
+    if (o.out_dir) outfile_set_default_flags(OUTFILE_NOSYNC);
 
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -516,11 +506,11 @@ int main(int argc, char **argv)
         goto done;
     }
     if (o.z16) {
-        r.z16f = strcmp(o.z16, "-") == 0 ? stdout : fopen(o.z16, "wb");
-        if (!r.z16f) {
-            report("%s: cannot create: %s", o.z16, strerror(errno));
+        if (outfile_open(&r.z16o, o.z16, 0, err, sizeof err) != 0) {
+            report("%s", err);
             goto done;
         }
+        r.z16f = r.z16o.f;
     }
     memset(&fb, 0, sizeof fb);
     fb.width = info->width;
@@ -590,14 +580,20 @@ int main(int argc, char **argv)
         if (o.out_dir) {
             char name[64], path[PATHLEN];
             snprintf(name, sizeof name, "frame_%06ld.depth.pfm", processed);
-            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0 ||
-                pfm_write(path, r.depth, info->width, info->height, 1, err, sizeof err) != 0) {
+            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0) {
+                report("%s/%s: %s", o.out_dir, name, strerror(ENAMETOOLONG));
+                goto done;
+            }
+            if (pfm_write(path, r.depth, info->width, info->height, 1, err, sizeof err) != 0) {
                 report("%s", err);
                 goto done;
             }
             snprintf(name, sizeof name, "frame_%06ld.depth.png", processed);
-            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0 ||
-                preview_depth_png(path, r.depth, info->width, info->height, cb->cal.z_mm[0],
+            if (tool_path_join(path, sizeof path, o.out_dir, name) != 0) {
+                report("%s/%s: %s", o.out_dir, name, strerror(ENAMETOOLONG));
+                goto done;
+            }
+            if (preview_depth_png(path, r.depth, info->width, info->height, cb->cal.z_mm[0],
                                   cb->cal.z_mm[cb->cal.n - 1], err, sizeof err) != 0) {
                 report("%s", err);
                 goto done;
@@ -611,12 +607,16 @@ int main(int argc, char **argv)
                 ((unsigned char *)r.z16)[2 * j + 1] = (unsigned char)(v >> 8);
             }
             if (fwrite(r.z16, 2, npix, r.z16f) != npix || fflush(r.z16f) != 0) {
-                if (errno == EPIPE) {
+                int we = r.z16o.err ? r.z16o.err : EIO;
+                /* the file's own error: nothing of it is kept (outfile.h) */
+                outfile_abort(&r.z16o);
+                r.z16f = NULL;
+                if (we == EPIPE) {
                     report("%s: the reader went away; stopping", o.z16);
                     processed++;
                     break;
                 }
-                report("%s: write failed: %s", o.z16, strerror(errno));
+                report("%s: %s", o.z16, strerror(we));
                 goto done;
             }
         }
@@ -655,12 +655,13 @@ done:
                 (unsigned long long)st->skipped_short, (unsigned long long)st->dropped,
                 (unsigned long long)(st->retried_eintr + st->retried_eagain));
     }
-    if (r.z16f && r.z16f != stdout) {
-        if (fclose(r.z16f) != 0 && exit_code == 0) {
-            report("%s: write failed: %s", o.z16, strerror(errno));
+    /* the frames written are complete ones: kept however the capture ended */
+    if (r.z16f) {
+        r.z16f = NULL;
+        if (outfile_commit(&r.z16o, err, sizeof err) != 0) {
+            report("%s", err);
             exit_code = 1;
         }
-        r.z16f = NULL;
     }
     release_all(&r);
     free(cb);
