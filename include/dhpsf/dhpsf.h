@@ -291,6 +291,15 @@ typedef struct {
 /* Fills *sink so that it writes into *fb. */
 void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
 
+/*
+ * Depth in millimetres to 16-bit codes, codes_per_mm per mm (10: 0.1 mm, the
+ * --z16 stream and the GStreamer depth pad; 1: mm, ROS 16UC1 / PNG16):
+ * round half up of z·codes_per_mm; 0 for an invalid depth (NaN, infinite,
+ * <= 0); 1 for a valid depth that would round to 0; 65535 from there on
+ * (saturating). n values from z_mm to out (host order); codes_per_mm > 0.
+ */
+void dhpsf_depth_to_u16(const float *z_mm, size_t n, float codes_per_mm, uint16_t *out);
+
 /* -------------------------------------------------------- tile estimator */
 
 /*

@@ -1,0 +1,80 @@
+# GStreamer element dhpsfdepth (ports/gstreamer/, docs/gstreamer.md).
+#   build/libgstdhpsf.so        the plugin: GST_PLUGIN_PATH=build gst-inspect-1.0 dhpsfdepth
+#   build/tests/gst_unit        CMocka + GstHarness unit tests of the element
+#   make gst                    installs GStreamer's dev packages, then builds both
+# `make` builds the plugin when pkg-config finds GStreamer's video library
+# (GST=auto); GST=0 never, GST=1 requires it. `make check` installs the
+# packages first (scripts/deps.sh) and builds through a sub-make, so a fresh
+# machine gets the plugin too; tests/gstreamer_test.sh runs the unit tests and
+# gst-launch-1.0 pipelines (skipped only when the plugin could not be built).
+# The plugin links the core and the capture port's frame processing statically
+# (PIC objects) and exports only GStreamer's plugin symbols.
+
+GST ?= auto
+GST_PKGS := libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev gstreamer1.0-tools \
+	gstreamer1.0-plugins-base gstreamer1.0-plugins-good
+GST_MODULES := gstreamer-1.0 gstreamer-base-1.0 gstreamer-video-1.0
+GST_PLUGIN := $(B)/libgstdhpsf.so
+GST_UNIT := $(B)/tests/gst_unit
+GST_DIR := $(B)/ports/gstreamer
+GST_OBJ := $(GST_DIR)/gstdhpsf.o $(GST_DIR)/gstdhpsfdepth.o $(GST_DIR)/capture.o $(B)/ports/v4l2/v4l2.o
+GST_HDRS := ports/gstreamer/gstdhpsfdepth.h include/dhpsf/dhpsf.h include/dhpsf/capture.h \
+	include/dhpsf/pixfmt.h include/dhpsf/calib_blob.h
+
+ifneq ($(GST),0)
+ifeq ($(CROSS_COMPILE),)
+GST_FOUND := $(shell $(or $(PKG_CONFIG),pkg-config) --exists $(GST_MODULES) gstreamer-check-1.0 2>/dev/null && echo 1)
+endif
+endif
+ifeq ($(GST),1)
+ifneq ($(GST_FOUND),1)
+$(error GST=1 but pkg-config finds no GStreamer 1.x video + check libraries: sh scripts/deps.sh $(GST_PKGS))
+endif
+endif
+
+.PHONY: gst deps-gst clean-gst gst-check-build
+
+deps-gst:
+	@sh scripts/deps.sh $(GST_PKGS) pkg-config python3-numpy python3-pil
+
+# after the packages are in, a sub-make sees them (pkg-config is asked at parse time)
+gst: deps-gst
+	@$(MAKE) --no-print-directory GST=1 $(GST_PLUGIN) $(GST_UNIT)
+
+ifeq ($(GST_FOUND),1)
+GST_CFLAGS := $(shell pkg-config --cflags $(GST_MODULES))
+GST_LIBS := $(shell pkg-config --libs $(GST_MODULES))
+GST_CHECK_LIBS := $(shell pkg-config --libs gstreamer-check-1.0 $(GST_MODULES))
+
+all: $(GST_PLUGIN)
+
+$(GST_DIR)/%.o: ports/gstreamer/%.c $(GST_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -fPIC -fvisibility=hidden -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports \
+		-Iports/gstreamer -c $< -o $@
+
+# the capture port's frame processing, without the libcamera dispatch (which
+# would pull libcamera into every pipeline)
+$(GST_DIR)/capture.o: ports/capture.c $(GST_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -fPIC $(STRICT) -D_DEFAULT_SOURCE -Iinclude -Iports -c $< -o $@
+
+$(GST_PLUGIN): $(GST_OBJ) $(LIB) ports/gstreamer/exports.map
+	$(CC) -shared -o $@ $(GST_OBJ) $(LIB) -Wl,--version-script=ports/gstreamer/exports.map \
+		-Wl,-z,defs $(GST_LIBS) -lm
+
+# links the element's objects directly (its GObject type is not exported by the plugin)
+$(GST_UNIT): tests/gst_unit.c $(GST_OBJ) $(LIB) $(GST_HDRS) | deps-test
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports -Iports/gstreamer -o $@ \
+		tests/gst_unit.c $(GST_OBJ) $(LIB) $(GST_CHECK_LIBS) -lcmocka -lm
+endif
+
+check: gst-check-build
+gst-check-build: deps-test
+	@if [ "$(GST)" != 0 ] && [ -z "$(CROSS_COMPILE)" ]; then \
+	    $(MAKE) --no-print-directory gst || echo "gstreamer: the plugin could not be built (see above)" >&2; fi
+
+clean: clean-gst
+clean-gst:
+	rm -rf $(GST_DIR) $(GST_PLUGIN) $(GST_UNIT)

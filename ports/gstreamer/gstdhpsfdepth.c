@@ -1,0 +1,771 @@
+/* dhpsfdepth: depth (and the restored image, and confidence) from a
+ * double-helix PSF camera's frames, in a GStreamer pipeline.
+ *
+ * One frame in, one buffer out on each linked source pad, with the input's
+ * timestamps, flags and the metadata that does not describe the memory
+ * layout. The frame goes through dhpsf_capture_process (ports/capture.c),
+ * exactly as dhpsf-stream runs it, so the depth pad carries the samples
+ * dhpsf-stream --z16 writes. */
+#include "gstdhpsfdepth.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dhpsf/calib_blob.h"
+#include "dhpsf/capture.h"
+#include "dhpsf/pixfmt.h"
+
+GST_DEBUG_CATEGORY_STATIC(dhpsf_depth_debug);
+#define GST_CAT_DEFAULT dhpsf_depth_debug
+
+/* Rows converted at a time for formats the core cannot read in place. */
+#define BAND_ROWS 32
+/* Confidence codes per unit of confidence on the conf pad. */
+#define CONF_CODES 100.0f
+
+enum {
+    PROP_0,
+    PROP_CALIBRATION,
+    PROP_CONF_MIN,
+    PROP_TILE,
+    PROP_Q,
+    PROP_THREADS,
+    PROP_DEPTH_UNIT,
+    PROP_WIENER_SNR,
+    PROP_WIENER_SIGMA,
+    PROP_MEDIAN
+};
+
+enum { PAD_DEPTH, PAD_IMAGE, PAD_CONF };
+
+#define BAYER_FORMATS "{ rggb, grbg, gbrg, bggr, rggb10le, grbg10le, gbrg10le, bggr10le, " \
+    "rggb12le, grbg12le, gbrg12le, bggr12le, rggb16le, grbg16le, gbrg16le, bggr16le }"
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE(
+    "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS(GST_VIDEO_CAPS_MAKE("{ GRAY8, GRAY16_LE, RGB }") "; "
+                    "video/x-bayer, format = (string) " BAYER_FORMATS ", width = " GST_VIDEO_SIZE_RANGE
+                    ", height = " GST_VIDEO_SIZE_RANGE ", framerate = " GST_VIDEO_FPS_RANGE));
+
+static GstStaticPadTemplate depth_template = GST_STATIC_PAD_TEMPLATE(
+    "depth", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS(GST_VIDEO_CAPS_MAKE("GRAY16_LE")));
+
+static GstStaticPadTemplate image_template = GST_STATIC_PAD_TEMPLATE(
+    "image", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS(GST_VIDEO_CAPS_MAKE("{ GRAY8, GRAY16_LE, RGB }")));
+
+static GstStaticPadTemplate conf_template = GST_STATIC_PAD_TEMPLATE(
+    "conf", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS(GST_VIDEO_CAPS_MAKE("GRAY16_LE")));
+
+G_DEFINE_TYPE(GstDhpsfDepth, gst_dhpsf_depth, GST_TYPE_ELEMENT)
+
+GType gst_dhpsf_depth_unit_get_type(void);
+#define GST_TYPE_DHPSF_DEPTH_UNIT (gst_dhpsf_depth_unit_get_type())
+
+GType gst_dhpsf_depth_unit_get_type(void)
+{
+    static gsize id = 0;
+    static const GEnumValue values[] = {
+        {GST_DHPSF_DEPTH_UNIT_TENTH_MM, "0.1 mm per code (as dhpsf-stream --z16)", "0.1mm"},
+        {GST_DHPSF_DEPTH_UNIT_MM, "1 mm per code (ROS 16UC1)", "1mm"},
+        {0, NULL, NULL}};
+    if (g_once_init_enter(&id)) g_once_init_leave(&id, g_enum_register_static("GstDhpsfDepthUnit", values));
+    return (GType)id;
+}
+
+/* ------------------------------------------------------------ calibration */
+
+/* Loads the calibration property (a file's path, or the text itself when it
+ * starts like a calibration) into self->cb. FALSE with an element error
+ * naming the cause. */
+static gboolean load_calibration(GstDhpsfDepth *self)
+{
+    gchar *spec, *bytes = NULL;
+    gsize len = 0;
+    GError *gerr = NULL;
+    dhpsf_err e;
+    int line = 0;
+    const char *magic = "dhpsf-calibration";
+
+    GST_OBJECT_LOCK(self);
+    spec = g_strdup(self->set.calibration);
+    GST_OBJECT_UNLOCK(self);
+    if (!spec || !*spec) {
+        GST_ELEMENT_ERROR(self, RESOURCE, NOT_FOUND, ("No calibration: set calibration=FILE (text or blob)"),
+                          ("the calibration property is required; dhpsf-calib writes one"));
+        g_free(spec);
+        return FALSE;
+    }
+    if (self->cal_loaded_from && strcmp(self->cal_loaded_from, spec) == 0) {
+        g_free(spec);
+        return TRUE;
+    }
+    if (strncmp(spec, magic, strlen(magic)) == 0) {
+        bytes = g_strdup(spec);
+        len = strlen(bytes);
+    } else if (!g_file_get_contents(spec, &bytes, &len, &gerr)) {
+        GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot read the calibration: %s", gerr->message),
+                          ("calibration=%s", spec));
+        g_error_free(gerr);
+        g_free(spec);
+        return FALSE;
+    }
+    if (!self->cb) self->cb = g_malloc(sizeof *self->cb);
+    if (len >= 4 && memcmp(bytes, "DHPC", 4) == 0) e = dhpsf_calib_blob_load(bytes, len, self->cb);
+    else e = dhpsf_calib_parse(bytes, len, self->cb, &line);
+    if (e != DHPSF_OK) {
+        if (line > 0)
+            GST_ELEMENT_ERROR(self, RESOURCE, READ, ("Bad calibration %s:%d: %s", spec, line, dhpsf_strerror(e)),
+                              (NULL));
+        else
+            GST_ELEMENT_ERROR(self, RESOURCE, READ, ("Bad calibration %s: %s", spec, dhpsf_strerror(e)), (NULL));
+        g_free(bytes);
+        g_free(spec);
+        g_free(self->cal_loaded_from);
+        self->cal_loaded_from = NULL;
+        return FALSE;
+    }
+    /* a blob's view points into its bytes: they live as long as cb does */
+    g_free(self->cal_bytes);
+    self->cal_bytes = bytes;
+    g_free(self->cal_loaded_from);
+    self->cal_loaded_from = spec;
+    self->ctx = NULL; /* the context references the old tables */
+    return TRUE;
+}
+
+/* ---------------------------------------------------------------- engine */
+
+static void free_engine(GstDhpsfDepth *self)
+{
+    free(self->ws);
+    self->ws = NULL;
+    self->ws_size = 0;
+    self->ctx = NULL;
+    g_free(self->depth);
+    g_free(self->conf);
+    g_free(self->restored);
+    g_free(self->scratch);
+    self->depth = self->conf = self->restored = self->scratch = NULL;
+    self->scratch_n = 0;
+}
+
+/* A context for this frame size and these outputs, made anew only when
+ * something it depends on changed. FALSE with an element error. */
+static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
+{
+    dhpsf_config cfg;
+    dhpsf_err e;
+    gboolean changed;
+    gsize npix, size;
+    int planes;
+
+    GST_OBJECT_LOCK(self);
+    changed = self->settings_changed;
+    self->settings_changed = FALSE;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.conf_min = self->set.conf_min;
+    cfg.tile_w = cfg.tile_h = self->set.tile;
+    cfg.q = self->set.q;
+    cfg.median = self->set.median;
+    cfg.wiener_snr = self->set.wiener_snr;
+    cfg.wiener_sigma = self->set.wiener_sigma;
+    self->codes_per_mm = (gint)self->set.depth_unit;
+    GST_OBJECT_UNLOCK(self);
+
+    if (changed || !self->cal_loaded_from)
+        if (!load_calibration(self)) return FALSE;
+    /* Depth is the depth plane's (green for colour) either way; restoring
+     * colour needs all three planes. */
+    planes = want_image && (self->bayer || self->fourcc == DHPSF_PIX_RGB24) ? 3 : 1;
+    cfg.width = self->width;
+    cfg.planes = planes;
+    cfg.depth_only = want_image ? 0 : 1;
+    if (self->ctx && memcmp(&cfg, &self->cfg_asked, sizeof cfg) == 0) return TRUE;
+
+    free_engine(self);
+    self->cfg_asked = cfg;
+    e = dhpsf_config_resolve(&cfg, &self->cb->cal);
+    if (e == DHPSF_OK && self->height < cfg.tile_h) e = DHPSF_ERR_FRAME_SIZE;
+    if (e == DHPSF_ERR_FRAME_SIZE) {
+        GST_ELEMENT_ERROR(self, STREAM, FORMAT,
+                          ("Frame %dx%d is smaller than the %dx%d tile", self->width, self->height, cfg.tile_w,
+                           cfg.tile_h),
+                          ("choose a smaller tile property or a larger frame"));
+        return FALSE;
+    }
+    if (e == DHPSF_OK && want_image && cfg.q < 2) e = DHPSF_ERR_ARG;
+    if (e != DHPSF_OK) {
+        GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("Configuration rejected: %s", dhpsf_strerror(e)),
+                          ("tile=%d q=%d median=%d conf-min=%g wiener-snr=%g wiener-sigma=%g%s", cfg.tile_w, cfg.q,
+                           cfg.median, cfg.conf_min, cfg.wiener_snr, cfg.wiener_sigma,
+                           want_image && cfg.q < 2 ? " (the image pad needs q >= 2)" : ""));
+        return FALSE;
+    }
+    size = dhpsf_workspace_size(&cfg, &self->cb->cal);
+    if (size == 0 || posix_memalign(&self->ws, DHPSF_WORKSPACE_ALIGN, size) != 0) {
+        self->ws = NULL;
+        GST_ELEMENT_ERROR(self, RESOURCE, NO_SPACE_LEFT, ("Cannot allocate the %zu-byte workspace", size), (NULL));
+        return FALSE;
+    }
+    self->ws_size = size;
+    e = dhpsf_init(self->ws, size, &cfg, &self->cb->cal, &self->ctx);
+    if (e != DHPSF_OK) {
+        self->ctx = NULL;
+        GST_ELEMENT_ERROR(self, LIBRARY, INIT, ("Initialisation failed: %s", dhpsf_strerror(e)), (NULL));
+        return FALSE;
+    }
+    npix = (gsize)self->width * (gsize)self->height;
+    self->depth = g_new(float, npix);
+    self->conf = g_new(float, npix);
+    self->restored = g_new(float, npix * (gsize)planes);
+    self->scratch_n = dhpsf_capture_scratch_floats(self->fourcc, self->width, planes, BAND_ROWS);
+    self->scratch = g_new(float, self->scratch_n ? self->scratch_n : 1);
+    GST_INFO_OBJECT(self, "%dx%d, %d plane(s)%s, tile %dx%d, q %d: %zu bytes of workspace", self->width,
+                    self->height, planes, cfg.depth_only ? ", depth only" : "", cfg.tile_w, cfg.tile_h, cfg.q, size);
+    return TRUE;
+}
+
+/* ------------------------------------------------------------------ caps */
+
+typedef struct {
+    const char *name;
+    guint32 fourcc;
+    int bytes;
+} bayer_name;
+
+static const bayer_name bayer_names[] = {
+    {"rggb", DHPSF_PIX_SRGGB8, 1},      {"grbg", DHPSF_PIX_SGRBG8, 1},      {"gbrg", DHPSF_PIX_SGBRG8, 1},
+    {"bggr", DHPSF_PIX_SBGGR8, 1},      {"rggb10le", DHPSF_PIX_SRGGB10, 2}, {"grbg10le", DHPSF_PIX_SGRBG10, 2},
+    {"gbrg10le", DHPSF_PIX_SGBRG10, 2}, {"bggr10le", DHPSF_PIX_SBGGR10, 2}, {"rggb12le", DHPSF_PIX_SRGGB12, 2},
+    {"grbg12le", DHPSF_PIX_SGRBG12, 2}, {"gbrg12le", DHPSF_PIX_SGBRG12, 2}, {"bggr12le", DHPSF_PIX_SBGGR12, 2},
+    {"rggb16le", DHPSF_PIX_SRGGB16, 2}, {"grbg16le", DHPSF_PIX_SGRBG16, 2}, {"gbrg16le", DHPSF_PIX_SGBRG16, 2},
+    {"bggr16le", DHPSF_PIX_SBGGR16, 2}};
+
+/* Output caps: the input's size, rate and aspect in another format. */
+static GstCaps *output_caps(GstDhpsfDepth *self, GstVideoFormat format, GstVideoInfo *info)
+{
+    const GstStructure *s = gst_caps_get_structure(self->in_caps, 0);
+    gint fn = 0, fd = 1, pn = 1, pd = 1;
+    gst_structure_get_fraction(s, "framerate", &fn, &fd);
+    gst_structure_get_fraction(s, "pixel-aspect-ratio", &pn, &pd);
+    gst_video_info_set_format(info, format, (guint)self->width, (guint)self->height);
+    info->fps_n = fn;
+    info->fps_d = fd;
+    info->par_n = pn;
+    info->par_d = pd;
+    return gst_video_info_to_caps(info);
+}
+
+static gboolean set_caps(GstDhpsfDepth *self, GstCaps *caps)
+{
+    const GstStructure *s = gst_caps_get_structure(caps, 0);
+    GstVideoFormat image_format;
+    GstCaps *out;
+    gboolean ok = TRUE;
+    gint w = 0, h = 0;
+    size_t i;
+
+    self->bayer = gst_structure_has_name(s, "video/x-bayer");
+    if (self->bayer) {
+        const char *f = gst_structure_get_string(s, "format");
+        int bytes = 0;
+        self->fourcc = 0;
+        for (i = 0; f && i < G_N_ELEMENTS(bayer_names); i++)
+            if (strcmp(f, bayer_names[i].name) == 0) {
+                self->fourcc = bayer_names[i].fourcc;
+                bytes = bayer_names[i].bytes;
+            }
+        if (!self->fourcc || !gst_structure_get_int(s, "width", &w) || !gst_structure_get_int(s, "height", &h) ||
+            w < 1 || h < 1) {
+            GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Bad Bayer caps"), ("%" GST_PTR_FORMAT, caps));
+            return FALSE;
+        }
+        /* GStreamer's Bayer elements pad rows to 4 bytes */
+        self->in_stride = GST_ROUND_UP_4((gsize)w * (gsize)bytes);
+        image_format = GST_VIDEO_FORMAT_RGB;
+    } else {
+        if (!gst_video_info_from_caps(&self->in_info, caps)) {
+            GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Bad video caps"), ("%" GST_PTR_FORMAT, caps));
+            return FALSE;
+        }
+        image_format = GST_VIDEO_INFO_FORMAT(&self->in_info);
+        switch (image_format) {
+        case GST_VIDEO_FORMAT_GRAY8: self->fourcc = DHPSF_PIX_GREY; break;
+        case GST_VIDEO_FORMAT_GRAY16_LE: self->fourcc = DHPSF_PIX_Y16; break;
+        case GST_VIDEO_FORMAT_RGB: self->fourcc = DHPSF_PIX_RGB24; break;
+        default:
+            GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Unsupported format"), ("%" GST_PTR_FORMAT, caps));
+            return FALSE;
+        }
+        w = GST_VIDEO_INFO_WIDTH(&self->in_info);
+        h = GST_VIDEO_INFO_HEIGHT(&self->in_info);
+    }
+    if (w != self->width || h != self->height) free_engine(self);
+    self->ctx = NULL;
+    self->width = w;
+    self->height = h;
+    gst_caps_replace(&self->in_caps, caps);
+
+    /* A frame smaller than a tile fails now, with the cause, not per frame. */
+    if (!ensure_engine(self, FALSE)) return FALSE;
+
+    out = output_caps(self, GST_VIDEO_FORMAT_GRAY16_LE, &self->depth_info);
+    ok = gst_pad_push_event(self->depthpad, gst_event_new_caps(out)) || !gst_pad_is_linked(self->depthpad);
+    gst_caps_unref(out);
+    out = output_caps(self, image_format, &self->image_info);
+    gst_pad_push_event(self->imagepad, gst_event_new_caps(out));
+    gst_caps_unref(out);
+    out = output_caps(self, GST_VIDEO_FORMAT_GRAY16_LE, &self->depth_info);
+    gst_pad_push_event(self->confpad, gst_event_new_caps(out));
+    gst_caps_unref(out);
+    return ok;
+}
+
+/* --------------------------------------------------------------- buffers */
+
+/* Copies timestamps, flags and the metadata that stays true of an image of
+ * the same size in another format (not GstVideoMeta, which describes the
+ * input's memory, nor metas tied to its memory or colour). */
+static gboolean copy_meta(GstBuffer *in, GstMeta **meta, gpointer user)
+{
+    GstBuffer *out = user;
+    const GstMetaInfo *info = (*meta)->info;
+    const gchar *const *tags = gst_meta_api_type_get_tags(info->api);
+    GstMetaTransformCopy copy = {FALSE, 0, (gsize)-1};
+    gboolean keep = TRUE;
+    if (info->api == GST_VIDEO_META_API_TYPE || !info->transform_func) return TRUE;
+    for (; tags && *tags && keep; tags++)
+        keep = strcmp(*tags, GST_META_TAG_VIDEO_STR) == 0 || strcmp(*tags, GST_META_TAG_VIDEO_SIZE_STR) == 0 ||
+               strcmp(*tags, GST_META_TAG_VIDEO_ORIENTATION_STR) == 0;
+    if (keep) info->transform_func(out, *meta, in, _gst_meta_transform_copy, &copy);
+    return TRUE;
+}
+
+static GstBuffer *new_output(GstBuffer *in, const GstVideoInfo *info, GstVideoFrame *frame)
+{
+    GstBuffer *out = gst_buffer_new_allocate(NULL, GST_VIDEO_INFO_SIZE(info), NULL);
+    gst_buffer_copy_into(out, in, GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS, 0, (gsize)-1);
+    gst_buffer_foreach_meta(in, copy_meta, out);
+    if (!gst_video_frame_map(frame, info, out, GST_MAP_WRITE)) {
+        gst_buffer_unref(out);
+        return NULL;
+    }
+    return out;
+}
+
+static void write_codes(GstVideoFrame *f, const float *v, float codes_per_unit, gboolean depth)
+{
+    int y, x, w = GST_VIDEO_FRAME_WIDTH(f), h = GST_VIDEO_FRAME_HEIGHT(f);
+    for (y = 0; y < h; y++) {
+        guint16 *row = (guint16 *)((guint8 *)GST_VIDEO_FRAME_PLANE_DATA(f, 0) + (gsize)y * GST_VIDEO_FRAME_PLANE_STRIDE(f, 0));
+        const float *src = v + (gsize)y * (gsize)w;
+        if (depth) dhpsf_depth_to_u16(src, (size_t)w, codes_per_unit, row);
+        else
+            for (x = 0; x < w; x++) {
+                float c = src[x] * codes_per_unit + 0.5f;
+                row[x] = !(c > 0.0f) ? 0 : c >= 65535.0f ? 65535 : (guint16)c;
+            }
+        for (x = 0; x < w; x++) row[x] = GUINT16_TO_LE(row[x]);
+    }
+}
+
+/* The restored planes (input units, float) in the image pad's format. */
+static void write_image(GstDhpsfDepth *self, GstVideoFrame *f)
+{
+    int y, x, c, w = self->width, h = self->height;
+    int planes = self->cfg_asked.planes;
+    float maxv = GST_VIDEO_FRAME_FORMAT(f) == GST_VIDEO_FORMAT_GRAY16_LE ? 65535.0f : 255.0f;
+    gsize npix = (gsize)w * (gsize)h;
+    for (y = 0; y < h; y++) {
+        guint8 *row = (guint8 *)GST_VIDEO_FRAME_PLANE_DATA(f, 0) + (gsize)y * GST_VIDEO_FRAME_PLANE_STRIDE(f, 0);
+        for (x = 0; x < w; x++)
+            for (c = 0; c < planes; c++) {
+                float v = self->restored[(gsize)c * npix + (gsize)y * (gsize)w + (gsize)x] + 0.5f;
+                unsigned q = !(v > 0.0f) ? 0u : v >= maxv ? (unsigned)maxv : (unsigned)v;
+                if (maxv > 255.0f) {
+                    row[2 * x] = (guint8)(q & 255u);
+                    row[2 * x + 1] = (guint8)(q >> 8);
+                } else {
+                    row[(gsize)x * (gsize)planes + (gsize)c] = (guint8)q;
+                }
+            }
+    }
+}
+
+/* Pushes a caps event first when the pad has none yet (a pad linked late). */
+static GstFlowReturn push_out(GstDhpsfDepth *self, GstPad *pad, const GstVideoInfo *info, GstBuffer *buf)
+{
+    GstFlowReturn ret;
+    if (!gst_pad_has_current_caps(pad)) {
+        GstCaps *caps = gst_video_info_to_caps(info);
+        gst_pad_push_event(pad, gst_event_new_caps(caps));
+        gst_caps_unref(caps);
+        if (self->have_segment) gst_pad_push_event(pad, gst_event_new_segment(&self->segment));
+    }
+    ret = gst_pad_push(pad, buf);
+    return gst_flow_combiner_update_pad_flow(self->flow, pad, ret);
+}
+
+static GstFlowReturn chain(GstPad *pad, GstObject *parent, GstBuffer *in)
+{
+    GstDhpsfDepth *self = GST_DHPSF_DEPTH(parent);
+    gboolean want_image = gst_pad_is_linked(self->imagepad), want_conf = gst_pad_is_linked(self->confpad);
+    GstVideoFrame inframe, of;
+    GstMapInfo map;
+    gboolean mapped_frame = FALSE, mapped_buf = FALSE;
+    dhpsf_capture_frame cf;
+    dhpsf_framebuf fb;
+    dhpsf_sink sink;
+    dhpsf_err e;
+    GstBuffer *out;
+    GstFlowReturn ret = GST_FLOW_OK, r;
+    int planes, c;
+    (void)pad;
+
+    if (!self->in_caps) {
+        if (!self->failed_caps) GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("A buffer before any caps"), (NULL));
+        gst_buffer_unref(in);
+        return GST_FLOW_NOT_NEGOTIATED;
+    }
+    if (!ensure_engine(self, want_image)) {
+        gst_buffer_unref(in);
+        return GST_FLOW_ERROR;
+    }
+    planes = self->cfg_asked.planes;
+    memset(&cf, 0, sizeof cf);
+    cf.fourcc = self->fourcc;
+    cf.width = self->width;
+    cf.height = self->height;
+    cf.mem_planes = 1;
+    if (self->bayer) {
+        GstVideoMeta *vm = gst_buffer_get_video_meta(in);
+        if (!gst_buffer_map(in, &map, GST_MAP_READ)) goto map_failed;
+        mapped_buf = TRUE;
+        cf.plane[0].data = map.data + (vm ? vm->offset[0] : 0);
+        cf.plane[0].stride = vm ? (size_t)vm->stride[0] : self->in_stride;
+        cf.plane[0].bytesused = map.size - (vm ? vm->offset[0] : 0);
+    } else {
+        if (!gst_video_frame_map(&inframe, &self->in_info, in, GST_MAP_READ)) goto map_failed;
+        mapped_frame = TRUE;
+        cf.plane[0].data = GST_VIDEO_FRAME_PLANE_DATA(&inframe, 0);
+        cf.plane[0].stride = (size_t)GST_VIDEO_FRAME_PLANE_STRIDE(&inframe, 0);
+        cf.plane[0].bytesused =
+            gst_buffer_get_size(in) - (GST_VIDEO_FRAME_PLANE_OFFSET(&inframe, 0) + 0);
+    }
+    memset(&fb, 0, sizeof fb);
+    fb.width = self->width;
+    fb.height = self->height;
+    fb.depth_mm = self->depth;
+    fb.depth_stride = (size_t)self->width;
+    if (want_conf) {
+        fb.conf = self->conf;
+        fb.conf_stride = (size_t)self->width;
+    }
+    if (want_image) {
+        for (c = 0; c < planes; c++) fb.restored[c] = self->restored + (gsize)c * (gsize)self->width * (gsize)self->height;
+        fb.restored_stride = (size_t)self->width;
+    }
+    dhpsf_framebuf_sink(&fb, &sink);
+    e = dhpsf_capture_process(self->ctx, &cf, &sink, BAND_ROWS, self->scratch, self->scratch_n, NULL);
+    if (e == DHPSF_OK && fb.overflow) e = DHPSF_ERR_SIZE;
+    if (mapped_frame) gst_video_frame_unmap(&inframe);
+    if (mapped_buf) gst_buffer_unmap(in, &map);
+    if (e != DHPSF_OK) {
+        GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Processing failed: %s", dhpsf_strerror(e)),
+                          ("frame %dx%d, stride %zu, %zu bytes", self->width, self->height, cf.plane[0].stride,
+                           cf.plane[0].bytesused));
+        gst_buffer_unref(in);
+        return GST_FLOW_ERROR;
+    }
+
+    out = new_output(in, &self->depth_info, &of);
+    if (!out) goto alloc_failed;
+    write_codes(&of, self->depth, (float)self->codes_per_mm, TRUE);
+    gst_video_frame_unmap(&of);
+    ret = push_out(self, self->depthpad, &self->depth_info, out);
+    if (want_image) {
+        out = new_output(in, &self->image_info, &of);
+        if (!out) goto alloc_failed;
+        write_image(self, &of);
+        gst_video_frame_unmap(&of);
+        r = push_out(self, self->imagepad, &self->image_info, out);
+        ret = r;
+    }
+    if (want_conf) {
+        out = new_output(in, &self->depth_info, &of);
+        if (!out) goto alloc_failed;
+        write_codes(&of, self->conf, CONF_CODES, FALSE);
+        gst_video_frame_unmap(&of);
+        ret = push_out(self, self->confpad, &self->depth_info, out);
+    }
+    gst_buffer_unref(in);
+    return ret;
+
+map_failed:
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot map the input buffer"), (NULL));
+    gst_buffer_unref(in);
+    return GST_FLOW_ERROR;
+alloc_failed:
+    GST_ELEMENT_ERROR(self, RESOURCE, NO_SPACE_LEFT, ("Cannot allocate an output buffer"), (NULL));
+    gst_buffer_unref(in);
+    return GST_FLOW_ERROR;
+}
+
+/* ---------------------------------------------------------------- events */
+
+static gboolean sink_event(GstPad *pad, GstObject *parent, GstEvent *event)
+{
+    GstDhpsfDepth *self = GST_DHPSF_DEPTH(parent);
+    switch (GST_EVENT_TYPE(event)) {
+    case GST_EVENT_CAPS: {
+        GstCaps *caps;
+        gboolean ok;
+        gst_event_parse_caps(event, &caps);
+        /* a refused caps event comes back with every buffer: one error is enough */
+        if (self->failed_caps && gst_caps_is_equal(caps, self->failed_caps)) {
+            ok = FALSE;
+        } else {
+            ok = set_caps(self, caps);
+            gst_caps_replace(&self->failed_caps, ok ? NULL : caps);
+        }
+        if (!ok) gst_caps_replace(&self->in_caps, NULL);
+        gst_event_unref(event);
+        return ok;
+    }
+    case GST_EVENT_SEGMENT:
+        gst_event_copy_segment(event, &self->segment);
+        self->have_segment = TRUE;
+        break;
+    case GST_EVENT_STREAM_START: {
+        /* each source pad is a stream of its own */
+        const gchar *id = NULL;
+        guint group = 0;
+        gboolean has_group = gst_event_parse_group_id(event, &group);
+        GstPad *pads[3] = {self->depthpad, self->imagepad, self->confpad};
+        int i;
+        gst_event_parse_stream_start(event, &id);
+        for (i = 0; i < 3; i++) {
+            /* what gst_pad_create_stream_id makes, without its search for upstream's event */
+            gchar *sid = g_strdup_printf("%s/%s", id ? id : "dhpsfdepth", GST_PAD_NAME(pads[i]));
+            GstEvent *ev = gst_event_new_stream_start(sid);
+            if (has_group) gst_event_set_group_id(ev, group);
+            gst_pad_push_event(pads[i], ev);
+            g_free(sid);
+        }
+        gst_event_unref(event);
+        return TRUE;
+    }
+    case GST_EVENT_FLUSH_STOP:
+        gst_flow_combiner_reset(self->flow);
+        break;
+    default: break;
+    }
+    return gst_pad_event_default(pad, parent, event);
+}
+
+static gboolean sink_query(GstPad *pad, GstObject *parent, GstQuery *query)
+{
+    if (GST_QUERY_TYPE(query) == GST_QUERY_CAPS) {
+        GstCaps *filter, *tmpl = gst_pad_get_pad_template_caps(pad), *res;
+        gst_query_parse_caps(query, &filter);
+        res = filter ? gst_caps_intersect_full(filter, tmpl, GST_CAPS_INTERSECT_FIRST) : gst_caps_ref(tmpl);
+        gst_query_set_caps_result(query, res);
+        gst_caps_unref(res);
+        gst_caps_unref(tmpl);
+        return TRUE;
+    }
+    if (GST_QUERY_TYPE(query) == GST_QUERY_ALLOCATION) {
+        /* any stride: a GstVideoMeta on the input is honoured */
+        gst_query_add_allocation_meta(query, GST_VIDEO_META_API_TYPE, NULL);
+        return TRUE;
+    }
+    return gst_pad_query_default(pad, parent, query);
+}
+
+/* ------------------------------------------------------------ properties */
+
+static void set_property(GObject *obj, guint id, const GValue *v, GParamSpec *ps)
+{
+    GstDhpsfDepth *self = GST_DHPSF_DEPTH(obj);
+    GST_OBJECT_LOCK(self);
+    switch (id) {
+    case PROP_CALIBRATION:
+        g_free(self->set.calibration);
+        self->set.calibration = g_value_dup_string(v);
+        break;
+    case PROP_CONF_MIN: self->set.conf_min = g_value_get_float(v); break;
+    case PROP_TILE: self->set.tile = g_value_get_int(v); break;
+    case PROP_Q: self->set.q = g_value_get_int(v); break;
+    case PROP_THREADS: self->set.threads = g_value_get_int(v); break;
+    case PROP_DEPTH_UNIT: self->set.depth_unit = (GstDhpsfDepthUnit)g_value_get_enum(v); break;
+    case PROP_WIENER_SNR: self->set.wiener_snr = g_value_get_float(v); break;
+    case PROP_WIENER_SIGMA: self->set.wiener_sigma = g_value_get_float(v); break;
+    case PROP_MEDIAN: self->set.median = g_value_get_int(v); break;
+    default: G_OBJECT_WARN_INVALID_PROPERTY_ID(obj, id, ps); break;
+    }
+    self->settings_changed = TRUE;
+    GST_OBJECT_UNLOCK(self);
+    if (id == PROP_THREADS && g_value_get_int(v) != 1)
+        GST_WARNING_OBJECT(self, "threads=%d: this build processes each frame on the streaming thread "
+                                 "(the core has no parallel runner yet)",
+                           g_value_get_int(v));
+}
+
+static void get_property(GObject *obj, guint id, GValue *v, GParamSpec *ps)
+{
+    GstDhpsfDepth *self = GST_DHPSF_DEPTH(obj);
+    GST_OBJECT_LOCK(self);
+    switch (id) {
+    case PROP_CALIBRATION: g_value_set_string(v, self->set.calibration); break;
+    case PROP_CONF_MIN: g_value_set_float(v, self->set.conf_min); break;
+    case PROP_TILE: g_value_set_int(v, self->set.tile); break;
+    case PROP_Q: g_value_set_int(v, self->set.q); break;
+    case PROP_THREADS: g_value_set_int(v, self->set.threads); break;
+    case PROP_DEPTH_UNIT: g_value_set_enum(v, (gint)self->set.depth_unit); break;
+    case PROP_WIENER_SNR: g_value_set_float(v, self->set.wiener_snr); break;
+    case PROP_WIENER_SIGMA: g_value_set_float(v, self->set.wiener_sigma); break;
+    case PROP_MEDIAN: g_value_set_int(v, self->set.median); break;
+    default: G_OBJECT_WARN_INVALID_PROPERTY_ID(obj, id, ps); break;
+    }
+    GST_OBJECT_UNLOCK(self);
+}
+
+/* ------------------------------------------------------------- lifecycle */
+
+static GstStateChangeReturn change_state(GstElement *element, GstStateChange transition)
+{
+    GstDhpsfDepth *self = GST_DHPSF_DEPTH(element);
+    GstStateChangeReturn ret;
+    /* a missing or bad calibration fails the pipeline's start, not its first frame */
+    if (transition == GST_STATE_CHANGE_NULL_TO_READY && !load_calibration(self)) return GST_STATE_CHANGE_FAILURE;
+    if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
+        gst_segment_init(&self->segment, GST_FORMAT_UNDEFINED);
+        self->have_segment = FALSE;
+        gst_flow_combiner_reset(self->flow);
+    }
+    ret = GST_ELEMENT_CLASS(gst_dhpsf_depth_parent_class)->change_state(element, transition);
+    if (transition == GST_STATE_CHANGE_PAUSED_TO_READY) {
+        free_engine(self);
+        gst_caps_replace(&self->in_caps, NULL);
+        gst_caps_replace(&self->failed_caps, NULL);
+    }
+    if (transition == GST_STATE_CHANGE_READY_TO_NULL) {
+        g_free(self->cal_loaded_from);
+        self->cal_loaded_from = NULL; /* reread on the next start: the file may have changed */
+    }
+    return ret;
+}
+
+static void finalize(GObject *obj)
+{
+    GstDhpsfDepth *self = GST_DHPSF_DEPTH(obj);
+    free_engine(self);
+    gst_caps_replace(&self->in_caps, NULL);
+    gst_caps_replace(&self->failed_caps, NULL);
+    gst_flow_combiner_free(self->flow);
+    g_free(self->set.calibration);
+    g_free(self->cb);
+    g_free(self->cal_bytes);
+    g_free(self->cal_loaded_from);
+    G_OBJECT_CLASS(gst_dhpsf_depth_parent_class)->finalize(obj);
+}
+
+static GstPad *add_src(GstDhpsfDepth *self, GstStaticPadTemplate *t)
+{
+    GstPad *pad = gst_pad_new_from_static_template(t, t->name_template);
+    gst_pad_use_fixed_caps(pad);
+    gst_element_add_pad(GST_ELEMENT(self), pad);
+    gst_flow_combiner_add_pad(self->flow, pad);
+    return pad;
+}
+
+static void gst_dhpsf_depth_init(GstDhpsfDepth *self)
+{
+    self->flow = gst_flow_combiner_new();
+    self->sinkpad = gst_pad_new_from_static_template(&sink_template, "sink");
+    gst_pad_set_chain_function(self->sinkpad, chain);
+    gst_pad_set_event_function(self->sinkpad, sink_event);
+    gst_pad_set_query_function(self->sinkpad, sink_query);
+    gst_element_add_pad(GST_ELEMENT(self), self->sinkpad);
+    self->depthpad = add_src(self, &depth_template);
+    self->imagepad = add_src(self, &image_template);
+    self->confpad = add_src(self, &conf_template);
+    self->set.threads = 1;
+    self->set.depth_unit = GST_DHPSF_DEPTH_UNIT_TENTH_MM;
+    self->codes_per_mm = GST_DHPSF_DEPTH_UNIT_TENTH_MM;
+}
+
+static void gst_dhpsf_depth_class_init(GstDhpsfDepthClass *klass)
+{
+    GObjectClass *oc = G_OBJECT_CLASS(klass);
+    GstElementClass *ec = GST_ELEMENT_CLASS(klass);
+    const GParamFlags rw = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING;
+
+    GST_DEBUG_CATEGORY_INIT(dhpsf_depth_debug, "dhpsfdepth", 0, "dhpsf depth from a double-helix PSF camera");
+    oc->set_property = set_property;
+    oc->get_property = get_property;
+    oc->finalize = finalize;
+    ec->change_state = change_state;
+
+    g_object_class_install_property(
+        oc, PROP_CALIBRATION,
+        g_param_spec_string("calibration", "Calibration",
+                            "Required. A calibration file (text or DHPC blob, as dhpsf-calib / dhpsf-caltool write "
+                            "it), or the calibration text itself",
+                            NULL, rw));
+    g_object_class_install_property(
+        oc, PROP_CONF_MIN,
+        g_param_spec_float("conf-min", "Confidence threshold",
+                           "Tiles with a lower confidence are invalid (depth 0); 0 = the calibration's suggestion "
+                           "or 6; negative = keep every tile with a peak",
+                           -1.0f, 1e6f, 0.0f, rw));
+    g_object_class_install_property(
+        oc, PROP_TILE,
+        g_param_spec_int("tile", "Tile size",
+                         "Tile size in pixels, a power of two 32..1024; 0 = the calibration's suggestion or 256", 0,
+                         1024, 0, rw));
+    g_object_class_install_property(
+        oc, PROP_Q,
+        g_param_spec_int("q", "Sampling factor",
+                         "A tile every tile/q pixels, 1..8 (2..8 while the image pad is linked); 0 = the "
+                         "calibration's suggestion or 4",
+                         0, 8, 0, rw));
+    g_object_class_install_property(
+        oc, PROP_THREADS,
+        g_param_spec_int("threads", "Threads",
+                         "Worker threads for the core. This build has no parallel runner: every frame is "
+                         "processed on the streaming thread whatever the value (other values log a warning)",
+                         0, 64, 1, rw));
+    g_object_class_install_property(
+        oc, PROP_DEPTH_UNIT,
+        g_param_spec_enum("depth-unit", "Depth unit", "Millimetres per code on the depth pad (0 = invalid)",
+                          GST_TYPE_DHPSF_DEPTH_UNIT, GST_DHPSF_DEPTH_UNIT_TENTH_MM, rw));
+    g_object_class_install_property(
+        oc, PROP_WIENER_SNR,
+        g_param_spec_float("wiener-snr", "Wiener SNR",
+                           "Signal-to-noise ratio of the restoration's Wiener filter, 1..1e6; 0 = the "
+                           "calibration's suggestion or 33",
+                           0.0f, 1e6f, 0.0f, rw));
+    g_object_class_install_property(
+        oc, PROP_WIENER_SIGMA,
+        g_param_spec_float("wiener-sigma", "Wiener sigma",
+                           "Width of the lobe spectrum H0, frequency indices of the tile, 0.5..1e4; 0 = "
+                           "0.75*tile/(2*pi*sigma_lobe)",
+                           0.0f, 1e4f, 0.0f, rw));
+    g_object_class_install_property(
+        oc, PROP_MEDIAN,
+        g_param_spec_int("median", "Median", "Median filter over the depth tiles: 1 (off), 3 or 5; 0 = 3", 0, 5, 0,
+                         rw));
+
+    gst_element_class_add_static_pad_template(ec, &sink_template);
+    gst_element_class_add_static_pad_template(ec, &depth_template);
+    gst_element_class_add_static_pad_template(ec, &image_template);
+    gst_element_class_add_static_pad_template(ec, &conf_template);
+    gst_element_class_set_static_metadata(
+        ec, "Double-helix PSF depth", "Filter/Analyzer/Video",
+        "Depth map (GRAY16_LE, 0.1 mm or 1 mm, 0 = invalid), restored all-in-focus image and confidence from a "
+        "double-helix PSF camera's frames",
+        "dhpsf project");
+    gst_type_mark_as_plugin_api(GST_TYPE_DHPSF_DEPTH_UNIT, 0);
+}

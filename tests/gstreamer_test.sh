@@ -1,0 +1,178 @@
+#!/bin/sh
+# The GStreamer element dhpsfdepth as a user runs it: gst-inspect-1.0 and
+# gst-launch-1.0 pipelines on the plugin in $B (GST_PLUGIN_PATH), plus the
+# GstHarness unit tests ($B/tests/gst_unit):
+#  - gst-inspect lists the element's pads and properties;
+#  - filesrc ! pngdec ! videoconvert ! dhpsfdepth ! filesink writes GRAY16_LE
+#    depth byte for byte equal to dhpsf-stream --z16 on the same frame (served
+#    by the fake V4L2 device), with and without the image and conf pads linked;
+#    the image pad's restored frame equals the dhpsf CLI's --restored;
+#  - videotestsrc in GRAY8, GRAY16_LE and RGB at an odd width (padded
+#    strides): every frame comes out on every linked pad, in the right size;
+#  - no calibration, a bad one, a frame smaller than a tile: the pipeline
+#    ends with exit != 0 and an error naming the cause.
+# Exit 77 only when the plugin is not built (make gst installs and builds it).
+#   B=build sh tests/gstreamer_test.sh
+
+B=${B:-build}
+if [ ! -f "$B/libgstdhpsf.so" ] || [ ! -x "$B/tests/gst_unit" ]; then
+    echo "SKIP: $B/libgstdhpsf.so or $B/tests/gst_unit not built (make gst)"
+    exit 77
+fi
+for t in dhpsf dhpsf-stream dhpsf-sim dhpsf-calib tests/fakev4l2.so; do
+    if [ ! -e "$B/$t" ]; then
+        echo "SKIP: $B/$t not built"
+        exit 77
+    fi
+done
+abs() { (cd "$(dirname "$1")" && echo "$(pwd)/$(basename "$1")"); }
+BD=$(abs "$B/libgstdhpsf.so")
+BD=$(dirname "$BD")
+DHPSF=$BD/dhpsf
+STREAM=$BD/dhpsf-stream
+SIM=$BD/dhpsf-sim
+CALIB=$BD/dhpsf-calib
+FAKE=$BD/tests/fakev4l2.so
+PY=/usr/bin/python3
+export GST_PLUGIN_PATH="$BD"
+# a registry of our own: never the user's, never stale
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-gst.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+export GST_REGISTRY="$tmp/registry.bin"
+
+failed=0
+ok() { echo "ok   $1"; }
+bad() {
+    echo "FAIL $1"
+    [ -f "$tmp/err" ] && sed 's/^/     | /' "$tmp/err" | head -20
+    failed=$((failed + 1))
+}
+launch() { timeout 120 gst-launch-1.0 -q "$@" >"$tmp/out" 2>"$tmp/err"; }
+
+# ------------------------------------------------------------ unit tests
+if "$BD/tests/gst_unit" >"$tmp/err" 2>&1; then ok "GstHarness unit tests ($(grep -c '\[       OK' "$tmp/err") passed)"
+else bad "GstHarness unit tests"; fi
+
+# ------------------------------------------------------------ gst-inspect
+if gst-inspect-1.0 dhpsfdepth >"$tmp/inspect" 2>"$tmp/err"; then
+    miss=
+    for w in "SINK: 'sink'" "SRC: 'depth'" "SRC: 'image'" "SRC: 'conf'" calibration conf-min tile " q " threads \
+        depth-unit wiener-snr wiener-sigma median GRAY16_LE video/x-bayer; do
+        grep -q -- "$w" "$tmp/inspect" || miss="$miss [$w]"
+    done
+    if [ -z "$miss" ]; then ok "gst-inspect-1.0 dhpsfdepth lists pads and properties"
+    else cp "$tmp/inspect" "$tmp/err"; bad "gst-inspect-1.0 dhpsfdepth lacks$miss"; fi
+else bad "gst-inspect-1.0 dhpsfdepth"; fi
+
+# ------------------------------------------------------------- the scene
+psf=
+if "$SIM" --help 2>&1 | grep -q twolobe; then psf="--psf twolobe"; fi
+W=384
+H=256
+# shellcheck disable=SC2086
+"$SIM" stack --out "$tmp/stack" $psf >"$tmp/log" 2>&1 &&
+    "$CALIB" --stack "$tmp/stack/stack.csv" --out "$tmp/cal.txt" >>"$tmp/log" 2>&1 &&
+    "$SIM" scene --out "$tmp/scene" --size ${W}x$H $psf >>"$tmp/log" 2>&1 || {
+    cat "$tmp/log"
+    echo "FAIL: could not simulate the scene"
+    exit 1
+}
+CAL=$tmp/cal.txt
+IMG=$tmp/scene/coded.pgm
+"$PY" -c "from PIL import Image; Image.open('$IMG').save('$tmp/coded.png')" 2>"$tmp/err" || {
+    cat "$tmp/err"
+    echo "FAIL: no PNG of the coded frame (python3-pil: make gst installs it)"
+    exit 1
+}
+# the reference: dhpsf-stream --z16 on the same frame from the fake camera
+LD_PRELOAD=$FAKE FAKEV4L2_IMAGE=$IMG FAKEV4L2_FORMATS=GREY \
+    "$STREAM" --device /dev/video0 --calib "$CAL" --frames 1 --z16 "$tmp/ref.z16" >/dev/null 2>"$tmp/err" || {
+    cat "$tmp/err"
+    echo "FAIL: dhpsf-stream --z16 on the fake device"
+    exit 1
+}
+"$DHPSF" --calib "$CAL" --in "$IMG" --restored "$tmp/ref_restored.pgm" >/dev/null 2>"$tmp/err" || {
+    cat "$tmp/err"
+    echo "FAIL: dhpsf --restored"
+    exit 1
+}
+valid=$("$PY" -c "
+import numpy as np
+d = np.fromfile('$tmp/ref.z16', '<u2')
+print(int((d > 0).sum() * 100 // d.size))")
+[ "$valid" -ge 30 ] || { echo "FAIL: the reference depth is only $valid % valid: nothing to compare"; exit 1; }
+
+# -------------------------------------------------- filesrc ! pngdec ! ...
+if launch filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$CAL" name=d \
+    d.depth ! filesink location="$tmp/gst.z16" && cmp -s "$tmp/ref.z16" "$tmp/gst.z16"; then
+    ok "pngdec ! dhpsfdepth: depth = dhpsf-stream --z16, byte for byte ($valid % valid)"
+else
+    [ -f "$tmp/gst.z16" ] && cmp "$tmp/ref.z16" "$tmp/gst.z16" >>"$tmp/err" 2>&1
+    bad "pngdec ! dhpsfdepth: depth differs from dhpsf-stream --z16"
+fi
+
+if launch filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$CAL" name=d \
+    d.depth ! queue ! filesink location="$tmp/gst2.z16" d.image ! queue ! filesink location="$tmp/img.raw" \
+    d.conf ! queue ! filesink location="$tmp/conf.raw" &&
+    cmp -s "$tmp/ref.z16" "$tmp/gst2.z16" &&
+    "$PY" - "$tmp" $W $H >>"$tmp/err" 2>&1 <<'EOF'
+import sys
+import numpy as np
+from PIL import Image
+t, w, h = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+ref = np.asarray(Image.open(t + "/ref_restored.pgm"))
+img = np.fromfile(t + "/img.raw", np.uint8)
+conf = np.fromfile(t + "/conf.raw", "<u2")
+depth = np.fromfile(t + "/gst2.z16", "<u2")
+assert img.size == w * h and conf.size == w * h, (img.size, conf.size)
+assert (img.reshape(h, w) == ref).all(), "restored differs from dhpsf --restored"
+# confidence where depth is valid reaches the threshold (6 by default: 600)
+assert conf[depth > 0].min() > 0, "zero confidence under a valid depth"
+EOF
+then
+    ok "depth + image + conf pads: depth unchanged, image = dhpsf --restored, conf > 0 under valid depth"
+else
+    bad "depth + image + conf pads"
+fi
+
+# ----------------------------------------------------- formats (videotestsrc)
+for f in GRAY8 GRAY16_LE RGB; do
+    case $f in GRAY8) bpp=1 ;; GRAY16_LE) bpp=2 ;; RGB) bpp=3 ;; esac
+    # width 322: GStreamer pads rows of 322*bpp bytes to a multiple of 4
+    if launch videotestsrc num-buffers=3 pattern=snow ! video/x-raw,format=$f,width=322,height=241 ! \
+        dhpsfdepth calibration="$CAL" tile=64 name=d d.depth ! queue ! filesink location="$tmp/d_$f" \
+        d.image ! queue ! video/x-raw,format=$f ! videoconvert ! video/x-raw,format=GRAY8 ! \
+        filesink location="$tmp/i_$f"; then
+        ds=$(wc -c <"$tmp/d_$f")
+        is=$(wc -c <"$tmp/i_$f")
+        # GRAY16_LE rows of 644 bytes, GRAY8 rows padded to 324
+        if [ "$ds" -eq $((3 * 644 * 241)) ] && [ "$is" -eq $((3 * 324 * 241)) ]; then ok "videotestsrc $f: 3 frames on depth and image"
+        else echo "depth $ds bytes, image $is bytes" >"$tmp/err"; bad "videotestsrc $f: sizes"; fi
+    else
+        bad "videotestsrc $f"
+    fi
+done
+
+# ----------------------------------------------------------------- errors
+# expect NAME TEXT PIPELINE...: the pipeline fails, stderr holds TEXT
+expect_error() {
+    name=$1
+    text=$2
+    shift 2
+    if launch "$@"; then bad "$name: the pipeline succeeded"
+    elif grep -q "$text" "$tmp/err"; then ok "$name: exit != 0, '$text'"
+    else bad "$name: no '$text' in the error"; fi
+}
+echo "dhpsf-calibration 1
+sigma_px nonsense" >"$tmp/bad.txt"
+expect_error "no calibration" "No calibration" \
+    filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth name=d d.depth ! fakesink
+expect_error "bad calibration" "Bad calibration .*bad.txt:2" \
+    filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$tmp/bad.txt" ! fakesink
+expect_error "missing calibration file" "Cannot read the calibration" \
+    filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$tmp/none.txt" ! fakesink
+expect_error "frame smaller than a tile" "Frame 64x48 is smaller than the 128x128 tile" \
+    videotestsrc num-buffers=2 ! video/x-raw,format=GRAY8,width=64,height=48 ! dhpsfdepth calibration="$CAL" ! fakesink
+
+[ "$failed" -eq 0 ] || { echo "$failed failed"; exit 1; }
+echo "all passed"
