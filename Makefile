@@ -36,12 +36,16 @@ KISS_OBJ := $(B)/kiss/kiss_fft.o $(B)/kiss/kiss_fftr.o
 LIB := $(B)/libdhpsf.a
 SOLIB := $(B)/libdhpsf.so
 
-TOOL_COMMON_SRC := tools/imgio.c tools/preview.c tools/toolutil.c
+# the tools' shared helpers (tools/common/); the programs' rules are in mk/tools.mk
+TOOL_COMMON_SRC := $(wildcard tools/common/*.c)
 TOOL_COMMON_OBJ := $(TOOL_COMMON_SRC:tools/%.c=$(B)/tools/%.o)
+TOOL_HDRS := $(wildcard tools/*/*.h)
 TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim $(B)/dhpsf-agree
 TOOL_LIBS := $(LIB) -lpng -lm
 
-TEST_NAMES := $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
+# tests/unit/test_*.c: the core's CMocka tests; tests/support/: what they share
+# (a test_*.c still at the top of tests/ is built too, until it moves to its folder)
+TEST_NAMES := $(basename $(notdir $(wildcard tests/unit/test_*.c tests/test_*.c)))
 TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
 .PHONY: all lib tools check test demo bench install clean deps-build deps-test kissfft
@@ -90,36 +94,23 @@ $(LIB): $(CORE_OBJ) $(KISS_OBJ)
 $(SOLIB): $(CORE_OBJ) $(KISS_OBJ)
 	$(CC) -shared -o $@ $^ -lm
 
-$(B)/tools/%.o: tools/%.c $(wildcard tools/*.h) include/dhpsf/dhpsf.h | deps-build
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools -c $< -o $@
-
-$(B)/dhpsf: $(B)/tools/dhpsf.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-calib: $(B)/tools/dhpsf-calib.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-agree: $(B)/tools/dhpsf-agree.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-sim: $(B)/tools/dhpsf-sim.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-# the benchmark replays the pipeline's transforms, so it sees the internals
-$(B)/tools/dhpsf-bench.o: tools/dhpsf-bench.c src/internal.h src/fft.h include/dhpsf/dhpsf.h
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -c $< -o $@
-
-$(B)/dhpsf-bench: $(B)/tools/dhpsf-bench.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-
 # ------------------------------------------------------------------ tests
-$(B)/tests/%.o: tests/%.c $(wildcard tests/*.h) include/dhpsf/dhpsf.h | deps-test
+TEST_CPPFLAGS := -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools/common -Itools/golden -Itests/support
+$(B)/tests/%.o: tests/unit/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -Itests -c $< -o $@
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
+$(B)/tests/%.o: tests/support/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h | deps-test
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
+$(B)/tests/%.o: tests/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h | deps-test
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
 
 $(B)/tests/test_%: $(B)/tests/test_%.o $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(TOOL_LIBS) -lcmocka
 
-# A libc malloc that aborts: the processing runs under it (tests/noalloc.c).
-$(B)/tests/noalloc.so: tests/noalloc.c
+# A libc malloc that aborts: the processing runs under it (tests/support/noalloc.c).
+$(B)/tests/noalloc.so: tests/support/noalloc.c
 	@mkdir -p $(@D)
 	$(CC) -O2 -shared -fPIC -o $@ $< -ldl
 

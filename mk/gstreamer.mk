@@ -1,11 +1,11 @@
 # GStreamer element dhpsfdepth (ports/gstreamer/, docs/gstreamer.md).
 #   build/libgstdhpsf.so        the plugin: GST_PLUGIN_PATH=build gst-inspect-1.0 dhpsfdepth
-#   build/tests/gst_unit        CMocka + GstHarness unit tests of the element
+#   build/tests/test_gstreamer  CMocka + GstHarness unit tests of the element (tests/ports/test_gstreamer.c)
 #   make gst                    installs GStreamer's dev packages, then builds both
 # `make` builds the plugin when pkg-config finds GStreamer's video library
 # (GST=auto); GST=0 never, GST=1 requires it. `make check` installs the
 # packages first (scripts/deps.sh) and builds through a sub-make, so a fresh
-# machine gets the plugin too; tests/gstreamer_test.sh runs the unit tests and
+# machine gets the plugin too; tests/ports/test_gstreamer.sh runs the unit tests and
 # gst-launch-1.0 pipelines (skipped only when the plugin could not be built).
 # The plugin links the core and the capture port's frame processing statically
 # (PIC objects) and exports only GStreamer's plugin symbols.
@@ -15,7 +15,7 @@ GST_PKGS := libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev gstreamer1.0-to
 	gstreamer1.0-plugins-base gstreamer1.0-plugins-good
 GST_MODULES := gstreamer-1.0 gstreamer-base-1.0 gstreamer-video-1.0
 GST_PLUGIN := $(B)/libgstdhpsf.so
-GST_UNIT := $(B)/tests/gst_unit
+GST_UNIT := $(B)/tests/test_gstreamer
 GST_DIR := $(B)/ports/gstreamer
 GST_OBJ := $(GST_DIR)/gstdhpsf.o $(GST_DIR)/gstdhpsfdepth.o $(GST_DIR)/capture.o $(B)/ports/v4l2/v4l2.o
 GST_HDRS := ports/gstreamer/gstdhpsfdepth.h include/dhpsf/dhpsf.h include/dhpsf/capture.h \
@@ -64,10 +64,10 @@ $(GST_PLUGIN): $(GST_OBJ) $(LIB) ports/gstreamer/exports.map
 		-Wl,-z,defs $(GST_LIBS) -lm
 
 # links the element's objects directly (its GObject type is not exported by the plugin)
-$(GST_UNIT): tests/gst_unit.c $(GST_OBJ) $(LIB) $(GST_HDRS) | deps-test
+$(GST_UNIT): tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_HDRS) | deps-test
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports -Iports/gstreamer -o $@ \
-		tests/gst_unit.c $(GST_OBJ) $(LIB) $(GST_CHECK_LIBS) -lcmocka -lm
+		tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_CHECK_LIBS) -lcmocka -lm
 endif
 
 check: gst-check-build
