@@ -292,16 +292,6 @@ static float median_of(float *v, int n)
     return n % 2 ? v[n / 2] : 0.5f * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* Depth (mm) to the z16 code: 0.1 mm units, 0 invalid, saturating. */
-static uint16_t z16_code(float z)
-{
-    double v;
-    if (!(z > 0.0f) || !isfinite(z)) return 0;
-    v = floor((double)z * 10.0 + 0.5);
-    if (v < 1.0) return 1;
-    return v > 65535.0 ? 65535 : (uint16_t)v;
-}
-
 static void fourcc_str(uint32_t f, char out[5])
 {
     const dhpsf_pixfmt_info *p = dhpsf_pixfmt_find(f);
@@ -605,8 +595,10 @@ int main(int argc, char **argv)
         }
         if (o.z16) {
             size_t j;
+            dhpsf_depth_to_u16(r.depth, npix, 10.0f, r.z16);
+            /* little-endian on every host, in place */
             for (j = 0; j < npix; j++) {
-                uint16_t v = z16_code(r.depth[j]);
+                uint16_t v = r.z16[j];
                 ((unsigned char *)r.z16)[2 * j] = (unsigned char)(v & 255u);
                 ((unsigned char *)r.z16)[2 * j + 1] = (unsigned char)(v >> 8);
             }
