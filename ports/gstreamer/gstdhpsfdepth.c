@@ -442,9 +442,16 @@ static GstFlowReturn chain(GstPad *pad, GstObject *parent, GstBuffer *in)
         GstVideoMeta *vm = gst_buffer_get_video_meta(in);
         if (!gst_buffer_map(in, &map, GST_MAP_READ)) goto map_failed;
         mapped_buf = TRUE;
-        cf.plane[0].data = map.data + (vm ? vm->offset[0] : 0);
-        cf.plane[0].stride = vm ? (size_t)vm->stride[0] : self->in_stride;
-        cf.plane[0].bytesused = map.size - (vm ? vm->offset[0] : 0);
+        gsize off = vm ? vm->offset[0] : 0, size = map.size - MIN(off, map.size);
+        cf.plane[0].data = map.data + off;
+        /* Bayer caps carry no stride: a meta's, else what the size says when
+         * it is whole rows of more than the default (v4l2src on a padded
+         * sensor), else GStreamer's 4-byte-aligned rows */
+        if (vm && vm->stride[0] > 0) cf.plane[0].stride = (size_t)vm->stride[0];
+        else if (size % (gsize)self->height == 0 && size / (gsize)self->height > self->in_stride)
+            cf.plane[0].stride = size / (gsize)self->height;
+        else cf.plane[0].stride = self->in_stride;
+        cf.plane[0].bytesused = size;
     } else {
         if (!gst_video_frame_map(&inframe, &self->in_info, in, GST_MAP_READ)) goto map_failed;
         mapped_frame = TRUE;

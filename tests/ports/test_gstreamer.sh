@@ -7,6 +7,8 @@
 #    depth byte for byte equal to dhpsf-stream --z16 on the same frame (served
 #    by the fake V4L2 device), with and without the image and conf pads linked;
 #    the image pad's restored frame equals the dhpsf CLI's --restored;
+#  - v4l2src on the fake V4L2 device (grey, 16-bit, Bayer): depth equal to
+#    dhpsf-stream --z16 on the same device;
 #  - videotestsrc in GRAY8, GRAY16_LE and RGB at an odd width (padded
 #    strides): every frame comes out on every linked pad, in the right size;
 #  - no calibration, a bad one, a frame smaller than a tile: the pipeline
@@ -134,6 +136,27 @@ then
 else
     bad "depth + image + conf pads"
 fi
+
+# --------------------------------------------- v4l2src on the fake device
+# GStreamer's v4l2src stat()s the device (it must be a character device) and
+# streams on a dup() of its descriptor: the fake intercepts /dev/null, which
+# is one, and follows dup(). Depth equals dhpsf-stream --z16 on the same
+# device, for grey, 16-bit grey and a Bayer mosaic (the fake pads every row,
+# so the strides are not the default ones).
+for c in GREY:video/x-raw,format=GRAY8 Y16:video/x-raw,format=GRAY16_LE RGGB:video/x-bayer,format=rggb; do
+    fcc=${c%%:*}
+    caps=${c#*:}
+    LD_PRELOAD=$FAKE FAKEV4L2_IMAGE=$IMG FAKEV4L2_FORMATS=$fcc \
+        "$STREAM" --device /dev/video0 --calib "$CAL" --frames 2 --z16 "$tmp/ref_$fcc.z16" >/dev/null 2>"$tmp/err" ||
+        { bad "dhpsf-stream --format $fcc"; continue; }
+    if LD_PRELOAD=$FAKE FAKEV4L2_DEVICE=/dev/null FAKEV4L2_IMAGE=$IMG FAKEV4L2_FORMATS=$fcc \
+        launch v4l2src device=/dev/null num-buffers=2 ! "$caps" ! dhpsfdepth calibration="$CAL" name=d \
+        d.depth ! filesink location="$tmp/v4l2_$fcc.z16" && cmp -s "$tmp/ref_$fcc.z16" "$tmp/v4l2_$fcc.z16"; then
+        ok "v4l2src ($fcc, fake device) ! dhpsfdepth: 2 frames = dhpsf-stream --z16"
+    else
+        bad "v4l2src ($fcc, fake device) ! dhpsfdepth"
+    fi
+done
 
 # ----------------------------------------------------- formats (videotestsrc)
 for f in GRAY8 GRAY16_LE RGB; do

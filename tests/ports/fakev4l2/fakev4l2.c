@@ -31,7 +31,10 @@
  *   FAKEV4L2_CHECK=0              do not check at exit (default: a program that opened
  *                                 the device and exits with it open, a buffer still
  *                                 mapped or streaming never stopped exits with status 97)
- * A bad variable stops the program at start with status 90. */
+ * A bad variable stops the program at start with status 90.
+ * dup() of the device's descriptor gives an alias of the same device (as a
+ * real driver's file): GStreamer's v4l2src streams on a dup of the fd it
+ * opened. Closing an alias closes only it; fcntl(F_DUPFD) is not followed. */
 /* The shim defines open and open64, mmap and mmap64 side by side: neither may
  * be renamed into the other, nor wrapped by the fortified headers. */
 #undef _FILE_OFFSET_BITS
@@ -59,6 +62,7 @@ static int (*real_open64_2)(const char *, int);
 static int (*real_openat)(int, const char *, int, ...);
 static int (*real_openat64)(int, const char *, int, ...);
 static int (*real_close)(int);
+static int (*real_dup)(int);
 static int (*real_ioctl)(int, unsigned long, ...);
 static void *(*real_mmap)(void *, size_t, int, int, int, off_t);
 static void *(*real_mmap64)(void *, size_t, int, int, int, off64_t);
@@ -172,6 +176,7 @@ static void init(void)
     RESOLVE(real_openat, "openat");
     RESOLVE(real_openat64, "openat64");
     RESOLVE(real_close, "close");
+    RESOLVE(real_dup, "dup");
     RESOLVE(real_ioctl, "ioctl");
     RESOLVE(real_mmap, "mmap");
     RESOLVE(real_mmap64, "mmap64");
@@ -216,6 +221,36 @@ static int ready(void)
 {
     if (state == 0) init();
     return state == 2;
+}
+
+/* dup()s of the device's descriptor: each stands for the device it copies */
+#define MAX_ALIASES 8
+static int alias_fd[MAX_ALIASES], alias_of[MAX_ALIASES], n_aliases;
+
+/* 1 when fd is the device or an alias of it; *fd becomes the device's own. */
+static int dev_fd(int *fd)
+{
+    int i;
+    if (fakedev_is_fd(*fd)) return 1;
+    for (i = 0; i < n_aliases; i++)
+        if (alias_fd[i] == *fd && fakedev_is_fd(alias_of[i])) {
+            *fd = alias_of[i];
+            return 1;
+        }
+    return 0;
+}
+
+static int drop_alias(int fd)
+{
+    int i;
+    for (i = 0; i < n_aliases; i++)
+        if (alias_fd[i] == fd) {
+            alias_fd[i] = alias_fd[n_aliases - 1];
+            alias_of[i] = alias_of[n_aliases - 1];
+            n_aliases--;
+            return 1;
+        }
+    return 0;
 }
 
 __attribute__((constructor)) static void fake_ctor(void) { ready(); }
@@ -297,7 +332,24 @@ EXPORT int openat64(int dirfd, const char *path, int flags, ...)
 EXPORT int close(int fd)
 {
     if (ready() && fakedev_is_fd(fd)) return fakedev_close(fd);
+    drop_alias(fd); /* an alias's own descriptor (an eventfd copy) */
     return real_close(fd);
+}
+
+EXPORT int dup(int fd)
+{
+    int dev = fd, r = real_dup(fd);
+    if (r >= 0 && ready() && dev_fd(&dev)) {
+        drop_alias(r);
+        if (n_aliases == MAX_ALIASES) {
+            real_close(r);
+            errno = EMFILE;
+            return -1;
+        }
+        alias_fd[n_aliases] = r;
+        alias_of[n_aliases++] = dev;
+    }
+    return r;
 }
 
 EXPORT int ioctl(int fd, unsigned long req, ...)
@@ -307,19 +359,19 @@ EXPORT int ioctl(int fd, unsigned long req, ...)
     va_start(ap, req);
     arg = va_arg(ap, void *);
     va_end(ap);
-    if (ready() && fakedev_is_fd(fd)) return fakedev_ioctl(fd, req, arg);
+    if (ready() && dev_fd(&fd)) return fakedev_ioctl(fd, req, arg);
     return real_ioctl(fd, req, arg);
 }
 
 EXPORT void *mmap(void *addr, size_t len, int prot, int flags, int fd, off_t off)
 {
-    if (ready() && fakedev_is_fd(fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
+    if (ready() && dev_fd(&fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
     return real_mmap(addr, len, prot, flags, fd, off);
 }
 
 EXPORT void *mmap64(void *addr, size_t len, int prot, int flags, int fd, off64_t off)
 {
-    if (ready() && fakedev_is_fd(fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
+    if (ready() && dev_fd(&fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
     return real_mmap64 ? real_mmap64(addr, len, prot, flags, fd, off) : real_mmap(addr, len, prot, flags, fd, (off_t)off);
 }
 
@@ -332,19 +384,35 @@ EXPORT int munmap(void *addr, size_t len)
 static int has_fake(const struct pollfd *fds, nfds_t n)
 {
     nfds_t i;
-    for (i = 0; i < n; i++)
-        if (fakedev_is_fd(fds[i].fd)) return 1;
+    for (i = 0; i < n; i++) {
+        int fd = fds[i].fd;
+        if (dev_fd(&fd)) return 1;
+    }
     return 0;
+}
+
+/* The model knows the device's own descriptor: aliases are shown as it. */
+static int fake_poll(struct pollfd *fds, nfds_t n, int timeout)
+{
+    int saved[64], r;
+    nfds_t i;
+    for (i = 0; i < n && i < 64; i++) {
+        saved[i] = fds[i].fd;
+        dev_fd(&fds[i].fd);
+    }
+    r = fakedev_poll(fds, n, timeout);
+    for (i = 0; i < n && i < 64; i++) fds[i].fd = saved[i];
+    return r;
 }
 
 EXPORT int poll(struct pollfd *fds, nfds_t n, int timeout)
 {
-    if (ready() && has_fake(fds, n)) return fakedev_poll(fds, n, timeout);
+    if (ready() && has_fake(fds, n)) return fake_poll(fds, n, timeout);
     return real_poll(fds, n, timeout);
 }
 
 EXPORT int __poll_chk(struct pollfd *fds, nfds_t n, int timeout, size_t fdslen)
 {
-    if (ready() && has_fake(fds, n)) return fakedev_poll(fds, n, timeout);
+    if (ready() && has_fake(fds, n)) return fake_poll(fds, n, timeout);
     return real_poll_chk ? real_poll_chk(fds, n, timeout, fdslen) : real_poll(fds, n, timeout);
 }
