@@ -17,7 +17,9 @@ GST_MODULES := gstreamer-1.0 gstreamer-base-1.0 gstreamer-video-1.0
 GST_PLUGIN := $(B)/libgstdhpsf.so
 GST_UNIT := $(B)/tests/test_gstreamer
 GST_DIR := $(B)/ports/gstreamer
-GST_OBJ := $(GST_DIR)/gstdhpsf.o $(GST_DIR)/gstdhpsfdepth.o $(GST_DIR)/capture.o $(B)/ports/v4l2/v4l2.o
+# the frame processing of the capture port (ports/capture_handle.c), not its
+# dispatcher or back-ends: a pipeline links no V4L2 or libcamera code
+GST_OBJ := $(GST_DIR)/gstdhpsf.o $(GST_DIR)/gstdhpsfdepth.o $(B)/ports/capture_handle.o
 GST_HDRS := ports/gstreamer/gstdhpsfdepth.h include/dhpsf/dhpsf.h include/dhpsf/capture.h \
 	include/dhpsf/pixfmt.h include/dhpsf/calib_blob.h
 
@@ -52,12 +54,6 @@ $(GST_DIR)/%.o: ports/gstreamer/%.c $(GST_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -fPIC -fvisibility=hidden -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports \
 		-Iports/gstreamer -c $< -o $@
-
-# the capture port's frame processing, without the libcamera dispatch (which
-# would pull libcamera into every pipeline)
-$(GST_DIR)/capture.o: ports/capture.c $(GST_HDRS)
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -fPIC $(STRICT) -D_DEFAULT_SOURCE -Iinclude -Iports -c $< -o $@
 
 $(GST_PLUGIN): $(GST_OBJ) $(LIB) ports/gstreamer/exports.map
 	$(CC) -shared -o $@ $(GST_OBJ) $(LIB) -Wl,--version-script=ports/gstreamer/exports.map \

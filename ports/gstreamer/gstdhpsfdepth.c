@@ -3,7 +3,7 @@
  *
  * One frame in, one buffer out on each linked source pad, with the input's
  * timestamps, flags and the metadata that does not describe the memory
- * layout. The frame goes through dhpsf_capture_process (ports/capture.c),
+ * layout. The frame goes through dhpsf_capture_process (ports/capture_handle.c),
  * exactly as dhpsf-stream runs it, so the depth pad carries the samples
  * dhpsf-stream --z16 writes. */
 #include "gstdhpsfdepth.h"
