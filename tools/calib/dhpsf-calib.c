@@ -22,6 +22,7 @@
 
 #include "dhpsf/dhpsf.h"
 #include "imgio.h"
+#include "outfile.h"
 #include "toolutil.h"
 
 #define PROG "dhpsf-calib"
@@ -630,12 +631,6 @@ static int unwrap(const stack *st, const meas *m, int n, const char *tag, float 
     return 0;
 }
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
 static int suggested_tile(float p_max)
 {
     int t = 64;
@@ -752,16 +747,9 @@ static void report_fit(const char *tag, const float *theta, const float *z, int 
 
 static int write_text(const char *path, const char *text, size_t len)
 {
-    FILE *f = fopen(path, "wb");
-    int bad;
-    if (f == NULL) {
-        fail("%s: %s", path, strerror(errno));
-        return -1;
-    }
-    bad = fwrite(text, 1, len, f) != len;
-    bad |= ferror(f);
-    if (fclose(f) != 0 || bad) {
-        fail("%s: write error: %s", path, strerror(errno));
+    char err[4200];
+    if (outfile_write_all(path, text, len, 0, err, sizeof err) != 0) {
+        fail("%s", err);
         return -1;
     }
     return 0;
@@ -777,8 +765,7 @@ static float median_sigma(const meas *m, int n, float *scratch, int *count)
     *count = ns;
     if (ns == 0)
         return NAN;
-    qsort(scratch, (size_t)ns, sizeof *scratch, cmp_float);
-    return ns % 2 ? scratch[ns / 2] : 0.5f * (scratch[ns / 2 - 1] + scratch[ns / 2]);
+    return (float)tool_median(scratch, (size_t)ns);
 }
 
 /* nch = 1: m[0] is the table. nch = 3: m[c] is colour c's, measured in the
