@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dhpsf/dhpsf.h"
+
 typedef struct {
     float t;
     float r, g, b;
@@ -57,7 +59,7 @@ void preview_colour(float t, unsigned char rgb[3])
  * only one row is ever held in memory. */
 typedef void (*row_fn)(const void *ctx, int y, unsigned char *row);
 
-static int write_png(const char *path, int width, int height, int channels, row_fn fill,
+static int write_png(const char *path, int width, int height, int channels, int bits, row_fn fill,
                      const void *ctx, char *err, size_t errlen)
 {
     FILE *f;
@@ -87,11 +89,11 @@ static int write_png(const char *path, int width, int height, int channels, row_
         snprintf(err, errlen, "%s: PNG write error", path);
         return -1;
     }
-    row = malloc((size_t)width * (size_t)channels);
+    row = malloc((size_t)width * (size_t)channels * (size_t)(bits / 8));
     if (row == NULL)
         png_error(png, "out of memory");
     png_init_io(png, f);
-    png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8,
+    png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, bits,
                  channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
@@ -175,7 +177,7 @@ int preview_depth_png(const char *path, const float *depth, int width, int heigh
     s.channels = 1;
     s.lo = zmin;
     s.hi = zmax;
-    return write_png(path, width, height, 3, depth_row, &s, err, errlen);
+    return write_png(path, width, height, 3, 8, depth_row, &s, err, errlen);
 }
 
 int preview_image_png(const char *path, const float *data, int width, int height, int channels,
@@ -193,5 +195,31 @@ int preview_image_png(const char *path, const float *data, int width, int height
     s.channels = channels;
     s.lo = lo;
     s.hi = hi;
-    return write_png(path, width, height, channels, image_row, &s, err, errlen);
+    return write_png(path, width, height, channels, 8, image_row, &s, err, errlen);
+}
+
+typedef struct {
+    const float *depth;
+    int width;
+} mm_rows;
+
+/* PNG stores 16-bit samples big-endian */
+static void mm_row(const void *ctx, int y, unsigned char *row)
+{
+    const mm_rows *m = ctx;
+    int x;
+    for (x = 0; x < m->width; x++) {
+        uint16_t v;
+        dhpsf_depth_to_u16(m->depth + (size_t)y * (size_t)m->width + (size_t)x, 1, 1.0f, &v);
+        row[2 * x] = (unsigned char)(v >> 8);
+        row[2 * x + 1] = (unsigned char)(v & 255u);
+    }
+}
+
+int depth_png16_write(const char *path, const float *depth, int width, int height, char *err, size_t errlen)
+{
+    mm_rows m;
+    m.depth = depth;
+    m.width = width;
+    return write_png(path, width, height, 1, 16, mm_row, &m, err, errlen);
 }

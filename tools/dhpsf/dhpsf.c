@@ -1,7 +1,8 @@
 /* dhpsf: depth map (and restored image) from one coded frame.
  *
  *   dhpsf --calib CAL.txt --in CODED.pgm [--depth D.pfm] [--conf C.pfm]
- *         [--restored OUT.pgm|.ppm] [--grid G.pfm] [--depth-png P.png] [options]
+ *         [--restored OUT.pgm|.ppm] [--grid G.pfm] [--depth-png P.png]
+ *         [--depth-png16 D.png] [--ply CLOUD.ply --intrinsics CAM.txt] [options]
  *   dhpsf --calib CAL.txt --out-dir DIR [options] A.pgm B.ppm ...
  *
  * Every failure is one line "dhpsf: ..." on stderr: exit 1 for bad input,
@@ -17,7 +18,9 @@
 
 #include "dhpsf/dhpsf.h"
 #include "dhpsf/pixfmt.h"
+#include "camera.h"
 #include "imgio.h"
+#include "ply.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -30,6 +33,7 @@ typedef struct {
     const char **inputs;
     int n_inputs;
     const char *depth, *conf, *restored, *grid, *depth_png, *out_dir, *tiles;
+    const char *depth_png16, *ply, *camera;
     int verbose;
     int bayer;        /* dhpsf_cfa of a raw mosaic input (--bayer), 0 = none */
     dhpsf_config cfg; /* only what the user set; 0 = default */
@@ -46,6 +50,8 @@ typedef struct {
 
 typedef struct {
     const char *depth, *conf, *restored, *grid, *depth_png, *tiles;
+    const char *depth_png16, *ply;
+    const tool_camera *camera; /* for ply */
     int restored_add_ext; /* batch: restored is a stem, .pgm/.ppm follows the planes */
 } out_paths;
 
@@ -84,6 +90,10 @@ static void usage(FILE *f)
           "  --grid FILE.pfm           per depth tile (z_mm, theta_deg, conf), 3 channels\n"
           "  --depth-png FILE.png      depth preview: near red .. far blue, invalid black\n"
           "  --tiles FILE.csv          per depth tile: row,col,theta_deg,p_px,conf,z_mm,valid\n"
+          "  --depth-png16 FILE.png    depth as 16-bit grey PNG in mm, 0 = invalid (ROS 16UC1)\n"
+          "  --ply FILE.ply            point cloud: x, y, z (mm), restored intensity, confidence\n"
+          "                            of every valid pixel; needs --intrinsics\n"
+          "  --intrinsics CAM.txt      camera file: focal_mm, pixel_um, principal_px (for --ply)\n"
           "batch:\n"
           "  --out-dir DIR             writes DIR/<stem>.depth.pfm, .depth.png, .restored.pgm|.ppm\n"
           "processing (absent = the calibration's suggestion or the built-in default):\n"
@@ -183,6 +193,12 @@ static int apply_valued(options *o, const char *opt, const char *val)
         o->depth_png = val;
     else if (strcmp(opt, "--out-dir") == 0)
         o->out_dir = val;
+    else if (strcmp(opt, "--depth-png16") == 0)
+        o->depth_png16 = val;
+    else if (strcmp(opt, "--ply") == 0)
+        o->ply = val;
+    else if (strcmp(opt, "--intrinsics") == 0)
+        o->camera = val;
     else if (strcmp(opt, "--tile") == 0) {
         if (parse_tile(opt, val, &c->tile_w) != 0)
             return -1;
@@ -226,6 +242,7 @@ static int is_valued(const char *opt)
 {
     static const char *const names[] = {
         "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
+        "--depth-png16", "--ply", "--intrinsics",
         "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
         "--snr", "--median", "--conf-min", "--peak", "--bayer"};
     size_t i;
@@ -307,13 +324,21 @@ static int parse_args(int argc, char **argv, options *o)
         return 2;
     }
     if ((o->n_inputs > 1 || o->out_dir) &&
-        (o->depth || o->conf || o->restored || o->grid || o->depth_png || o->tiles)) {
-        report("--depth/--conf/--restored/--grid/--depth-png name one file; "
+        (o->depth || o->conf || o->restored || o->grid || o->depth_png || o->tiles || o->depth_png16 || o->ply)) {
+        report("--depth/--conf/--restored/--grid/--depth-png/--depth-png16/--ply name one file; "
                "with --out-dir or several inputs drop them");
         return 2;
     }
     if (o->restored && o->cfg.depth_only) {
         report("--restored needs restoration: drop --depth-only");
+        return 2;
+    }
+    if (o->ply && !o->camera) {
+        report("--ply needs the camera's intrinsics: --intrinsics CAM.txt (docs/outputs.md)");
+        return 2;
+    }
+    if (o->ply && o->cfg.depth_only) {
+        report("--ply holds the restored intensity: drop --depth-only");
         return 2;
     }
     return 0;
@@ -433,6 +458,14 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
     if (op->depth_png && preview_depth_png(op->depth_png, fb->depth_mm, w, h, cal->z_mm[0],
                                            cal->z_mm[cal->n - 1], err, sizeof err) != 0)
         goto fail;
+    if (op->depth_png16 && depth_png16_write(op->depth_png16, fb->depth_mm, w, h, err, sizeof err) != 0)
+        goto fail;
+    if (op->ply) {
+        /* the depth plane's restoration: grey, or green */
+        const float *inten = fb->restored[img->channels == 3 ? 1 : 0];
+        if (ply_write(op->ply, fb->depth_mm, inten, fb->conf, w, h, op->camera, NULL, err, sizeof err) != 0)
+            goto fail;
+    }
     if (op->grid) {
         size_t n = (size_t)g->cols * (size_t)g->rows, i;
         float *cells = malloc(n * 3 * sizeof *cells);
@@ -635,7 +668,7 @@ static int process_one(const char *in, const out_paths *op, const options *o, co
     want.width = img.width;
     want.planes = img.channels;
     /* Nothing would read the restoration: skip its cost. */
-    if (op->restored == NULL)
+    if (op->restored == NULL && op->ply == NULL)
         want.depth_only = 1;
     if (engine_prepare(en, &want, cal, in, img.height) != 0)
         goto out;
@@ -646,14 +679,14 @@ static int process_one(const char *in, const out_paths *op, const options *o, co
     }
     npix = (size_t)img.width * (size_t)img.height;
     b.tiles = calloc((size_t)g.cols * (size_t)g.rows + 1, sizeof *b.tiles);
-    if (op->depth || op->depth_png)
+    if (op->depth || op->depth_png || op->depth_png16 || op->ply)
         b.depth = malloc(npix * sizeof(float));
-    if (op->conf)
+    if (op->conf || op->ply)
         b.conf = malloc(npix * sizeof(float));
-    for (c = 0; op->restored && c < img.channels; c++)
+    for (c = 0; (op->restored || op->ply) && c < img.channels; c++)
         b.restored[c] = malloc(npix * sizeof(float));
-    if (b.tiles == NULL || ((op->depth || op->depth_png) && !b.depth) || (op->conf && !b.conf) ||
-        (op->restored && !b.restored[img.channels - 1])) {
+    if (b.tiles == NULL || ((op->depth || op->depth_png || op->depth_png16 || op->ply) && !b.depth) ||
+        ((op->conf || op->ply) && !b.conf) || ((op->restored || op->ply) && !b.restored[img.channels - 1])) {
         report("%s: out of memory for the outputs", in);
         goto out;
     }
@@ -806,6 +839,7 @@ int main(int argc, char **argv)
     options o;
     engine en;
     dhpsf_calib_buf *cb = NULL;
+    tool_camera cam;
     char err[ERRLEN];
     int rc = parse_args(argc, argv, &o);
 
@@ -819,6 +853,8 @@ int main(int argc, char **argv)
         report("out of memory");
         rc = 1;
     } else if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) {
+        rc = 1;
+    } else if (o.camera && with_report(camera_load(o.camera, &cam, err, sizeof err), err)) {
         rc = 1;
     } else if (o.out_dir != NULL || o.n_inputs > 1) {
         if (o.out_dir == NULL) {
@@ -841,6 +877,9 @@ int main(int argc, char **argv)
         op.grid = o.grid;
         op.tiles = o.tiles;
         op.depth_png = o.depth_png;
+        op.depth_png16 = o.depth_png16;
+        op.ply = o.ply;
+        op.camera = &cam;
         rc = process_one(o.inputs[0], &op, &o, &cb->cal, &en) != 0;
     }
     engine_free(&en);

@@ -27,7 +27,10 @@
 #include "dhpsf/capture.h"
 #include "dhpsf/dhpsf.h"
 #include "dhpsf/pixfmt.h"
+#include "camera.h"
 #include "imgio.h"
+#include "outfile.h"
+#include "sidecar.h"
 #include "preview.h"
 #include "toolutil.h"
 
@@ -38,6 +41,7 @@
 
 typedef struct {
     const char *device, *calib, *out_dir, *z16;
+    const char *png16_dir, *intrinsics;
     const char *camera; /* libcamera id or index; NULL = the first */
     int libcamera;
     int width, height;
@@ -79,7 +83,11 @@ static void usage(FILE *f)
           "  --out DIR               per frame DIR/frame_NNNNNN.depth.pfm (mm, NaN invalid)\n"
           "                          and DIR/frame_NNNNNN.depth.png (preview)\n"
           "  --z16 FILE|-            raw stream: per frame width*height uint16 little-endian,\n"
-          "                          depth in 0.1 mm, 0 = invalid, no header\n"
+          "                          depth in 0.1 mm, 0 = invalid, no header; with a FILE also\n"
+          "                          FILE.json (sidecar) and FILE.frames.csv (timestamps)\n"
+          "  --depth-png16 DIR       per frame DIR/frame_NNNNNN.png, 16-bit depth in mm, 0 = invalid\n"
+          "                          (ROS 16UC1), with DIR/stream.json and DIR/frames.csv\n"
+          "  --intrinsics CAM.txt    camera file (focal_mm, pixel_um, principal_px) for the sidecars\n"
           "  --buffers N             capture buffers to ask for (default 4)\n"
           "  --timeout MS            give up when no frame comes for MS ms (default 2000)\n"
           "  --band-rows N           rows converted at a time for formats the core cannot\n"
@@ -158,6 +166,8 @@ static int apply_valued(options *o, const char *opt, const char *val)
     else if (strcmp(opt, "--calib") == 0) o->calib = val;
     else if (strcmp(opt, "--out") == 0) o->out_dir = val;
     else if (strcmp(opt, "--z16") == 0) o->z16 = val;
+    else if (strcmp(opt, "--depth-png16") == 0) o->png16_dir = val;
+    else if (strcmp(opt, "--intrinsics") == 0) o->intrinsics = val;
     else if (strcmp(opt, "--size") == 0) return parse_size(opt, val, &o->width, &o->height);
     else if (strcmp(opt, "--format") == 0) return parse_formats(opt, val, o);
     else if (strcmp(opt, "--frames") == 0) {
@@ -192,7 +202,8 @@ static int parse_args(int argc, char **argv, options *o)
 {
     static const char *const valued[] = {"--device", "--calib", "--out",     "--z16",  "--size",
                                          "--format", "--frames", "--buffers", "--timeout", "--band-rows",
-                                         "--tile",   "--q",      "--conf-min", "--camera"};
+                                         "--tile",   "--q",      "--conf-min", "--camera",
+                                         "--depth-png16", "--intrinsics"};
     int i;
     memset(o, 0, sizeof *o);
     o->timeout_ms = 2000;
@@ -263,8 +274,8 @@ static int parse_args(int argc, char **argv, options *o)
         report("--calib CAL.txt is required (see --help)");
         return 2;
     }
-    if (o->capture_only && (o->out_dir || o->z16)) {
-        report("--capture-only makes no depth: drop --out and --z16");
+    if (o->capture_only && (o->out_dir || o->z16 || o->png16_dir)) {
+        report("--capture-only makes no depth: drop --out, --z16 and --depth-png16");
         return 2;
     }
     return 0;
@@ -370,6 +381,93 @@ static void depth_text(char *out, size_t cap, window *w, int capture_only)
         snprintf(out, cap, "valid %.1f %%, median z n/a", w->frames ? 100.0 * w->valid_sum / w->frames : 0.0);
 }
 
+/* ---------------------------------------------- sidecars and timestamps */
+
+/* A 16-bit depth output and what describes it: a JSON sidecar and a CSV of
+ * the frames' capture timestamps (docs/outputs.md). */
+typedef struct {
+    const char *format, *data;
+    double scale_mm;
+    char json[PATHLEN], csv[PATHLEN];
+    outfile csvo;
+    int csv_open;
+} meta_target;
+
+typedef struct {
+    meta_target t[2];
+    int n;
+    const tool_camera *cam;
+    const char *clock;
+} stream_meta;
+
+static int meta_add(stream_meta *m, const char *format, const char *data, double scale_mm, const char *json,
+                    const char *csv, char *err, size_t errlen)
+{
+    meta_target *t = &m->t[m->n];
+    if (snprintf(t->json, sizeof t->json, "%s", json) >= (int)sizeof t->json ||
+        snprintf(t->csv, sizeof t->csv, "%s", csv) >= (int)sizeof t->csv) {
+        snprintf(err, errlen, "%s: %s", data, strerror(ENAMETOOLONG));
+        return -1;
+    }
+    t->format = format;
+    t->data = data;
+    t->scale_mm = scale_mm;
+    if (outfile_open(&t->csvo, t->csv, OUTFILE_NOSYNC, err, errlen) != 0) return -1;
+    t->csv_open = 1;
+    m->n++;
+    fprintf(t->csvo.f, "frame,sequence,timestamp_ns\n");
+    return 0;
+}
+
+static void meta_frame(stream_meta *m, long index, const dhpsf_capture_frame *f)
+{
+    int i;
+    if (!m->clock) m->clock = (f->flags & DHPSF_FRAME_TS_MONOTONIC) ? "CLOCK_MONOTONIC" : "unknown";
+    for (i = 0; i < m->n; i++)
+        fprintf(m->t[i].csvo.f, "%ld,%lu,%lld\n", index, (unsigned long)f->sequence, (long long)f->timestamp_ns);
+}
+
+/* Every sidecar, with `frames` (-1 while the stream runs). */
+static int meta_json(const stream_meta *m, const options *o, const dhpsf_capture_info *info, const char *fcc,
+                     const dhpsf_config *cfg, const dhpsf_calib *cal, long frames, char *err, size_t errlen)
+{
+    int i;
+    for (i = 0; i < m->n; i++) {
+        sidecar_info si;
+        memset(&si, 0, sizeof si);
+        si.tool = PROG;
+        si.format = m->t[i].format;
+        si.data = m->t[i].data;
+        si.frames_file = m->t[i].csv;
+        si.width = info->width;
+        si.height = info->height;
+        si.depth_scale_mm = m->t[i].scale_mm;
+        si.device = o->device;
+        si.pixel_format = fcc;
+        si.clock = m->clock ? m->clock : "unknown";
+        si.camera = m->cam;
+        si.calib_path = o->calib;
+        si.cal = cal;
+        si.cfg = cfg;
+        si.frames = frames;
+        if (sidecar_write(m->t[i].json, &si, err, errlen) != 0) return -1;
+    }
+    return 0;
+}
+
+/* The timestamp files: complete (committed) or, with keep == 0, dropped. */
+static int meta_close(stream_meta *m, int keep, char *err, size_t errlen)
+{
+    int i, rc = 0;
+    for (i = 0; i < m->n; i++) {
+        if (!m->t[i].csv_open) continue;
+        m->t[i].csv_open = 0;
+        if (!keep) outfile_abort(&m->t[i].csvo);
+        else if (outfile_commit(&m->t[i].csvo, err, errlen) != 0) rc = -1;
+    }
+    return rc;
+}
+
 /* ---------------------------------------------------------------- main */
 
 typedef struct {
@@ -380,6 +478,7 @@ typedef struct {
     dhpsf_tile *tiles;
     FILE *z16f;
     window sec, all;
+    stream_meta meta;
 } resources;
 
 static void release_all(resources *r)
@@ -393,6 +492,7 @@ static void release_all(resources *r)
     free(r->tiles);
     free(r->sec.medians);
     free(r->all.medians);
+    meta_close(&r->meta, 0, NULL, 0);
     if (r->z16f && r->z16f != stdout) fclose(r->z16f);
     r->z16f = NULL;
 }
@@ -402,8 +502,9 @@ int main(int argc, char **argv)
     options o;
     resources r;
     dhpsf_calib_buf *cb = NULL;
+    tool_camera cam;
     dhpsf_capture_config cc;
-    const dhpsf_capture_info *info;
+    const dhpsf_capture_info *info = NULL;
     dhpsf_config cfg;
     dhpsf_ctx *ctx = NULL;
     dhpsf_grid g;
@@ -426,6 +527,11 @@ int main(int argc, char **argv)
     }
     if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) goto done;
     if (o.out_dir && with_report(tool_ensure_dir(o.out_dir, err, sizeof err), err)) goto done;
+    if (o.png16_dir && with_report(tool_ensure_dir(o.png16_dir, err, sizeof err), err)) goto done;
+    if (o.intrinsics) {
+        if (with_report(camera_load(o.intrinsics, &cam, err, sizeof err), err)) goto done;
+        r.meta.cam = &cam;
+    }
 
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -498,10 +604,10 @@ int main(int argc, char **argv)
     r.sec.cap_medians = r.all.cap_medians = 4096;
     r.sec.medians = malloc(4096 * sizeof(float));
     r.all.medians = malloc(4096 * sizeof(float));
-    if (o.out_dir || o.z16) r.depth = malloc(npix * sizeof(float));
+    if (o.out_dir || o.z16 || o.png16_dir) r.depth = malloc(npix * sizeof(float));
     if (o.z16) r.z16 = malloc(npix * 2);
     if (!r.scratch || !r.tiles || !r.zsort || !r.sec.medians || !r.all.medians ||
-        ((o.out_dir || o.z16) && !r.depth) || (o.z16 && !r.z16)) {
+        ((o.out_dir || o.z16 || o.png16_dir) && !r.depth) || (o.z16 && !r.z16)) {
         report("out of memory");
         goto done;
     }
@@ -510,6 +616,26 @@ int main(int argc, char **argv)
         if (!r.z16f) {
             report("%s: cannot create: %s", o.z16, strerror(errno));
             goto done;
+        }
+    }
+    {
+        char json[PATHLEN], csv[PATHLEN];
+        int bad = 0;
+        if (o.z16 && strcmp(o.z16, "-") != 0) {
+            bad = snprintf(json, sizeof json, "%s.json", o.z16) >= (int)sizeof json ||
+                  snprintf(csv, sizeof csv, "%s.frames.csv", o.z16) >= (int)sizeof csv;
+            if (bad || meta_add(&r.meta, "z16", o.z16, 0.1, json, csv, err, sizeof err) != 0) {
+                report("%s", bad ? "--z16: path too long for its sidecar" : err);
+                goto done;
+            }
+        }
+        if (o.png16_dir) {
+            bad = tool_path_join(json, sizeof json, o.png16_dir, "stream.json") != 0 ||
+                  tool_path_join(csv, sizeof csv, o.png16_dir, "frames.csv") != 0;
+            if (bad || meta_add(&r.meta, "png16", o.png16_dir, 1.0, json, csv, err, sizeof err) != 0) {
+                report("%s", bad ? "--depth-png16: path too long" : err);
+                goto done;
+            }
         }
     }
     memset(&fb, 0, sizeof fb);
@@ -561,6 +687,7 @@ int main(int argc, char **argv)
             goto done;
         }
         converted_any |= converted;
+        meta_frame(&r.meta, processed, &f);
         /* Capture-to-depth latency when the driver's clock is ours. */
         lat = (f.flags & DHPSF_FRAME_TS_MONOTONIC) ? t2 - 1e-9 * (double)f.timestamp_ns : t2 - t1;
         if (lat < 0) lat = t2 - t1;
@@ -612,6 +739,20 @@ int main(int argc, char **argv)
                 goto done;
             }
         }
+        if (o.png16_dir) {
+            char name[64], path[PATHLEN];
+            snprintf(name, sizeof name, "frame_%06ld.png", processed);
+            if (tool_path_join(path, sizeof path, o.png16_dir, name) != 0 ||
+                depth_png16_write(path, r.depth, info->width, info->height, err, sizeof err) != 0) {
+                report("%s", err);
+                goto done;
+            }
+        }
+        /* the sidecars exist from the first frame on (the clock is known then) */
+        if (processed == 0 && meta_json(&r.meta, &o, info, fcc, &cfg, &cb->cal, -1, err, sizeof err) != 0) {
+            report("%s", err);
+            goto done;
+        }
         processed++;
         if (!o.quiet && mono_now() - t_sec >= 1.0) {
             const dhpsf_capture_stats *st = dhpsf_capture_get_stats(r.cap);
@@ -653,6 +794,14 @@ done:
             exit_code = 1;
         }
         r.z16f = NULL;
+    }
+    /* the timestamps of the frames written, and the final count */
+    if (processed > 0 && r.meta.n > 0) {
+        if (meta_close(&r.meta, 1, err, sizeof err) != 0 ||
+            meta_json(&r.meta, &o, info, fcc, &cfg, &cb->cal, processed, err, sizeof err) != 0) {
+            report("%s", err);
+            exit_code = 1;
+        }
     }
     release_all(&r);
     free(cb);
