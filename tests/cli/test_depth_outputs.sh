@@ -43,17 +43,13 @@ bad() {
 }
 
 # ------------------------------------------------------------- the scene
-psf=
-if "$BD/dhpsf-sim" --help 2>&1 | grep -q twolobe; then psf="--psf twolobe"; fi
 W=384
 H=256
-# shellcheck disable=SC2086
-"$BD/dhpsf-sim" stack --out "$tmp/stack" $psf >"$tmp/log" 2>&1 &&
-    "$BD/dhpsf-calib" --stack "$tmp/stack/stack.csv" --out "$tmp/cal.txt" >>"$tmp/log" 2>&1 &&
-    "$BD/dhpsf-sim" scene --out "$tmp/scene" --size ${W}x$H $psf >>"$tmp/log" 2>&1 &&
-    "$BD/dhpsf-caltool" convert "$tmp/cal.txt" "$tmp/cal.dhpc" >>"$tmp/log" 2>&1 || {
+. "$(dirname "$0")/../support/scene.sh"
+sim_scene "$BD" "$tmp" $W $H || exit 1
+"$BD/dhpsf-caltool" convert "$tmp/cal.txt" "$tmp/cal.dhpc" >"$tmp/log" 2>&1 || {
     cat "$tmp/log"
-    echo "FAIL: could not simulate the scene"
+    echo "FAIL: dhpsf-caltool convert"
     exit 1
 }
 IMG=$tmp/scene/coded.pgm

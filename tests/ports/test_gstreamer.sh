@@ -32,8 +32,6 @@ BD=$(abs "$B/libgstdhpsf.so")
 BD=$(dirname "$BD")
 DHPSF=$BD/dhpsf
 STREAM=$BD/dhpsf-stream
-SIM=$BD/dhpsf-sim
-CALIB=$BD/dhpsf-calib
 FAKE=$BD/tests/fakev4l2.so
 PY=/usr/bin/python3
 export GST_PLUGIN_PATH="$BD"
@@ -67,18 +65,10 @@ if gst-inspect-1.0 dhpsfdepth >"$tmp/inspect" 2>"$tmp/err"; then
 else bad "gst-inspect-1.0 dhpsfdepth"; fi
 
 # ------------------------------------------------------------- the scene
-psf=
-if "$SIM" --help 2>&1 | grep -q twolobe; then psf="--psf twolobe"; fi
 W=384
 H=256
-# shellcheck disable=SC2086
-"$SIM" stack --out "$tmp/stack" $psf >"$tmp/log" 2>&1 &&
-    "$CALIB" --stack "$tmp/stack/stack.csv" --out "$tmp/cal.txt" >>"$tmp/log" 2>&1 &&
-    "$SIM" scene --out "$tmp/scene" --size ${W}x$H $psf >>"$tmp/log" 2>&1 || {
-    cat "$tmp/log"
-    echo "FAIL: could not simulate the scene"
-    exit 1
-}
+. "$(dirname "$0")/../support/scene.sh"
+sim_scene "$BD" "$tmp" $W $H || exit 1
 CAL=$tmp/cal.txt
 IMG=$tmp/scene/coded.pgm
 "$PY" -c "from PIL import Image; Image.open('$IMG').save('$tmp/coded.png')" 2>"$tmp/err" || {
