@@ -5,8 +5,9 @@
 # `make` builds the plugin when pkg-config finds GStreamer's video library
 # (GST=auto); GST=0 never, GST=1 requires it. `make check` installs the
 # packages first (scripts/deps.sh) and builds through a sub-make, so a fresh
-# machine gets the plugin too; tests/ports/test_gstreamer.sh runs the unit tests and
-# gst-launch-1.0 pipelines (skipped only when the plugin could not be built).
+# machine gets the plugin too (a failure to install or build fails the check;
+# GST=0 opts out); tests/ports/test_gstreamer.sh runs the unit tests and
+# gst-launch-1.0 pipelines.
 # The plugin links the core and the capture port's frame processing statically
 # (PIC objects) and exports only GStreamer's plugin symbols.
 
@@ -67,9 +68,9 @@ $(GST_UNIT): tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_HDRS) | deps-t
 endif
 
 check: gst-check-build
-gst-check-build: deps-test
-	@if [ "$(GST)" != 0 ] && [ -z "$(CROSS_COMPILE)" ]; then \
-	    $(MAKE) --no-print-directory gst || echo "gstreamer: the plugin could not be built (see above)" >&2; fi
+# after everything else is built: the sub-make must not race the parent for the library
+gst-check-build: deps-test all
+	@if [ "$(GST)" != 0 ] && [ -z "$(CROSS_COMPILE)" ]; then $(MAKE) --no-print-directory gst; fi
 
 clean: clean-gst
 clean-gst:
