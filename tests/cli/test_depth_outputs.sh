@@ -29,13 +29,7 @@ BD=$(cd "$B" && pwd)
 PY=/usr/bin/python3
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-outputs.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT INT TERM
-failed=0
-ok() { echo "ok   $1"; }
-bad() {
-    echo "FAIL $1"
-    [ -f "$tmp/err" ] && sed 's/^/     | /' "$tmp/err" | head -20
-    failed=$((failed + 1))
-}
+. "$(dirname "$0")/../support/shelltest.sh"
 "$PY" -c "import numpy, PIL, meshio" 2>"$tmp/err" || {
     cat "$tmp/err"
     echo "FAIL: python3-numpy, python3-pil and python3-meshio are needed (make check installs them)"
@@ -45,7 +39,6 @@ bad() {
 # ------------------------------------------------------------- the scene
 W=384
 H=256
-. "$(dirname "$0")/../support/scene.sh"
 sim_scene "$BD" "$tmp" $W $H || exit 1
 "$BD/dhpsf-caltool" convert "$tmp/cal.txt" "$tmp/cal.dhpc" >"$tmp/log" 2>&1 || {
     cat "$tmp/log"

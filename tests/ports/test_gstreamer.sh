@@ -40,13 +40,7 @@ tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-gst.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT INT TERM
 export GST_REGISTRY="$tmp/registry.bin"
 
-failed=0
-ok() { echo "ok   $1"; }
-bad() {
-    echo "FAIL $1"
-    [ -f "$tmp/err" ] && sed 's/^/     | /' "$tmp/err" | head -20
-    failed=$((failed + 1))
-}
+. "$(dirname "$0")/../support/shelltest.sh"
 launch() { timeout 120 gst-launch-1.0 -q "$@" >"$tmp/out" 2>"$tmp/err"; }
 
 # ------------------------------------------------------------ unit tests
@@ -67,7 +61,6 @@ else bad "gst-inspect-1.0 dhpsfdepth"; fi
 # ------------------------------------------------------------- the scene
 W=384
 H=256
-. "$(dirname "$0")/../support/scene.sh"
 sim_scene "$BD" "$tmp" $W $H || exit 1
 CAL=$tmp/cal.txt
 IMG=$tmp/scene/coded.pgm
