@@ -72,6 +72,7 @@ $(B)/ports/capture.o: $(LC_STAMP)
 
 .PHONY: deps-libcamera clean-libcamera
 
+DEPS_TARGETS += deps-libcamera
 deps-libcamera:
 	@sh scripts/deps.sh libcamera-dev pkg-config g++
 
@@ -89,13 +90,13 @@ $(LC_LIB): $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
 
 # The unit test takes ports/capture.c compiled without the libcamera
 # dispatch, so that it never needs libcamera, whatever the tree's build does.
-$(B)/tests/lc_capture.o: ports/capture.c $(LC_HDRS) | deps-v4l2
+$(B)/tests/lc_capture.o: ports/capture.c $(LC_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(STRICT) -D_DEFAULT_SOURCE -Iinclude -Iports -c $< -o $@
 
 # Own rule and a name outside test_*: the generic test rule must not claim it.
 $(LC_UNIT): tests/libcamera_unit.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \
-		$(B)/tests/testutil.o $(LIB) tests/testutil.h | deps-test
+		$(B)/tests/testutil.o $(LIB) tests/testutil.h
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests -o $@ \
 		tests/libcamera_unit.c $(LC_CORE_OBJ) $(B)/tests/lc_capture.o $(B)/ports/v4l2/v4l2.o \

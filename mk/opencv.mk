@@ -17,11 +17,12 @@ EXTRA_CHECK_DEPS += $(OPENCV_BIN)
 opencv-deps:
 	@sh scripts/deps.sh g++ $(OPENCV_PKGS) || \
 	    echo "opencv_check: OpenCV not installed; the OpenCV cross-check will be skipped" >&2
+DEPS_TARGETS += opencv-deps
 
 # Built only where OpenCV's headers are (otherwise the wrapper skips); a
 # compile error is a failure. The float kernels only: in the fixed build the
 # program reports a skip.
-$(OPENCV_BIN): tests/opencv_check.cpp tools/golden_fmt.h $(wildcard src/*.h) include/dhpsf/dhpsf.h $(LIB) | opencv-deps
+$(OPENCV_BIN): tests/opencv_check.cpp tools/golden_fmt.h $(wildcard src/*.h) include/dhpsf/dhpsf.h $(LIB)
 	@mkdir -p $(@D)
 	@if [ -f /usr/include/opencv4/opencv2/core.hpp ] || pkg-config --exists opencv4 2>/dev/null; then \
 	    echo "  CXX     $<"; \

@@ -27,13 +27,14 @@ EXTRA_CHECK_DEPS += $(FAKEV4L2_SO) $(B)/tests/z16tool
 
 deps-v4l2:
 	@sh scripts/deps.sh linux-libc-dev
+DEPS_TARGETS += deps-v4l2
 
 # the converters' public header is not in the core pattern rule's prerequisites
 $(B)/core/pixfmt.o $(B)/tests/test_pixfmt.o: include/dhpsf/pixfmt.h
 
-$(B)/ports/%.o: ports/%.c $(V4L2_HDRS) | deps-v4l2
+$(B)/ports/%.o: ports/%.c $(V4L2_HDRS)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(PIC) $(STRICT) -D_DEFAULT_SOURCE $(LC_CAPTURE_CPPFLAGS) -Iinclude -Iports -c $< -o $@
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(PIC) $(STRICT) -D_DEFAULT_SOURCE $(LC_CAPTURE_CPPFLAGS) -Iinclude -Iports -c $< -o $@
 
 $(CAPTURE_LIB): $(CAPTURE_OBJ)
 	@rm -f $@
@@ -44,12 +45,12 @@ $(B)/tools/dhpsf-stream.o: include/dhpsf/capture.h include/dhpsf/pixfmt.h
 $(B)/dhpsf-stream: $(B)/tools/dhpsf-stream.o $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(LIB)
 	$(CC) $(CFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(CAPTURE_LIB) $(TOOL_LIBS) $(LC_LDLIBS)
 
-$(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/fakev4l2/fakedev.h | deps-v4l2
+$(FAKEV4L2_SO): $(FAKEV4L2_SRC) tests/fakev4l2/fakedev.h
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -shared -fPIC -o $@ $(FAKEV4L2_SRC) -ldl -lm
 
 # Own rule and a name outside test_*: the generic test rule must not claim it.
-$(B)/tests/v4l2_unit: tests/v4l2_unit.c tests/fakev4l2/fakedev.c tests/fakev4l2/fakedev.h $(CAPTURE_OBJ) $(LIB) | deps-test
+$(B)/tests/v4l2_unit: tests/v4l2_unit.c tests/fakev4l2/fakedev.c tests/fakev4l2/fakedev.h $(CAPTURE_OBJ) $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -Iinclude -Iports -Itests/fakev4l2 -o $@ \
 		tests/v4l2_unit.c tests/fakev4l2/fakedev.c $(CAPTURE_OBJ) $(LIB) -lcmocka -lm $(V4L2_WRAP) $(LC_LDLIBS)

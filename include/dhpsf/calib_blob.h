@@ -37,7 +37,7 @@ extern "C" {
  * validate (dhpsf_calib_validate), or when a per-colour calibration's depth
  * table is not bit for bit its green table (the blob stores that table once).
  */
-size_t dhpsf_calib_blob_size(const dhpsf_calib *cal);
+DHPSF_API size_t dhpsf_calib_blob_size(const dhpsf_calib *cal);
 
 /*
  * Writes the blob of `cal` into out[0..cap). *written (may be NULL) receives
@@ -47,7 +47,7 @@ size_t dhpsf_calib_blob_size(const dhpsf_calib *cal);
  * per-colour depth table that differs from green), DHPSF_ERR_SIZE (cap too
  * small; nothing written), or the dhpsf_calib_validate error.
  */
-dhpsf_err dhpsf_calib_blob_write(const dhpsf_calib *cal, void *out, size_t cap, size_t *written);
+DHPSF_API dhpsf_err dhpsf_calib_blob_write(const dhpsf_calib *cal, void *out, size_t cap, size_t *written);
 
 /*
  * Validates the blob in blob[0..len) and fills *cal as a view INTO it: the
@@ -68,21 +68,21 @@ dhpsf_err dhpsf_calib_blob_write(const dhpsf_calib *cal, void *out, size_t cap, 
  * arrays (the same memory as theta_ch[1]/p_ch[1]); with 1, theta_ch/p_ch
  * are NULL — exactly what dhpsf_calib_parse gives for the same table.
  */
-dhpsf_err dhpsf_calib_blob_view(const void *blob, size_t len, dhpsf_calib *cal);
+DHPSF_API dhpsf_err dhpsf_calib_blob_view(const void *blob, size_t len, dhpsf_calib *cal);
 
 /*
  * The copying fallback: same checks and errors as the view, except that any
  * alignment and any host byte order work; the arrays are decoded into *buf
  * and buf->cal is a view into buf (as dhpsf_calib_parse leaves it).
  */
-dhpsf_err dhpsf_calib_blob_load(const void *blob, size_t len, dhpsf_calib_buf *buf);
+DHPSF_API dhpsf_err dhpsf_calib_blob_load(const void *blob, size_t len, dhpsf_calib_buf *buf);
 
 /*
  * CRC-32 of data[0..len): the IEEE 802.3 / zlib one (reflected polynomial
  * 0xEDB88320, initial value and final XOR 0xFFFFFFFF); "123456789" gives
  * 0xCBF43926. The blob stores it over every byte before the CRC field.
  */
-uint32_t dhpsf_calib_blob_crc32(const void *data, size_t len);
+DHPSF_API uint32_t dhpsf_calib_blob_crc32(const void *data, size_t len);
 
 #ifdef __cplusplus
 }

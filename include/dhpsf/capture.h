@@ -136,7 +136,7 @@ struct dhpsf_capture {
 /* The preference list used when cfg.formats is NULL: raw grey deepest
  * first, then raw Bayer, then what an ISP outputs (the ISP's denoising and
  * sharpening change the PSF; raw frames are closer to the calibration). */
-const uint32_t *dhpsf_capture_default_formats(int *n);
+DHPSF_API const uint32_t *dhpsf_capture_default_formats(int *n);
 
 /*
  * Opens `device` with `backend` (V4L2: a path such as /dev/video0). cfg may
@@ -146,11 +146,11 @@ const uint32_t *dhpsf_capture_default_formats(int *n);
  * buffers are smaller than its format; DHPSF_ERR_ARG), and err (if not
  * NULL, errlen bytes) receives one line of detail without a trailing newline.
  */
-dhpsf_err dhpsf_capture_open(dhpsf_capture **cap, dhpsf_capture_backend backend, const char *device,
+DHPSF_API dhpsf_err dhpsf_capture_open(dhpsf_capture **cap, dhpsf_capture_backend backend, const char *device,
                              const dhpsf_capture_config *cfg, char *err, size_t errlen);
 
-const dhpsf_capture_info *dhpsf_capture_get_info(const dhpsf_capture *cap);
-dhpsf_err dhpsf_capture_start(dhpsf_capture *cap);
+DHPSF_API const dhpsf_capture_info *dhpsf_capture_get_info(const dhpsf_capture *cap);
+DHPSF_API dhpsf_err dhpsf_capture_start(dhpsf_capture *cap);
 
 /*
  * Waits up to timeout_ms (< 0: forever) for the next good frame. Returns
@@ -159,21 +159,21 @@ dhpsf_err dhpsf_capture_start(dhpsf_capture *cap);
  * DHPSF_ERR_STATE (not started, or every buffer is held by the caller),
  * DHPSF_ERR_IO (anything else; see dhpsf_capture_error).
  */
-int dhpsf_capture_next(dhpsf_capture *cap, dhpsf_capture_frame *frame, int timeout_ms);
+DHPSF_API int dhpsf_capture_next(dhpsf_capture *cap, dhpsf_capture_frame *frame, int timeout_ms);
 
 /* Hands a frame from next back to the device. */
-dhpsf_err dhpsf_capture_release(dhpsf_capture *cap, const dhpsf_capture_frame *frame);
+DHPSF_API dhpsf_err dhpsf_capture_release(dhpsf_capture *cap, const dhpsf_capture_frame *frame);
 
-dhpsf_err dhpsf_capture_stop(dhpsf_capture *cap);
+DHPSF_API dhpsf_err dhpsf_capture_stop(dhpsf_capture *cap);
 
 /* Stops, unmaps, closes and frees; any state, NULL is fine. Frames not yet
  * released become invalid. */
-void dhpsf_capture_close(dhpsf_capture *cap);
+DHPSF_API void dhpsf_capture_close(dhpsf_capture *cap);
 
-const dhpsf_capture_stats *dhpsf_capture_get_stats(const dhpsf_capture *cap);
+DHPSF_API const dhpsf_capture_stats *dhpsf_capture_get_stats(const dhpsf_capture *cap);
 
 /* One line about the last failure ("" when none). */
-const char *dhpsf_capture_error(const dhpsf_capture *cap);
+DHPSF_API const char *dhpsf_capture_error(const dhpsf_capture *cap);
 
 /*
  * Callback loop: next → fn → release, until fn returns non-zero (returns
@@ -182,12 +182,12 @@ const char *dhpsf_capture_error(const dhpsf_capture *cap);
  * error (negative). The stream must be started.
  */
 typedef int (*dhpsf_capture_fn)(void *user, const dhpsf_capture_frame *frame);
-int dhpsf_capture_run(dhpsf_capture *cap, long max_frames, int timeout_ms, dhpsf_capture_fn fn, void *user);
+DHPSF_API int dhpsf_capture_run(dhpsf_capture *cap, long max_frames, int timeout_ms, dhpsf_capture_fn fn, void *user);
 
 /* ------------------------------------------------ frames into the core */
 
 /* The pixel-format view of plane 0 of a frame (for dhpsf_pixfmt_*). */
-dhpsf_err dhpsf_capture_frame_image(const dhpsf_capture_frame *frame, dhpsf_pixfmt_image *img);
+DHPSF_API dhpsf_err dhpsf_capture_frame_image(const dhpsf_capture_frame *frame, dhpsf_pixfmt_image *img);
 
 /*
  * Floats of scratch dhpsf_capture_process needs for frames of this format
@@ -196,7 +196,7 @@ dhpsf_err dhpsf_capture_frame_image(const dhpsf_capture_frame *frame, dhpsf_pixf
  * with misaligned 16-bit rows falls back to conversion); 0 for an
  * unsupported format or a bad argument.
  */
-size_t dhpsf_capture_scratch_floats(uint32_t fourcc, int width, int planes, int band_rows);
+DHPSF_API size_t dhpsf_capture_scratch_floats(uint32_t fourcc, int width, int planes, int band_rows);
 
 /*
  * One frame through the core: dhpsf_frame_begin, bands, dhpsf_frame_end,
@@ -210,7 +210,7 @@ size_t dhpsf_capture_scratch_floats(uint32_t fourcc, int width, int planes, int 
  * path ran. Errors: the core's, or the converters'; DHPSF_ERR_SIZE for too
  * little scratch.
  */
-dhpsf_err dhpsf_capture_process(dhpsf_ctx *ctx, const dhpsf_capture_frame *frame, const dhpsf_sink *sink,
+DHPSF_API dhpsf_err dhpsf_capture_process(dhpsf_ctx *ctx, const dhpsf_capture_frame *frame, const dhpsf_sink *sink,
                                 int band_rows, float *scratch, size_t scratch_floats, int *converted);
 
 #ifdef __cplusplus

@@ -1,7 +1,8 @@
 /*
  * dhpsf — single-shot depth and image restoration for a double-helix PSF camera.
  *
- * Public API of the core library (float build). The core never allocates,
+ * Public API of the core library, the same for both arithmetic builds (float,
+ * and FIXED=1: see dhpsf_arithmetic and docs/fixed-point.md). The core never allocates,
  * never prints and keeps no mutable global state: every byte it touches is
  * either the caller's workspace (see dhpsf_workspace_size / dhpsf_init), the
  * caller's input, or the caller's output sink. One context per thread.
@@ -23,9 +24,22 @@
 extern "C" {
 #endif
 
+/* The one source of the version: the Makefile (SONAME libdhpsf.so.MAJOR),
+ * the pkg-config file and `dhpsf --version` read these lines. */
 #define DHPSF_VERSION_MAJOR 0
 #define DHPSF_VERSION_MINOR 1
 #define DHPSF_VERSION_PATCH 0
+
+/* Marks every public function. The library is compiled with
+ * -fvisibility=hidden, so these are the only symbols libdhpsf.so exports
+ * (tests/abi_test.sh checks it). A vendor may predefine DHPSF_API. */
+#ifndef DHPSF_API
+#if defined(__GNUC__) && __GNUC__ >= 4
+#define DHPSF_API __attribute__((visibility("default")))
+#else
+#define DHPSF_API
+#endif
+#endif
 
 /* ---------------------------------------------------------------- errors */
 
@@ -50,10 +64,10 @@ typedef enum {
 } dhpsf_err;
 
 /* A static, human-readable string for any value (unknown codes included). */
-const char *dhpsf_strerror(int err);
+DHPSF_API const char *dhpsf_strerror(int err);
 
 /* "float" or "fixed": the arithmetic this build of the library uses. */
-const char *dhpsf_arithmetic(void);
+DHPSF_API const char *dhpsf_arithmetic(void);
 
 /* ----------------------------------------------------------- calibration */
 
@@ -111,10 +125,10 @@ typedef struct {
  * If line_out is not NULL it receives the 1-based line of the first error
  * (0 when the error is not tied to a line). Never reads past text+len.
  */
-dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out);
+DHPSF_API dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out);
 
 /* Checks every invariant listed at dhpsf_calib; parse calls it too. */
-dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
+DHPSF_API dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
 
 /*
  * Writes `cal` in the text format into out[0..cap), NUL-terminated. Returns
@@ -123,7 +137,7 @@ dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
  * length the text needs (add 1 for the NUL). Values are written with 9
  * significant digits, enough to read back every float bit for bit.
  */
-int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
+DHPSF_API int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
 
 /*
  * z for a measured orientation theta_deg in [0, 180): the unique unwrapped
@@ -132,7 +146,7 @@ int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
  * calibrated range is invalid, never clamped. p_out (may be NULL) receives
  * the calibrated p at that θ (NaN when invalid).
  */
-float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
+DHPSF_API float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
 
 /*
  * θ and p of channel c (0..2; any c for a single-table calibration) at
@@ -140,7 +154,7 @@ float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
  * table's z range or for a bad channel. theta_out is unwrapped (may leave
  * [0, 180)).
  */
-dhpsf_err dhpsf_calib_at_z(const dhpsf_calib *cal, int channel, float z_mm, float *theta_out, float *p_out);
+DHPSF_API dhpsf_err dhpsf_calib_at_z(const dhpsf_calib *cal, int channel, float z_mm, float *theta_out, float *p_out);
 
 /* ------------------------------------------------------------ processing */
 
@@ -177,10 +191,10 @@ enum { DHPSF_PEAK_FIT = 1, DHPSF_PEAK_COG = 2 };
  * (DHPSF_ERR_ARG for a value out of range, DHPSF_ERR_FORMAT for planes,
  * DHPSF_ERR_FRAME_SIZE when width < tile_w; the frame height is checked by
  * dhpsf_frame_begin). */
-dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);
+DHPSF_API dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);
 
 /* Bytes of workspace the configuration needs (0 if cfg or cal is invalid). */
-size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal);
+DHPSF_API size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal);
 
 #define DHPSF_WORKSPACE_ALIGN 16
 
@@ -193,11 +207,11 @@ typedef struct dhpsf_ctx dhpsf_ctx;
  * arrays are referenced, not copied. Errors: DHPSF_ERR_ARG, _SIZE, _ALIGN,
  * or the calibration/config validation error.
  */
-dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg,
+DHPSF_API dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg,
                      const dhpsf_calib *cal, dhpsf_ctx **ctx);
 
 /* The resolved configuration a context runs with. */
-const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx);
+DHPSF_API const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx);
 
 /* Sample types of input bands. Values are used as they are (no scaling):
  * the restored output comes back in the same units, as float. */
@@ -260,7 +274,7 @@ typedef struct {
     int restore_cols, restore_rows;  /* tiles of the restoration grid (depth grid + border) */
 } dhpsf_grid;
 
-dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);
+DHPSF_API dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);
 
 /*
  * Streaming: frame_begin, then push_rows with bands in order until `height`
@@ -268,12 +282,12 @@ dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);
  * as they are final. height must be >= tile_h; the band width must equal the
  * configured width (>= tile_w).
  */
-dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink);
-dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *band);
-dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx);
+DHPSF_API dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink);
+DHPSF_API dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *band);
+DHPSF_API dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx);
 
 /* The three calls above with the whole frame as one band (band->rows = height). */
-dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink *sink);
+DHPSF_API dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink *sink);
 
 /*
  * A ready-made sink that writes into caller-owned full-frame buffers.
@@ -289,7 +303,7 @@ typedef struct {
 } dhpsf_framebuf;
 
 /* Fills *sink so that it writes into *fb. */
-void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
+DHPSF_API void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
 
 /* -------------------------------------------------------- tile estimator */
 
@@ -300,7 +314,7 @@ void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
  * only (no calibration range check, z left NaN). Uses the context's
  * workspace, so it must not run concurrently with streaming on the same ctx.
  */
-dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out);
+DHPSF_API dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out);
 
 #ifdef __cplusplus
 }

@@ -121,26 +121,26 @@ typedef struct {
 } dhpsf_pixfmt_info;
 
 /* The format with that fourcc, or NULL when the library cannot convert it. */
-const dhpsf_pixfmt_info *dhpsf_pixfmt_find(uint32_t fourcc);
+DHPSF_API const dhpsf_pixfmt_info *dhpsf_pixfmt_find(uint32_t fourcc);
 
 /* The i-th supported format (0-based), NULL past the end: for listing. */
-const dhpsf_pixfmt_info *dhpsf_pixfmt_at(int i);
+DHPSF_API const dhpsf_pixfmt_info *dhpsf_pixfmt_at(int i);
 
 /* Fourcc from text: 1..4 characters, blank-padded ("Y10" = "Y10 "). Returns
  * 0 for an empty or longer string. Says nothing about support: see _find. */
-uint32_t dhpsf_pixfmt_fourcc_from_name(const char *name);
+DHPSF_API uint32_t dhpsf_pixfmt_fourcc_from_name(const char *name);
 
 /* The Bayer format of a pattern, bit depth (8, 10, 12, 16) and packing
  * (0 = unpacked, 1 = MIPI packed, 10 and 12 bits only); 0 if none exists. */
-uint32_t dhpsf_pixfmt_bayer_fourcc(dhpsf_cfa cfa, int bits, int packed);
+DHPSF_API uint32_t dhpsf_pixfmt_bayer_fourcc(dhpsf_cfa cfa, int bits, int packed);
 
 /* "RGGB", "GRBG", "GBRG", "BGGR" (exact, upper case) → the pattern; else NONE. */
-dhpsf_cfa dhpsf_pixfmt_cfa_from_name(const char *name);
+DHPSF_API dhpsf_cfa dhpsf_pixfmt_cfa_from_name(const char *name);
 
 /* Fewest bytes one row of `width` pixels occupies in memory plane 0 (the
  * smallest valid stride); 0 for width < 1. Packed formats round up to whole
  * groups (4 pixels for 10-bit, 2 for 12-bit). */
-size_t dhpsf_pixfmt_line_bytes(const dhpsf_pixfmt_info *f, int width);
+DHPSF_API size_t dhpsf_pixfmt_line_bytes(const dhpsf_pixfmt_info *f, int width);
 
 /*
  * Fewest bytes memory plane `plane` of a complete frame occupies given the
@@ -150,12 +150,12 @@ size_t dhpsf_pixfmt_line_bytes(const dhpsf_pixfmt_info *f, int width);
  * argument. A capture port compares a buffer's bytesused with this to find
  * short frames.
  */
-size_t dhpsf_pixfmt_frame_bytes(const dhpsf_pixfmt_info *f, int plane, int width, int height,
+DHPSF_API size_t dhpsf_pixfmt_frame_bytes(const dhpsf_pixfmt_info *f, int plane, int width, int height,
                                 size_t stride);
 
 /* Mirror index i into [0, n) without repeating the edge: -1 → 1, n → n-2.
  * For n == 1 every i maps to 0. For rows or columns of any format. */
-int dhpsf_pixfmt_reflect(int i, int n);
+DHPSF_API int dhpsf_pixfmt_reflect(int i, int n);
 
 /*
  * One row of output from source rows of memory plane 0, as float or (_u16)
@@ -176,9 +176,9 @@ int dhpsf_pixfmt_reflect(int i, int n);
  * Errors: DHPSF_ERR_ARG (NULL, width < 1, y < 0), DHPSF_ERR_FORMAT (planes
  * not 1 or 3, or 3 for a grey or YUV format).
  */
-dhpsf_err dhpsf_pixfmt_convert_row(const dhpsf_pixfmt_info *f, int width, int y, const void *above,
+DHPSF_API dhpsf_err dhpsf_pixfmt_convert_row(const dhpsf_pixfmt_info *f, int width, int y, const void *above,
                                        const void *row, const void *below, int planes, float *const out[3]);
-dhpsf_err dhpsf_pixfmt_convert_row_u16(const dhpsf_pixfmt_info *f, int width, int y, const void *above,
+DHPSF_API dhpsf_err dhpsf_pixfmt_convert_row_u16(const dhpsf_pixfmt_info *f, int width, int y, const void *above,
                                        const void *row, const void *below, int planes, uint16_t *const out[3]);
 
 /* A frame (or the rows of one) in memory: memory plane 0 only, which holds
@@ -194,7 +194,7 @@ typedef struct {
 /* Validates img: DHPSF_ERR_ARG (NULL, sizes < 1), DHPSF_ERR_FORMAT
  * (unsupported fourcc), DHPSF_ERR_SIZE (stride below a row, or size below
  * (height − 1)·stride + one row). The band functions call it. */
-dhpsf_err dhpsf_pixfmt_image_check(const dhpsf_pixfmt_image *img);
+DHPSF_API dhpsf_err dhpsf_pixfmt_image_check(const dhpsf_pixfmt_image *img);
 
 /*
  * Describes rows [y0, y0 + rows) of img as a band for dhpsf_push_rows,
@@ -207,7 +207,7 @@ dhpsf_err dhpsf_pixfmt_image_check(const dhpsf_pixfmt_image *img);
  * misaligned 16-bit rows): convert with dhpsf_pixfmt_convert_band(_u16) instead.
  * DHPSF_ERR_ARG for rows outside the frame.
  */
-dhpsf_err dhpsf_pixfmt_band_direct(const dhpsf_pixfmt_image *img, int planes, int y0, int rows,
+DHPSF_API dhpsf_err dhpsf_pixfmt_band_direct(const dhpsf_pixfmt_image *img, int planes, int y0, int rows,
                                    dhpsf_band *band);
 
 /*
@@ -220,9 +220,9 @@ dhpsf_err dhpsf_pixfmt_band_direct(const dhpsf_pixfmt_image *img, int planes, in
  * dhpsf_push_rows. Errors as dhpsf_pixfmt_image_check and _convert_row,
  * DHPSF_ERR_ARG for rows outside the frame or out_stride < width.
  */
-dhpsf_err dhpsf_pixfmt_convert_band(const dhpsf_pixfmt_image *img, int planes, int y0, int rows,
+DHPSF_API dhpsf_err dhpsf_pixfmt_convert_band(const dhpsf_pixfmt_image *img, int planes, int y0, int rows,
                                         float *const out[3], size_t out_stride, dhpsf_band *band);
-dhpsf_err dhpsf_pixfmt_convert_band_u16(const dhpsf_pixfmt_image *img, int planes, int y0, int rows,
+DHPSF_API dhpsf_err dhpsf_pixfmt_convert_band_u16(const dhpsf_pixfmt_image *img, int planes, int y0, int rows,
                                         uint16_t *const out[3], size_t out_stride, dhpsf_band *band);
 
 #ifdef __cplusplus
