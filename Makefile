@@ -12,7 +12,7 @@
 
 CROSS_COMPILE ?=
 FIXED ?= 0
-CC := $(CROSS_COMPILE)$(if $(filter default,$(origin CC)),gcc,$(CC))
+CC := $(if $(filter default,$(origin CC)),$(CROSS_COMPILE)gcc,$(CC))
 AR := $(if $(filter default,$(origin AR)),$(CROSS_COMPILE)ar,$(AR))
 PREFIX ?= /usr/local
 LIBDIR ?= $(PREFIX)/lib
@@ -68,7 +68,7 @@ TEST_NAMES := $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
 TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
 .PHONY: all lib tools check check-run test demo demo-run bench install install-lib install-tools \
-        clean deps deps-build deps-test kissfft kissfft-fetch
+        clean deps deps-build deps-test deps-locale kissfft kissfft-fetch
 
 all: lib tools
 
@@ -93,7 +93,12 @@ deps-build:
 deps-test: deps-build
 	@sh scripts/deps.sh libcmocka-dev binutils g++
 
-deps: deps-build deps-test $(DEPS_TARGETS) kissfft-fetch
+# tests/test_locale.c runs under a comma-decimal locale
+deps-locale:
+	@sh scripts/deps.sh locales
+	@sh scripts/locale-de.sh
+
+deps: deps-build deps-test deps-locale $(DEPS_TARGETS) kissfft-fetch
 
 # KissFFT: `make deps` fetches Debian's source (apt-get source); `make lib`
 # only checks the tree it is given against the pinned version and checksums.

@@ -1,7 +1,6 @@
 /* Calibration table: strict text parser, writer, validation and θ -> z.
  * The format is documented in docs/calibration.md. */
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 #include "dhpsf/dhpsf.h"
 #include "fmt.h"
@@ -148,7 +147,6 @@ static int split(char *buf, char **w, int max)
 /* 0 ok, DHPSF_ERR_CAL_SYNTAX if not a number, _NONFINITE for nan/inf. */
 static int num(const char *s, float *out)
 {
-    char *end;
     double v;
     const char *c;
     for (c = s; *c; c++)
@@ -156,8 +154,7 @@ static int num(const char *s, float *out)
             if (*c == 'n' || *c == 'N' || *c == 'i' || *c == 'I') return DHPSF_ERR_CAL_NONFINITE;
             return DHPSF_ERR_CAL_SYNTAX;
         }
-    v = strtod(s, &end);
-    if (end == s || *end) return DHPSF_ERR_CAL_SYNTAX;
+    if (dhpsf_parse_double(s, &v)) return DHPSF_ERR_CAL_SYNTAX;
     if (!(v == v) || v > 3.0e38 || v < -3.0e38) return DHPSF_ERR_CAL_NONFINITE;
     *out = (float)v;
     return 0;
@@ -165,14 +162,13 @@ static int num(const char *s, float *out)
 
 static int inum(const char *s, long lo, long hi, int *out)
 {
-    char *end;
     long v;
     const char *c = s;
     if (*c == '-' || *c == '+') c++;
     if (!*c) return DHPSF_ERR_CAL_SYNTAX;
     for (; *c; c++) if (*c < '0' || *c > '9') return DHPSF_ERR_CAL_SYNTAX;
     if (strlen(s) > 9) return DHPSF_ERR_CAL_RANGE;
-    v = strtol(s, &end, 10);
+    if (dhpsf_parse_long(s, &v)) return DHPSF_ERR_CAL_SYNTAX;
     if (v < lo || v > hi) return DHPSF_ERR_CAL_RANGE;
     *out = (int)v;
     return 0;

@@ -1,6 +1,8 @@
 /* The core may not use stdio (firmware links without it), so the
- * calibration writer formats numbers itself. 9 significant digits are what
- * a float needs to read back bit-identically through strtod. */
+ * calibration writer formats numbers itself, and reads them without strtod:
+ * strtod follows LC_NUMERIC, so a host program in a comma-decimal locale
+ * (de_DE) would reject every table. 9 significant digits are what a float
+ * needs to read back bit-identically. */
 #include <math.h>
 #include "fmt.h"
 
@@ -65,4 +67,66 @@ done:
     for (i = 0; i < k; i++) out[i] = buf[i];
     out[k] = '\0';
     return k;
+}
+
+static const double pow10_exact[23] = {
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
+    1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22
+};
+
+int dhpsf_parse_double(const char *s, double *out)
+{
+    unsigned long long mant = 0;
+    int neg = 0, digits = 0, sig = 0, e10 = 0, eneg = 0, ev = 0, edigits = 0;
+    double v;
+    if (*s == '+' || *s == '-') neg = (*s++ == '-');
+    for (; *s >= '0' && *s <= '9'; s++, digits++) {
+        if (sig < 19) { mant = mant * 10u + (unsigned)(*s - '0'); if (mant) sig++; }
+        else e10++;                      /* digits past the 19th only scale */
+    }
+    if (*s == '.') {
+        for (s++; *s >= '0' && *s <= '9'; s++, digits++) {
+            if (sig < 19) { mant = mant * 10u + (unsigned)(*s - '0'); if (mant) sig++; e10--; }
+        }
+    }
+    if (!digits) return -1;
+    if (*s == 'e' || *s == 'E') {
+        s++;
+        if (*s == '+' || *s == '-') eneg = (*s++ == '-');
+        for (; *s >= '0' && *s <= '9'; s++, edigits++)
+            if (ev < 100000) ev = ev * 10 + (*s - '0');
+        if (!edigits) return -1;
+        e10 += eneg ? -ev : ev;
+    }
+    if (*s) return -1;
+    v = (double)mant;
+    if (mant == 0 || e10 == 0) {
+        /* exact */
+    } else if (mant <= (1ull << 53) && e10 > 0 && e10 <= 22) {
+        v *= pow10_exact[e10];           /* one rounding: correctly rounded */
+    } else if (mant <= (1ull << 53) && e10 < 0 && e10 >= -22) {
+        v /= pow10_exact[-e10];
+    } else if (e10 > 0) {
+        for (; e10 > 22 && v < 1e308; e10 -= 22) v *= 1e22;
+        v = (v < 1e308) ? v * pow10_exact[e10 > 22 ? 22 : e10] : HUGE_VAL;
+    } else {
+        for (; e10 < -22 && v > 0.0; e10 += 22) v /= 1e22;
+        v /= pow10_exact[-e10 > 22 ? 22 : -e10];
+    }
+    *out = neg ? -v : v;
+    return 0;
+}
+
+int dhpsf_parse_long(const char *s, long *out)
+{
+    long v = 0;
+    int neg = 0, n = 0;
+    if (*s == '+' || *s == '-') neg = (*s++ == '-');
+    for (; *s >= '0' && *s <= '9'; s++) {
+        if (++n > 18) return -1;
+        v = v * 10 + (*s - '0');
+    }
+    if (!n || *s) return -1;
+    *out = neg ? -v : v;
+    return 0;
 }
