@@ -1,6 +1,7 @@
 /* Calibration table: strict text parser, writer, validation and θ -> z.
  * The format is documented in docs/calibration.md. */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 #include "dhpsf/dhpsf.h"
 #include "fmt.h"
@@ -10,92 +11,138 @@
 
 #define G real_get
 
+/* Records what was rejected (when the caller asked) and returns the code. */
+static dhpsf_err reject(dhpsf_problem *why, dhpsf_err code, const char *field, int index, const char *rule)
+{
+    if (why) { why->field = field; why->index = index; why->rule = rule; why->calib = 1; why->defaulted = 0; }
+    return code;
+}
+#define BAD(code, field, index, rule) return reject(why, (code), (field), (index), (rule))
+
 /* One θ/p table at the z samples: finite, strictly monotone in direction
- * dir (+1/-1, 0 = either), span below 180°, p in (0, 256]. */
-static dhpsf_err check_theta_p(const float *th, const float *p, int n, int *dir)
+ * dir (+1/-1, 0 = either), span below 180°, p in (0, 256]. fth/fp name the
+ * arrays in a report. */
+static dhpsf_err check_theta_p(const float *th, const float *p, int n, int *dir, const char *fth, const char *fp,
+                               dhpsf_problem *why)
 {
     int i, d;
-    for (i = 0; i < n; i++)
-        if (!real_finite(th[i]) || !real_finite(p[i])) return DHPSF_ERR_CAL_NONFINITE;
     for (i = 0; i < n; i++) {
-        if (!(G(p[i]) > 0 && G(p[i]) <= REAL(256))) return DHPSF_ERR_CAL_RANGE;
-        if (G(th[i]) > REAL(3600) || G(th[i]) < -REAL(3600)) return DHPSF_ERR_CAL_RANGE;
+        if (!real_finite(th[i])) BAD(DHPSF_ERR_CAL_NONFINITE, fth, i, "finite");
+        if (!real_finite(p[i])) BAD(DHPSF_ERR_CAL_NONFINITE, fp, i, "finite");
+    }
+    for (i = 0; i < n; i++) {
+        if (!(G(p[i]) > 0 && G(p[i]) <= REAL(256))) BAD(DHPSF_ERR_CAL_RANGE, fp, i, "in (0, 256] px");
+        if (G(th[i]) > REAL(3600) || G(th[i]) < -REAL(3600)) BAD(DHPSF_ERR_CAL_RANGE, fth, i, "in [-3600, 3600] deg");
     }
     d = real_order(th[1]) > real_order(th[0]) ? 1 : -1;
-    if (*dir && d != *dir) return DHPSF_ERR_CAL_MONOTONE;
+    if (*dir && d != *dir) BAD(DHPSF_ERR_CAL_MONOTONE, fth, 1, "monotone in the same direction as theta_deg");
     for (i = 1; i < n; i++) {
         dhpsf_order a = real_order(th[i - 1]), b = real_order(th[i]);
-        if (!(d > 0 ? b > a : b < a)) return DHPSF_ERR_CAL_MONOTONE;
+        if (!(d > 0 ? b > a : b < a)) BAD(DHPSF_ERR_CAL_MONOTONE, fth, i, "strictly monotone in z (unwrapped)");
     }
     {
         dhpsf_real span = G(th[n - 1]) - G(th[0]);
         if (span < 0) span = -span;
-        if (!(span < REAL(180))) return DHPSF_ERR_CAL_RANGE;
+        if (!(span < REAL(180))) BAD(DHPSF_ERR_CAL_RANGE, fth, n - 1, "total span below 180 deg");
     }
     *dir = d;
     return DHPSF_OK;
 }
 
+static const char *const ch_theta[3] = { "theta_ch[0]", "theta_ch[1]", "theta_ch[2]" };
+static const char *const ch_p[3] = { "p_ch[0]", "p_ch[1]", "p_ch[2]" };
+
 /* Written on dhpsf_real (real.h): the fixed build validates at init without
  * floating point. */
-dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal)
+dhpsf_err dhpsf_calib_check(const dhpsf_calib *cal, dhpsf_problem *why)
 {
     int i, dir = 0;
     dhpsf_err e;
-    if (!cal || !cal->z_mm || !cal->theta_deg || !cal->p_px) return DHPSF_ERR_ARG;
-    if (cal->n < 2 || cal->n > DHPSF_CAL_MAX_SAMPLES) return DHPSF_ERR_CAL_RANGE;
+    static const struct { size_t off; const char *name; } scalars[] = {
+        { offsetof(dhpsf_calib, sigma_px), "sigma_px" },
+        { offsetof(dhpsf_calib, theta_min_deg), "theta_min_deg" },
+        { offsetof(dhpsf_calib, theta_max_deg), "theta_max_deg" },
+        { offsetof(dhpsf_calib, p_min_px), "p_min_px" },
+        { offsetof(dhpsf_calib, p_max_px), "p_max_px" },
+        { offsetof(dhpsf_calib, annulus_lo_px), "annulus_lo_px" },
+        { offsetof(dhpsf_calib, annulus_hi_px), "annulus_hi_px" },
+        { offsetof(dhpsf_calib, smooth_px), "smooth_px" },
+        { offsetof(dhpsf_calib, wiener_snr), "wiener_snr" },
+        { offsetof(dhpsf_calib, conf_min), "conf_min" },
+    };
+    if (why) { why->field = NULL; why->index = -1; why->rule = NULL; why->calib = 0; why->defaulted = 0; }
+    if (!cal) BAD(DHPSF_ERR_ARG, "calib", -1, "not NULL");
+    if (!cal->z_mm) BAD(DHPSF_ERR_ARG, "z_mm", -1, "not NULL");
+    if (!cal->theta_deg) BAD(DHPSF_ERR_ARG, "theta_deg", -1, "not NULL");
+    if (!cal->p_px) BAD(DHPSF_ERR_ARG, "p_px", -1, "not NULL");
+    if (cal->n < 2 || cal->n > DHPSF_CAL_MAX_SAMPLES) BAD(DHPSF_ERR_CAL_RANGE, "n", -1, "in [2, 1024] samples");
     for (i = 0; i < cal->n; i++)
-        if (!real_finite(cal->z_mm[i])) return DHPSF_ERR_CAL_NONFINITE;
-    if (!real_finite(cal->sigma_px) || !real_finite(cal->theta_min_deg) || !real_finite(cal->theta_max_deg) ||
-        !real_finite(cal->p_min_px) || !real_finite(cal->p_max_px) || !real_finite(cal->annulus_lo_px) ||
-        !real_finite(cal->annulus_hi_px) || !real_finite(cal->smooth_px) || !real_finite(cal->wiener_snr) ||
-        !real_finite(cal->conf_min))
-        return DHPSF_ERR_CAL_NONFINITE;
-    e = check_theta_p(cal->theta_deg, cal->p_px, cal->n, &dir);
+        if (!real_finite(cal->z_mm[i])) BAD(DHPSF_ERR_CAL_NONFINITE, "z_mm", i, "finite");
+    for (i = 0; i < (int)(sizeof scalars / sizeof scalars[0]); i++) {
+        float v;
+        memcpy(&v, (const char *)cal + scalars[i].off, sizeof v);
+        if (!real_finite(v)) BAD(DHPSF_ERR_CAL_NONFINITE, scalars[i].name, -1, "finite");
+    }
+    e = check_theta_p(cal->theta_deg, cal->p_px, cal->n, &dir, "theta_deg", "p_px", why);
     if (e) return e;
     for (i = 0; i < cal->n; i++)
-        if (!(G(cal->z_mm[i]) > 0 && G(cal->z_mm[i]) <= REAL(1e6))) return DHPSF_ERR_CAL_RANGE;
+        if (!(G(cal->z_mm[i]) > 0 && G(cal->z_mm[i]) <= REAL(1e6))) BAD(DHPSF_ERR_CAL_RANGE, "z_mm", i, "in (0, 1e6] mm");
     for (i = 1; i < cal->n; i++)
-        if (!(real_order(cal->z_mm[i]) > real_order(cal->z_mm[i - 1]))) return DHPSF_ERR_CAL_MONOTONE;
-    if (cal->channels != 0 && cal->channels != 1 && cal->channels != 3) return DHPSF_ERR_CAL_RANGE;
+        if (!(real_order(cal->z_mm[i]) > real_order(cal->z_mm[i - 1])))
+            BAD(DHPSF_ERR_CAL_MONOTONE, "z_mm", i, "strictly increasing");
+    if (cal->channels != 0 && cal->channels != 1 && cal->channels != 3)
+        BAD(DHPSF_ERR_CAL_RANGE, "channels", -1, "0, 1 or 3");
     if (cal->channels == 3)
         for (i = 0; i < 3; i++) {
             int d = dir;
-            if (!cal->theta_ch[i] || !cal->p_ch[i]) return DHPSF_ERR_ARG;
-            e = check_theta_p(cal->theta_ch[i], cal->p_ch[i], cal->n, &d);
+            if (!cal->theta_ch[i]) BAD(DHPSF_ERR_ARG, ch_theta[i], -1, "not NULL when channels = 3");
+            if (!cal->p_ch[i]) BAD(DHPSF_ERR_ARG, ch_p[i], -1, "not NULL when channels = 3");
+            e = check_theta_p(cal->theta_ch[i], cal->p_ch[i], cal->n, &d, ch_theta[i], ch_p[i], why);
             if (e) return e;
         }
-    if (!(G(cal->sigma_px) > 0 && G(cal->sigma_px) <= REAL(64))) return DHPSF_ERR_CAL_RANGE;
+    if (!(G(cal->sigma_px) > 0 && G(cal->sigma_px) <= REAL(64))) BAD(DHPSF_ERR_CAL_RANGE, "sigma_px", -1, "in (0, 64] px");
     {
         dhpsf_real lo = G(dir > 0 ? cal->theta_deg[0] : cal->theta_deg[cal->n - 1]);
         dhpsf_real hi = G(dir > 0 ? cal->theta_deg[cal->n - 1] : cal->theta_deg[0]);
-        if (!(G(cal->theta_min_deg) < G(cal->theta_max_deg)) || G(cal->theta_min_deg) < lo - REAL(1e-3) ||
-            G(cal->theta_max_deg) > hi + REAL(1e-3))
-            return DHPSF_ERR_CAL_RANGE;
+        if (!(G(cal->theta_min_deg) < G(cal->theta_max_deg)))
+            BAD(DHPSF_ERR_CAL_RANGE, "theta_max_deg", -1, "above theta_min_deg");
+        if (G(cal->theta_min_deg) < lo - REAL(1e-3))
+            BAD(DHPSF_ERR_CAL_RANGE, "theta_min_deg", -1, "inside the table's theta range");
+        if (G(cal->theta_max_deg) > hi + REAL(1e-3))
+            BAD(DHPSF_ERR_CAL_RANGE, "theta_max_deg", -1, "inside the table's theta range");
     }
-    if (!(G(cal->p_min_px) > 0 && G(cal->p_min_px) <= G(cal->p_max_px) && G(cal->p_max_px) <= REAL(256)))
-        return DHPSF_ERR_CAL_RANGE;
+    if (!(G(cal->p_min_px) > 0)) BAD(DHPSF_ERR_CAL_RANGE, "p_min_px", -1, "above 0 px");
+    if (!(G(cal->p_min_px) <= G(cal->p_max_px))) BAD(DHPSF_ERR_CAL_RANGE, "p_max_px", -1, "at least p_min_px");
+    if (!(G(cal->p_max_px) <= REAL(256))) BAD(DHPSF_ERR_CAL_RANGE, "p_max_px", -1, "at most 256 px");
     if (cal->tile != 0 && (cal->tile < 32 || cal->tile > 1024 || (cal->tile & (cal->tile - 1))))
-        return DHPSF_ERR_CAL_RANGE;
-    if (cal->q < 0 || cal->q > 8) return DHPSF_ERR_CAL_RANGE;
-    if (G(cal->annulus_lo_px) < 0 || G(cal->annulus_hi_px) < 0 || G(cal->annulus_hi_px) > REAL(256) ||
-        (G(cal->annulus_hi_px) > 0 && G(cal->annulus_lo_px) >= G(cal->annulus_hi_px)))
-        return DHPSF_ERR_CAL_RANGE;
+        BAD(DHPSF_ERR_CAL_RANGE, "tile", -1, "0 or a power of two in [32, 1024]");
+    if (cal->q < 0 || cal->q > 8) BAD(DHPSF_ERR_CAL_RANGE, "q", -1, "in [0, 8]");
+    if (G(cal->annulus_lo_px) < 0) BAD(DHPSF_ERR_CAL_RANGE, "annulus_lo_px", -1, "at least 0 px");
+    if (G(cal->annulus_hi_px) < 0 || G(cal->annulus_hi_px) > REAL(256))
+        BAD(DHPSF_ERR_CAL_RANGE, "annulus_hi_px", -1, "in [0, 256] px");
+    if (G(cal->annulus_hi_px) > 0 && G(cal->annulus_lo_px) >= G(cal->annulus_hi_px))
+        BAD(DHPSF_ERR_CAL_RANGE, "annulus_lo_px", -1, "below annulus_hi_px");
     /* a lower annulus bound alone would be dropped by the writer, and a
      * suggested annulus must start above zero to be usable */
-    if (real_is_zero(cal->annulus_hi_px) && !real_is_zero(cal->annulus_lo_px)) return DHPSF_ERR_CAL_RANGE;
-    if (!real_is_zero(cal->annulus_hi_px) && !(G(cal->annulus_lo_px) > 0)) return DHPSF_ERR_CAL_RANGE;
-    if (G(cal->wiener_snr) != 0 && G(cal->wiener_snr) < REAL(1)) return DHPSF_ERR_CAL_RANGE;
+    if (real_is_zero(cal->annulus_hi_px) && !real_is_zero(cal->annulus_lo_px))
+        BAD(DHPSF_ERR_CAL_RANGE, "annulus_hi_px", -1, "given whenever annulus_lo_px is");
+    if (!real_is_zero(cal->annulus_hi_px) && !(G(cal->annulus_lo_px) > 0))
+        BAD(DHPSF_ERR_CAL_RANGE, "annulus_lo_px", -1, "above 0 px whenever annulus_hi_px is given");
+    if (G(cal->wiener_snr) != 0 && G(cal->wiener_snr) < REAL(1))
+        BAD(DHPSF_ERR_CAL_RANGE, "wiener_snr", -1, "0 or in [1, 1e6]");
     /* per-colour tables: the depth table is the green one, bit for bit */
-    if (cal->channels == 3 &&
-        (memcmp(cal->theta_deg, cal->theta_ch[1], sizeof(float) * (size_t)cal->n) != 0 ||
-         memcmp(cal->p_px, cal->p_ch[1], sizeof(float) * (size_t)cal->n) != 0))
-        return DHPSF_ERR_CAL_RANGE;
-    if (G(cal->smooth_px) < 0 || G(cal->smooth_px) > REAL(64)) return DHPSF_ERR_CAL_RANGE;
-    if (G(cal->wiener_snr) < 0 || G(cal->wiener_snr) > REAL(1e6)) return DHPSF_ERR_CAL_RANGE;
-    if (G(cal->conf_min) < 0 || G(cal->conf_min) > REAL(1e6)) return DHPSF_ERR_CAL_RANGE;
+    if (cal->channels == 3 && memcmp(cal->theta_deg, cal->theta_ch[1], sizeof(float) * (size_t)cal->n) != 0)
+        BAD(DHPSF_ERR_CAL_RANGE, "theta_ch[1]", -1, "equal to theta_deg (the depth table is green's)");
+    if (cal->channels == 3 && memcmp(cal->p_px, cal->p_ch[1], sizeof(float) * (size_t)cal->n) != 0)
+        BAD(DHPSF_ERR_CAL_RANGE, "p_ch[1]", -1, "equal to p_px (the depth table is green's)");
+    if (G(cal->smooth_px) < 0 || G(cal->smooth_px) > REAL(64)) BAD(DHPSF_ERR_CAL_RANGE, "smooth_px", -1, "in [0, 64] px");
+    if (G(cal->wiener_snr) < 0 || G(cal->wiener_snr) > REAL(1e6))
+        BAD(DHPSF_ERR_CAL_RANGE, "wiener_snr", -1, "0 or in [1, 1e6]");
+    if (G(cal->conf_min) < 0 || G(cal->conf_min) > REAL(1e6)) BAD(DHPSF_ERR_CAL_RANGE, "conf_min", -1, "in [0, 1e6]");
     return DHPSF_OK;
 }
+
+dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal) { return dhpsf_calib_check(cal, NULL); }
 
 /* ------------------------------------------------------------- parsing */
 

@@ -8,13 +8,29 @@ static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
 
 #define G real_get
 
-dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
+/* Reports the rejected member; `given` is the caller's value (0 = defaulted). */
+static dhpsf_err reject(dhpsf_problem *why, dhpsf_err code, const char *field, int given, const char *rule)
+{
+    if (why) {
+        why->field = field;
+        why->index = -1;
+        why->calib = 0;
+        why->defaulted = !given;
+        why->rule = rule;
+    }
+    return code;
+}
+#define BAD(code, field, given, rule) return reject(why, (code), (field), (given), (rule))
+
+/* Resolves *c in place (dhpsf_config_resolve) and reports what failed. */
+static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem *why)
 {
     dhpsf_err e;
     int big, small;
     dhpsf_real lo, hi, sm, sig, snr, conf;
-    if (!c || !cal) return DHPSF_ERR_ARG;
-    e = dhpsf_calib_validate(cal);
+    const dhpsf_config u = *c;   /* what the caller gave */
+    if (why) { why->field = NULL; why->index = -1; why->calib = 0; why->defaulted = 0; why->rule = NULL; }
+    e = dhpsf_calib_check(cal, why);
     if (e) return e;
     if (c->planes == 0) c->planes = 1;
     if (c->tile_w == 0) c->tile_w = cal->tile ? cal->tile : 256;
@@ -54,22 +70,50 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     c->wiener_snr = real_put(snr);
     c->conf_min = real_put(conf);
 
-    if (c->width < 1 || c->width > 65536) return DHPSF_ERR_ARG;
-    if (c->planes != 1 && c->planes != 3) return DHPSF_ERR_FORMAT;
-    if (c->depth_only != 0 && c->depth_only != 1) return DHPSF_ERR_ARG;
-    if (!is_pow2(c->tile_w) || !is_pow2(c->tile_h) || c->tile_w < 32 || c->tile_h < 32 ||
-        c->tile_w > 1024 || c->tile_h > 1024)
-        return DHPSF_ERR_ARG;
-    if (c->width < c->tile_w) return DHPSF_ERR_FRAME_SIZE;
-    if (c->q < 1 || c->q > 8 || (!c->depth_only && c->q < 2)) return DHPSF_ERR_ARG;
-    if (!(lo > 0) || !(hi > lo)) return DHPSF_ERR_ARG;
+    if (c->width < 1 || c->width > 65536) BAD(DHPSF_ERR_ARG, "width", 1, "in [1, 65536] px");
+    if (c->planes != 1 && c->planes != 3) BAD(DHPSF_ERR_FORMAT, "planes", u.planes, "1 or 3");
+    if (c->depth_only != 0 && c->depth_only != 1) BAD(DHPSF_ERR_ARG, "depth_only", 1, "0 or 1");
+    if (!is_pow2(c->tile_w) || c->tile_w < 32 || c->tile_w > 1024)
+        BAD(DHPSF_ERR_ARG, "tile_w", u.tile_w, "a power of two in [32, 1024]");
+    if (!is_pow2(c->tile_h) || c->tile_h < 32 || c->tile_h > 1024)
+        BAD(DHPSF_ERR_ARG, "tile_h", u.tile_h, "a power of two in [32, 1024]");
+    if (c->width < c->tile_w) BAD(DHPSF_ERR_FRAME_SIZE, "width", 1, "at least tile_w");
+    if (c->q < 1 || c->q > 8) BAD(DHPSF_ERR_ARG, "q", u.q, "in [1, 8]");
+    if (!c->depth_only && c->q < 2) BAD(DHPSF_ERR_ARG, "q", u.q, "at least 2 unless depth_only (windows must overlap)");
+    if (!(lo > 0)) BAD(DHPSF_ERR_ARG, "annulus_lo_px", !real_is_zero(u.annulus_lo_px), "above 0 px");
+    if (!(hi > lo)) BAD(DHPSF_ERR_ARG, "annulus_hi_px", !real_is_zero(u.annulus_hi_px), "above annulus_lo_px");
     /* the annulus (radius 2p) plus smoothing must stay well inside the tile */
-    if (!(2 * hi + 3 * sm + RINT(2) < RINT(small) / 2)) return DHPSF_ERR_ARG;
-    if (!(sm >= REAL(0.25) && sm <= REAL(16))) return DHPSF_ERR_ARG;
-    if (!(sig >= REAL(0.5) && sig <= REAL(1e4))) return DHPSF_ERR_ARG;
-    if (!(snr >= REAL(1) && snr <= REAL(1e6))) return DHPSF_ERR_ARG;
-    if (c->median != 1 && c->median != 3 && c->median != 5) return DHPSF_ERR_ARG;
-    if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG) return DHPSF_ERR_ARG;
-    if (!(conf >= 0 && conf <= REAL(1e6))) return DHPSF_ERR_ARG;
+    if (!(2 * hi + 3 * sm + RINT(2) < RINT(small) / 2))
+        BAD(DHPSF_ERR_ARG, "annulus_hi_px", !real_is_zero(u.annulus_hi_px),
+            "small enough for the tile: 2*annulus_hi_px + 3*smooth_px + 2 < min(tile_w, tile_h)/2");
+    if (!(sm >= REAL(0.25) && sm <= REAL(16)))
+        BAD(DHPSF_ERR_ARG, "smooth_px", !real_is_zero(u.smooth_px), "in [0.25, 16] px");
+    if (!(sig >= REAL(0.5) && sig <= REAL(1e4)))
+        BAD(DHPSF_ERR_ARG, "wiener_sigma", !real_is_zero(u.wiener_sigma), "in [0.5, 1e4]");
+    if (!(snr >= REAL(1) && snr <= REAL(1e6)))
+        BAD(DHPSF_ERR_ARG, "wiener_snr", !real_is_zero(u.wiener_snr), "in [1, 1e6]");
+    if (c->median != 1 && c->median != 3 && c->median != 5) BAD(DHPSF_ERR_ARG, "median", u.median, "1, 3 or 5");
+    if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG)
+        BAD(DHPSF_ERR_ARG, "peak", u.peak, "DHPSF_PEAK_FIT or DHPSF_PEAK_COG");
+    if (!(conf >= 0 && conf <= REAL(1e6))) BAD(DHPSF_ERR_ARG, "conf_min", !real_is_zero(u.conf_min), "in [0, 1e6]");
     return DHPSF_OK;
+}
+
+dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal)
+{
+    if (!cfg || !cal) return DHPSF_ERR_ARG;
+    return resolve(cfg, cal, NULL);
+}
+
+dhpsf_err dhpsf_config_check(const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_problem *why)
+{
+    dhpsf_config c;
+    if (!cfg) return reject(why, DHPSF_ERR_ARG, "config", 1, "not NULL");
+    if (!cal) {
+        dhpsf_err e = reject(why, DHPSF_ERR_ARG, "calib", 1, "not NULL");
+        if (why) why->calib = 1;
+        return e;
+    }
+    c = *cfg;
+    return resolve(&c, cal, why);
 }

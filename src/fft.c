@@ -20,9 +20,10 @@ static size_t align16(size_t v) { return (v + 15u) & ~(size_t)15u; }
 /* The fixed build fills KissFFT's plans itself: kiss_fft_alloc computes its
  * twiddles with double-precision cos/sin, which a core without floating
  * point must not link. Same layout, same factorisation (radix 4, then 2),
- * twiddles by CORDIC (within one Q31 step of KissFFT's own). The real-FFT
- * state mirrors struct kiss_fftr_state of KissFFT 131 (kiss_fftr.c), and a
- * test compares these plans with KissFFT's. */
+ * twiddles by a Q30 CORDIC (within 32 Q31 steps of KissFFT's own; 22 measured).
+ * The real-FFT state mirrors struct kiss_fftr_state of KissFFT 131
+ * (kiss_fftr.c, pinned by scripts/kissfft.pin); tests/kissplan.c compares
+ * these plans with KissFFT's. */
 struct dhpsf_kfr_state { kiss_fft_cfg substate; kiss_fft_cpx *tmpbuf; kiss_fft_cpx *super_twiddles; };
 
 static kiss_fft_cpx q31_of_angle(uint32_t bam)

@@ -89,6 +89,11 @@ struct dhpsf_ctx {
     dhpsf_s *zsel;             /* median scratch (median^2) */
     dhpsf_s *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
     float *row_depth, *row_conf, *row_out; /* width: rows handed to the sink */
+    /* integer outputs (sink_int.c): the caller's sink, and its rows */
+    dhpsf_sink_int isink;
+    uint16_t *irow_depth, *irow_conf;  /* width */
+    int32_t *irow_out;                 /* width */
+    dhpsf_tile_int *itiles;            /* cols_cap */
     int cols_cap, raw_rows;
     /* frame state */
     int in_frame;
@@ -161,6 +166,9 @@ void DHPSF_K(dhpsf_row_depth)(dhpsf_ctx *ctx, const dhpsf_est *t0, const dhpsf_e
 /* window.c (float build) */
 void dhpsf_hann_f32(float *w, int len);
 void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_hat, int signed_index);
+
+/* sink_int.c: the float sink that converts for ctx->isink. */
+void dhpsf_sink_int_bind(dhpsf_ctx *ctx, dhpsf_sink *sink);
 
 /* median.c */
 dhpsf_s dhpsf_median(dhpsf_s *v, int n);

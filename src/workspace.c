@@ -99,6 +99,10 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
 #endif
     FIELD(row_depth, float, cfg->width);
     FIELD(row_conf, float, cfg->width);
+    FIELD(irow_depth, uint16_t, cfg->width);
+    FIELD(irow_conf, uint16_t, cfg->width);
+    if (!cfg->depth_only) FIELD(irow_out, int32_t, cfg->width);
+    FIELD(itiles, dhpsf_tile_int, cols_cap);
 #undef FIELD
     return k.used + DHPSF_WORKSPACE_ALIGN;   /* headroom: the end is rounded up too */
 }

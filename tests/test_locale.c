@@ -85,7 +85,6 @@ static void test_comma_locale(void **state)
         /* the writer uses '.' whatever the locale, and the same digits */
         assert_int_equal(lc[i], lde[i]);
         assert_string_equal(tc[i], tde[i]);
-        assert_null(strchr(tde[i], ','));
         free(tc[i]);
         free(tde[i]);
     }

@@ -327,29 +327,52 @@ static void engine_free(engine *en)
     memset(en, 0, sizeof *en);
 }
 
+/* The option that sets a dhpsf_config member (dhpsf_problem.field). */
+static const char *option_of(const char *field)
+{
+    static const char *const map[][2] = {
+        { "tile_w", "--tile/--tile-w" }, { "tile_h", "--tile/--tile-h" }, { "q", "--q" },
+        { "annulus_lo_px", "--annulus" }, { "annulus_hi_px", "--annulus" }, { "smooth_px", "--smooth" },
+        { "wiener_sigma", "--wiener-sigma" }, { "wiener_snr", "--snr" }, { "median", "--median" },
+        { "conf_min", "--conf-min" }, { "peak", "--peak" }, { "depth_only", "--depth-only" },
+        { "width", "the input's width" }, { "planes", "the input's planes" },
+    };
+    size_t i;
+    for (i = 0; field && i < sizeof map / sizeof map[0]; i++)
+        if (strcmp(map[i][0], field) == 0) return map[i][1];
+    return field ? field : "?";
+}
+
 static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_calib *cal,
                           const char *in, int height)
 {
     dhpsf_config cfg = *want;
-    dhpsf_err e = dhpsf_config_resolve(&cfg, cal);
+    dhpsf_problem why;
+    dhpsf_err e = dhpsf_config_check(want, cal, &why);
     size_t size;
-    if (e == DHPSF_OK && height < cfg.tile_h)
-        e = DHPSF_ERR_FRAME_SIZE;
-    if (e == DHPSF_ERR_FRAME_SIZE) {
+    if (e == DHPSF_OK) e = dhpsf_config_resolve(&cfg, cal);
+    if (e == DHPSF_OK && height < cfg.tile_h) {
         report("%s: frame %dx%d is smaller than the %dx%d tile (choose a smaller --tile)", in,
                want->width, height, cfg.tile_w, cfg.tile_h);
         return -1;
     }
-    if (e != DHPSF_OK && cfg.q < 2 && !cfg.depth_only) {
-        report("%s: restoration needs overlapping tiles: --q 2..8 (or --depth-only)", in);
+    if (e == DHPSF_ERR_FRAME_SIZE) {
+        report("%s: frame width %d is smaller than the tile (choose a smaller --tile)", in, want->width);
+        return -1;
+    }
+    if (e != DHPSF_OK && why.calib) {
+        if (why.index >= 0)
+            report("%s: calibration rejected: %s[%d] must be %s (%s)", in, why.field, why.index, why.rule,
+                   dhpsf_strerror(e));
+        else
+            report("%s: calibration rejected: %s must be %s (%s)", in, why.field ? why.field : "?",
+                   why.rule ? why.rule : "valid", dhpsf_strerror(e));
         return -1;
     }
     if (e != DHPSF_OK) {
-        report("%s: configuration rejected (tile %dx%d, q %d, annulus %g..%g px, smooth %g px, "
-               "wiener-sigma %g, snr %g, median %d, conf-min %g): %s",
-               in, cfg.tile_w, cfg.tile_h, cfg.q, cfg.annulus_lo_px, cfg.annulus_hi_px,
-               cfg.smooth_px, cfg.wiener_sigma, cfg.wiener_snr, cfg.median, cfg.conf_min,
-               dhpsf_strerror(e));
+        report("%s: %s%s: %s must be %s", in, option_of(why.field),
+               why.defaulted ? " (not given: the default from the calibration)" : "", why.field ? why.field : "?",
+               why.rule ? why.rule : "valid");
         return -1;
     }
     if (en->valid && memcmp(&en->cfg, &cfg, sizeof cfg) == 0)

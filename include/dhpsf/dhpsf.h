@@ -127,8 +127,26 @@ typedef struct {
  */
 DHPSF_API dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out);
 
-/* Checks every invariant listed at dhpsf_calib; parse calls it too. */
+/*
+ * What a check rejected, so that a program can name it to its user. Every
+ * string is static (never freed, valid for the program's life).
+ */
+typedef struct {
+    const char *field;   /* the member as spelled in dhpsf_calib or dhpsf_config: "p_px",
+                            "theta_ch[2]", "tile_w", ...; NULL when nothing was rejected */
+    int index;           /* 0-based sample of an array member (z_mm, theta_deg, ...), else -1 */
+    int calib;           /* 1: a dhpsf_calib member; 0: a dhpsf_config member */
+    int defaulted;       /* 1: the config member was 0 and its default broke the rule */
+    const char *rule;    /* the rule broken, e.g. "in (0, 256] px" */
+} dhpsf_problem;
+
+/* Checks every invariant listed at dhpsf_calib; parse calls it too. The
+ * same as dhpsf_calib_check(cal, NULL). */
 DHPSF_API dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
+
+/* dhpsf_calib_validate that also says what it rejected (why may be NULL;
+ * on DHPSF_OK why->field is NULL). */
+DHPSF_API dhpsf_err dhpsf_calib_check(const dhpsf_calib *cal, dhpsf_problem *why);
 
 /*
  * Writes `cal` in the text format into out[0..cap), NUL-terminated. Returns
@@ -192,6 +210,13 @@ enum { DHPSF_PEAK_FIT = 1, DHPSF_PEAK_COG = 2 };
  * DHPSF_ERR_FRAME_SIZE when width < tile_w; the frame height is checked by
  * dhpsf_frame_begin). */
 DHPSF_API dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);
+
+/* The checks of dhpsf_config_resolve on a copy of *cfg (cfg is not changed),
+ * reporting the member that failed: a dhpsf_config member, or a dhpsf_calib
+ * one (why->calib = 1) when the calibration does not validate. why may be
+ * NULL. Returns what dhpsf_config_resolve and dhpsf_init would return for
+ * this configuration. */
+DHPSF_API dhpsf_err dhpsf_config_check(const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_problem *why);
 
 /* Bytes of workspace the configuration needs (0 if cfg or cal is invalid). */
 DHPSF_API size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal);
@@ -304,6 +329,54 @@ typedef struct {
 
 /* Fills *sink so that it writes into *fb. */
 DHPSF_API void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
+
+/* ------------------------------------------------------ integer outputs */
+
+/*
+ * The same outputs in integers, for firmware that must not touch floating
+ * point (the FIXED=1 build links no float helper when only these are used):
+ * dhpsf_frame_begin_int / dhpsf_process_frame_int beside their float
+ * versions, from the same context; dhpsf_push_rows and dhpsf_frame_end are
+ * shared. Each value is the float output rounded to nearest (halves away
+ * from zero) in the unit stated, converted without floating point, so both
+ * builds give exactly the float interface's numbers in these units.
+ */
+#define DHPSF_DEPTH_INVALID 0u      /* depth_dmm of an invalid pixel or tile */
+#define DHPSF_DEPTH_DMM_MAX 65535u  /* depth_dmm saturates here (z >= 6553.45 mm) */
+#define DHPSF_CONF_ROW_FRAC 8       /* conf rows: uint16, Q8.8 (conf·256), saturating at 65535 */
+#define DHPSF_TILE_FRAC 16          /* the Q16.16 fields of dhpsf_tile_int */
+
+/* One estimate per tile of the depth grid, in integers (dhpsf_tile). */
+typedef struct {
+    int32_t theta_q16;    /* θ in degrees, Q16.16, [0, 180·2^16); -1 if no peak */
+    int32_t p_q16;        /* p in px, Q16.16; -1 if no peak */
+    int32_t conf_q16;     /* confidence, Q16.16, >= 0, saturating at INT32_MAX */
+    uint16_t z_dmm;       /* z in 0.1 mm after the median filter, 1..65535; 0 = invalid */
+    uint16_t valid;       /* 1 when valid (then z_dmm != 0), else 0 */
+} dhpsf_tile_int;
+
+/*
+ * Integer sink. Called like dhpsf_sink (caller's thread, data valid only
+ * during the call, any callback may be NULL).
+ *  depth:    pixel row y: depth_dmm[width] (0.1 mm, DHPSF_DEPTH_INVALID = 0
+ *            for invalid) and conf_q8[width] (Q8.8, see DHPSF_CONF_ROW_FRAC);
+ *  restored: plane `plane` of row y, width values in the input's units
+ *            (a U8 input gives ~0..255), not clamped: the Wiener filter may
+ *            ring slightly below 0 or above the input's maximum;
+ *  tiles:    one final row of the depth grid.
+ */
+typedef struct {
+    void *user;
+    void (*depth)(void *user, int y, const uint16_t *depth_dmm, const uint16_t *conf_q8, int width);
+    void (*restored)(void *user, int plane, int y, const int32_t *data, int width);
+    void (*tiles)(void *user, int grid_row, const dhpsf_tile_int *tiles, int grid_cols);
+} dhpsf_sink_int;
+
+/* dhpsf_frame_begin with an integer sink (NULL: outputs discarded). */
+DHPSF_API dhpsf_err dhpsf_frame_begin_int(dhpsf_ctx *ctx, int height, const dhpsf_sink_int *sink);
+
+/* dhpsf_process_frame with an integer sink. */
+DHPSF_API dhpsf_err dhpsf_process_frame_int(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink_int *sink);
 
 /* -------------------------------------------------------- tile estimator */
 

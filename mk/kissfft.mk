@@ -1,0 +1,7 @@
+# tests/kissplan.c: the fixed build's hand-made KissFFT plans (src/fft.c)
+# against KissFFT's own. It looks inside KissFFT, so it is compiled like the
+# core (its flags, the KissFFT tree) and only for FIXED=1; make check runs it
+# through tests/kissplan_test.sh.
+$(B)/tests/kissplan: tests/kissplan.c $(LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(LDFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra -Werror $(CPPFLAGS_CORE) -o $@ $< $(LIB) -lm
