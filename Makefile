@@ -59,12 +59,16 @@ LIB := $(B)/libdhpsf.a
 SOLIB := $(B)/libdhpsf.so
 SOLIB_REAL := $(B)/libdhpsf.so.$(VERSION)
 
-TOOL_COMMON_SRC := tools/imgio.c tools/preview.c tools/toolutil.c
+# the tools' shared helpers (tools/common/); the programs' rules are in mk/tools.mk
+TOOL_COMMON_SRC := $(wildcard tools/common/*.c)
 TOOL_COMMON_OBJ := $(TOOL_COMMON_SRC:tools/%.c=$(B)/tools/%.o)
+TOOL_HDRS := $(wildcard tools/*/*.h)
 TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim $(B)/dhpsf-agree
 TOOL_LIBS := $(LIB) -lpng -lm
 
-TEST_NAMES := $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
+# tests/unit/test_*.c: the core's CMocka tests; tests/support/: what they share
+# (a test_*.c still at the top of tests/ is built too, until it moves to its folder)
+TEST_NAMES := $(basename $(notdir $(wildcard tests/unit/test_*.c tests/test_*.c)))
 TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
 .PHONY: all lib tools check check-run test demo demo-run bench install install-lib install-tools \
@@ -93,7 +97,7 @@ deps-build:
 deps-test: deps-build
 	@sh scripts/deps.sh libcmocka-dev binutils g++
 
-# tests/test_locale.c runs under a comma-decimal locale
+# tests/unit/test_locale.c runs under a comma-decimal locale
 deps-locale:
 	@sh scripts/deps.sh locales
 	@sh scripts/locale-de.sh
@@ -142,36 +146,23 @@ $(B)/$(SONAME): $(SOLIB_REAL)
 $(SOLIB): $(B)/$(SONAME)
 	ln -sf $(SONAME) $@
 
-$(B)/tools/%.o: tools/%.c
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools -c $< -o $@
-
-$(B)/dhpsf: $(B)/tools/dhpsf.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-calib: $(B)/tools/dhpsf-calib.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-agree: $(B)/tools/dhpsf-agree.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-$(B)/dhpsf-sim: $(B)/tools/dhpsf-sim.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-# the benchmark replays the pipeline's transforms, so it sees the internals
-$(B)/tools/dhpsf-bench.o: tools/dhpsf-bench.c
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -c $< -o $@
-
-$(B)/dhpsf-bench: $(B)/tools/dhpsf-bench.o $(TOOL_COMMON_OBJ) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $< $(TOOL_COMMON_OBJ) $(TOOL_LIBS)
-
 # ------------------------------------------------------------------ tests
-$(B)/tests/%.o: tests/%.c
+TEST_CPPFLAGS := -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools/common -Itools/golden -Itests/support
+$(B)/tests/%.o: tests/unit/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Isrc -Itools -Itests -c $< -o $@
+	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
+$(B)/tests/%.o: tests/support/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
+$(B)/tests/%.o: tests/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
 
 $(B)/tests/test_%: $(B)/tests/test_%.o $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(LIB)
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $< $(B)/tests/testutil.o $(TOOL_COMMON_OBJ) $(TOOL_LIBS) -lcmocka
 
-# A libc malloc that aborts: the processing runs under it (tests/noalloc.c).
-$(B)/tests/noalloc.so: tests/noalloc.c
+# A libc malloc that aborts: the processing runs under it (tests/support/noalloc.c).
+$(B)/tests/noalloc.so: tests/support/noalloc.c
 	@mkdir -p $(@D)
 	$(CC) -O2 -shared -fPIC -o $@ $< -ldl
 

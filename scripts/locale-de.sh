@@ -1,5 +1,5 @@
 #!/bin/sh
-# make deps: the comma-decimal locale tests/test_locale.c runs under
+# make deps: the comma-decimal locale tests/unit/test_locale.c runs under
 # (de_DE.UTF-8), generated from Debian's locales package when missing.
 set -eu
 have() { locale -a 2>/dev/null | grep -qix 'de_DE.utf-\{0,1\}8'; }

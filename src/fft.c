@@ -22,7 +22,7 @@ static size_t align16(size_t v) { return (v + 15u) & ~(size_t)15u; }
  * point must not link. Same layout, same factorisation (radix 4, then 2),
  * twiddles by a Q30 CORDIC (within 32 Q31 steps of KissFFT's own; 22 measured).
  * The real-FFT state mirrors struct kiss_fftr_state of KissFFT 131
- * (kiss_fftr.c, pinned by scripts/kissfft.pin); tests/kissplan.c compares
+ * (kiss_fftr.c, pinned by scripts/kissfft.pin); tests/platform/kissplan.c compares
  * these plans with KissFFT's. */
 struct dhpsf_kfr_state { kiss_fft_cfg substate; kiss_fft_cpx *tmpbuf; kiss_fft_cpx *super_twiddles; };
 

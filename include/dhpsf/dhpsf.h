@@ -32,7 +32,7 @@ extern "C" {
 
 /* Marks every public function. The library is compiled with
  * -fvisibility=hidden, so these are the only symbols libdhpsf.so exports
- * (tests/abi_test.sh checks it). A vendor may predefine DHPSF_API. */
+ * (tests/platform/test_abi.sh checks it). A vendor may predefine DHPSF_API. */
 #ifndef DHPSF_API
 #if defined(__GNUC__) && __GNUC__ >= 4
 #define DHPSF_API __attribute__((visibility("default")))
