@@ -217,5 +217,10 @@ clean:
 	rm -rf $(B)/core $(B)/kiss $(B)/tools $(B)/tests $(B)/fuzz $(LIB) $(SOLIB) $(SOLIB_REAL) $(B)/$(SONAME) \
 	    $(B)/dhpsf.pc $(TOOLS) $(EXTRA_TOOLS) $(B)/dhpsf-bench out
 
-# The .d files the compiles wrote (any subdirectory of the build).
--include $(shell find $(B) -name '*.d' 2>/dev/null)
+# The .d files the compiles wrote (any subdirectory of the build). -MP covers
+# a header that went away; a source that moved (its old .d still names it)
+# gets an empty rule too, so the object is remade from its new place.
+DEP_FILES := $(shell find $(B) -name '*.d' 2>/dev/null)
+-include $(DEP_FILES)
+DEP_SOURCES := $(sort $(if $(DEP_FILES),$(shell sed -n 's/^[^:]*: *\([^ \\]*\.c[p]*\)\( .*\)\{0,1\}$$/\1/p' $(DEP_FILES))))
+$(foreach f,$(filter-out $(wildcard $(DEP_SOURCES)),$(DEP_SOURCES)),$(eval $(f):))
