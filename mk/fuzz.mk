@@ -13,7 +13,11 @@ FUZZ_FLAGS := -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer,address,undefined
 FUZZ_CORE_SRC := src/calib.c src/calib_blob.c src/fmt.c src/errors.c
 FUZZ_BINS := $(B)/fuzz/fuzz_calib_text $(B)/fuzz/fuzz_calib_blob
 
-.PHONY: fuzz fuzz-build fuzz-force
+.PHONY: fuzz fuzz-build fuzz-force deps-fuzz
+# make deps (and so make check) installs the fuzzers' compiler and runtime
+deps-fuzz:
+	@sh scripts/deps.sh clang libclang-rt-14-dev
+DEPS_TARGETS += deps-fuzz
 fuzz-build: $(FUZZ_BINS)
 
 # rewritten only when the compiler or flags change, so FUZZ_DEFS=... rebuilds

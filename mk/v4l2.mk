@@ -67,8 +67,8 @@ bench: bench-stream
 # the Makefile's install takes the headers and $(EXTRA_TOOLS); the capture library is ours
 install: install-v4l2
 install-v4l2: $(CAPTURE_LIB)
-	install -d $(DESTDIR)$(PREFIX)/lib
-	install -m 644 $(CAPTURE_LIB) $(DESTDIR)$(PREFIX)/lib/
+	install -d $(DESTDIR)$(LIBDIR)
+	install -m 644 $(CAPTURE_LIB) $(DESTDIR)$(LIBDIR)/
 
 clean: clean-v4l2
 clean-v4l2:

@@ -1,4 +1,4 @@
-/* Power cepstrum estimator of the lobe pair (ALGORITHM.md §2.2–2.5).
+/* Power cepstrum estimator of the lobe pair (docs/algorithm.md §2.2–2.5).
  * The pair d = p·(cos θ, sin θ) puts a point-symmetric pair of positive
  * cepstral peaks at lag ±2d; we search one half-plane of the annulus. */
 #include <math.h>
@@ -42,7 +42,7 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out)
         s->logp[i] = pw;
         if (pw > peak) peak = pw;
     }
-    /* ε relative to the spectrum's peak (ALGORITHM.md §2.2): a floor 60 dB
+    /* ε relative to the spectrum's peak (docs/algorithm.md §2.2): a floor 60 dB
      * down that only keeps log() finite where the spectrum vanishes */
     eps = 1e-6f * peak + 1e-30f;
     for (i = 0; i < total; i++) s->logp[i] = logf(s->logp[i] + eps);

@@ -1,5 +1,5 @@
 /* Configuration defaults: a user who only has a calibration gets sensible
- * parameters. Derivations follow ALGORITHM.md §2–3. Written on dhpsf_real
+ * parameters. Derivations follow docs/algorithm.md §2–3. Written on dhpsf_real
  * (real.h) so that the fixed build resolves them without floating point. */
 #include "dhpsf/dhpsf.h"
 #include "real.h"

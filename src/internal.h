@@ -163,7 +163,7 @@ dhpsf_s DHPSF_K(dhpsf_inv_weight)(const dhpsf_ctx *ctx, int y);
 void DHPSF_K(dhpsf_row_depth)(dhpsf_ctx *ctx, const dhpsf_est *t0, const dhpsf_est *t1, int y);
 #define dhpsf_row_depth DHPSF_K(dhpsf_row_depth)
 
-/* window.c (float build) */
+/* window_f32.c (float build) */
 void dhpsf_hann_f32(float *w, int len);
 void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_hat, int signed_index);
 

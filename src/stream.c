@@ -83,7 +83,7 @@ static void restore_tile(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s thet
 
 /* Lobe pair to restore plane pl of depth column jd with: the depth plane's
  * own estimate, or, with per-colour tables, that colour's θ and p at the
- * tile's distance (ALGORITHM.md §4: removes the colour fringes one table leaves). */
+ * tile's distance (docs/algorithm.md §4: removes the colour fringes one table leaves). */
 static void params_for(const dhpsf_ctx *ctx, int pl, int jd, dhpsf_s *theta, dhpsf_s *p)
 {
     *theta = ctx->res_theta[jd];

@@ -1,4 +1,4 @@
-/* Wiener restoration filter for one tile (ALGORITHM.md §3). The lobe-pair
+/* Wiener restoration filter for one tile (docs/algorithm.md §3). The lobe-pair
  * transfer D̂ = cos(α·k + β·l) is separable through the angle-addition rule,
  * so per tile only m + n/2 + 1 sines and cosines are evaluated, not m·n.
  * The tile's weighted mean times the window (μ·w, spectrum μ·Ŵ) passes

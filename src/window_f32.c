@@ -2,7 +2,7 @@
 #include <math.h>
 #include "internal.h"
 
-/* 1-D Hann, w(m) = ½[1 − cos(2πm/(len−1))] (ALGORITHM.md §2.1); the 2-D
+/* 1-D Hann, w(m) = ½[1 − cos(2πm/(len−1))] (docs/algorithm.md §2.1); the 2-D
  * window is the outer product of two of these. */
 void dhpsf_hann_f32(float *w, int len)
 {

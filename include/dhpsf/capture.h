@@ -1,6 +1,6 @@
 /*
- * dhpsf capture: a backend-neutral camera interface for the ports (V4L2 now,
- * libcamera later). Not part of the core library: link libdhpsf_capture.a
+ * dhpsf capture: a backend-neutral camera interface for the ports (V4L2 and
+ * libcamera). Not part of the core library: link libdhpsf_capture.a
  * (ports/), which allocates its handle and talks to the operating system.
  *
  * Life of a stream:

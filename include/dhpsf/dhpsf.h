@@ -99,7 +99,7 @@ typedef struct {
     float smooth_px;          /* suggested cepstrum smoothing s */
     float wiener_snr;         /* suggested Wiener SNR, 0 or [1, 1e6] */
     float conf_min;           /* suggested confidence threshold */
-    /* Per-colour tables (ALGORITHM.md §4, ours): channels = 3 gives θ and p of
+    /* Per-colour tables (docs/algorithm.md §4, ours): channels = 3 gives θ and p of
      * the R, G, B lobe pairs at the same z_mm samples; each theta_ch[c] obeys
      * the rules of theta_deg (same direction). The depth table
      * (theta_deg, p_px) is then the depth plane's (G). channels = 0 or 1: one
@@ -179,7 +179,7 @@ DHPSF_API dhpsf_err dhpsf_calib_at_z(const dhpsf_calib *cal, int channel, float 
 /*
  * Configuration. Every field left 0 takes a default; dhpsf_config_resolve
  * shows the values actually used. Defaults come from the calibration where it
- * has an opinion, otherwise from the paper (ALGORITHM.md §2–3, §5).
+ * has an opinion, otherwise from the paper (docs/algorithm.md §2–3, §5).
  */
 typedef struct {
     int width;            /* frame width in px, required; the workspace scales with it */

@@ -92,6 +92,14 @@ bad "option missing its value" --calib "$CAL" --in "$tmp/ok.pgm" --depth
 bad "bad tile value" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --tile 48
 bad "non-numeric q" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --q four
 bad "unwritable output" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/no/such/dir/d.pfm"
+# the library names the rejected field (dhpsf_config_check) and the message the option
+names() {
+    cases=$((cases + 1))
+    if grep -q -- "$2" "$tmp/err"; then echo "ok   $1 names it: $2"; else
+        echo "FAIL $1: the message does not name '$2': $(cat "$tmp/err")"; failed=$((failed + 1)); fi
+}
+bad "annulus too wide for the tile" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --annulus 5,40
+names "annulus too wide for the tile" "--annulus: annulus_hi_px must be"
 
 # -------------------------------------------------------------- good run
 cases=$((cases + 1))

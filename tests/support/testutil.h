@@ -55,7 +55,7 @@ void tu_render_focus(const float *src, float *dst, int w, int h, double sigma_px
 void tu_render_point_pair(float *dst, int w, int h, double cx, double cy, double theta_deg, double p_px,
                           double sigma_px, double energy);
 /* i = Σ_l (src · [label == l]) * pair(θ_l, p_l): the layered depth model of
- * ALGORITHM.md §1 for a scene of nlabels depths. dst is overwritten. */
+ * docs/algorithm.md §1 for a scene of nlabels depths. dst is overwritten. */
 void tu_render_layers(const float *src, const unsigned char *label, int nlabels, const double *theta_deg,
                       const double *p_px, double sigma_px, float *dst, int w, int h);
 

@@ -1,4 +1,4 @@
-/* The per-tile estimator (ALGORITHM.md §2): random texture convolved with a
+/* The per-tile estimator (docs/algorithm.md §2): random texture convolved with a
  * lobe pair of known θ, p (pixel-integrated Gaussian lobes, σ = 1.3 px, mild
  * noise) must come back as that θ, p; textureless and pure-noise tiles must
  * not produce a confident peak. */

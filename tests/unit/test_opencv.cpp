@@ -6,7 +6,7 @@
 //              (layout: spec[c*m + k] = F(row k, column c), the transposed half spectrum)
 //   hann       dhpsf_hann_f32 vs cv::createHanningWindow. OpenCV's 2-D window is
 //              sqrt(w(i)·w(j)) of the same 1-D formula ½[1 − cos(2πi/(N−1))]; the
-//              library (ALGORITHM.md §2.1) uses the product w(i)·w(j), i.e. its square
+//              library (docs/algorithm.md §2.1) uses the product w(i)·w(j), i.e. its square
 //   smooth     the cepstrum region the estimator smoothed (ctx->s.cep after
 //              dhpsf_estimate_tile) vs an OpenCV power cepstrum (dft → log(|F|²+ε) →
 //              idft), annulus mask and cv::GaussianBlur (the smoothing itself is static
@@ -221,7 +221,7 @@ double median_of(std::vector<float> v)
     return 0.5 * (a + b);
 }
 
-// The estimator of ALGORITHM.md §2 with the library's conventions, in OpenCV.
+// The estimator of docs/algorithm.md §2 with the library's conventions, in OpenCV.
 Est opencv_estimate(const cv::Mat &tile, const dhpsf_config &rc)
 {
     const int m = tile.rows, n = tile.cols;

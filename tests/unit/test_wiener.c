@@ -1,4 +1,4 @@
-/* Restoration (ALGORITHM.md §3): a textured scene imaged through the lobe
+/* Restoration (docs/algorithm.md §3): a textured scene imaged through the lobe
  * pair at one depth comes back closer to the all-in-focus image (texture *
  * one lobe) than the coded input, by a stated margin; the Wiener gain keeps
  * noise bounded. */
@@ -18,7 +18,7 @@
  * the lobe's own blur: undoing more than the twin (the library's default
  * σ̂, tuned on the physical simulator's sharper all-in-focus target) would
  * sharpen past it. So the filter here models exactly one lobe: σ̂ = M/(2πσ)
- * with a 20% margin, the ringing-safe width of ALGORITHM.md §3. */
+ * with a 20% margin, the ringing-safe width of docs/algorithm.md §3. */
 static dhpsf_config lobe_config(int width, int tile)
 {
     dhpsf_config c = tu_config(width, tile, 4);

@@ -1,4 +1,4 @@
-/* Hann window values (ALGORITHM.md §2.1) and overlap-add exactness (§3):
+/* Hann window values (docs/algorithm.md §2.1) and overlap-add exactness (§3):
  * a flat frame restores to itself everywhere, borders included, for any q
  * and frame sizes that are no multiple of the step. */
 #include <math.h>

@@ -8,7 +8,7 @@
  * from dhpsf_estimate_tile, the estimator the processing itself runs, so the
  * table and the depth maps cannot disagree about conventions or biases.
  *
- * Per-colour tables ("channels 3", ALGORITHM.md §4): three stacks, one per
+ * Per-colour tables ("channels 3", docs/algorithm.md §4): three stacks, one per
  * colour, on the same z list (R,G,B order; or the index CSV "channel,...,stack"
  * that dhpsf-sim stack --rgb writes), or one stack of PPMs with --rgb, whose
  * three planes are measured separately. The depth table is green's. */

@@ -533,7 +533,7 @@ static void gen_frame(const char *dir, const char *name, int w, int h, int plane
     cfg.width = w; cfg.planes = planes; cfg.tile_w = cfg.tile_h = 64; cfg.q = 4; cfg.median = 3;
     cfg.conf_min = -1.0f;   /* first pass: every tile with a peak, to place the threshold */
 
-    /* layered depth model (ALGORITHM.md §1): each depth layer's texture blurred by its own pairs */
+    /* layered depth model (docs/algorithm.md §1): each depth layer's texture blurred by its own pairs */
     texture_leaves(src, w, h, planes, 30.0 * scale, 220.0 * scale, 6.0 * scale, s);
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {

@@ -1,5 +1,5 @@
 /*
- * Fourier optics of the double-helix camera (ALGORITHM.md §1).
+ * Fourier optics of the double-helix camera (docs/algorithm.md §1).
  *
  * Sampling: an nfft×nfft grid holds the pupil; its FFT is the field in the
  * image plane sampled at λ·F#·D/nfft per sample for a pupil D samples

@@ -1,5 +1,5 @@
 /* Fourier optics of a camera with a double-helix CGH in its aperture stop
- * (ALGORITHM.md §1): the phase element's design (Gauss-Laguerre start,
+ * (docs/algorithm.md §1): the phase element's design (Gauss-Laguerre start,
  * multi-plane Gerchberg-Saxton) and the PSF at any distance and wavelength,
  * sampled one PSF sample per sensor pixel. A tool module: it allocates. */
 #ifndef DHPSF_TOOLS_OPTICS_H
