@@ -38,7 +38,7 @@ make --no-print-directory -j2 lib KISSFFT_DIR="$kiss" LIBCAMERA=0 >"$tmp/lib.log
 say "make lib KISSFFT_DIR=$kiss: ok without apt-get/dpkg on PATH"
 grep -E 'apt-get|dpkg|deps:' "$tmp/lib.log" && fail "make lib mentioned the package tools"
 readelf -d build/libdhpsf.so | grep SONAME | sed 's/^ */test_vendor: readelf -d: /'
-ls -l build/libdhpsf.so* | awk '{print "test_vendor:   " $(NF-2) " " $(NF-1) " " $NF}'
+for f in build/libdhpsf.so*; do if [ -L "$f" ]; then say "  $f -> $(readlink "$f")"; else say "  $f"; fi; done
 B=build sh tests/platform/test_abi.sh || fail "exported-symbol test"
 
 # header dependencies: touching a public header rebuilds what includes it
