@@ -44,6 +44,16 @@ else
   fail=1
 fi
 
+# every function a public header declares carries DHPSF_API (else the shared
+# library hides it and a program linking -ldhpsf fails)
+bare=$(grep -nE '^(const |unsigned |struct )?[a-z_][a-z0-9_]* \**dhpsf_[a-z0-9_]*\(' "$root"/include/dhpsf/*.h |
+  grep -v ':typedef ' | sed "s|^$root/||")
+if [ -n "$bare" ]; then
+  echo "test_abi: FAIL: public functions declared without DHPSF_API:"
+  echo "$bare" | sed 's/^/  /'
+  fail=1
+fi
+
 # the other direction: what the headers promise is there
 sed -n 's/^DHPSF_API [^(]*[ *]\(dhpsf_[a-z0-9_]*\)(.*/\1/p' "$root"/include/dhpsf/*.h | sort -u >"$tmp/declared"
 : >"$tmp/ports"
