@@ -61,15 +61,20 @@ $(GST_PLUGIN): $(GST_OBJ) $(LIB) ports/gstreamer/exports.map
 		-Wl,-z,defs $(GST_LIBS) -lm
 
 # links the element's objects directly (its GObject type is not exported by the plugin)
-$(GST_UNIT): tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_HDRS) | deps-test
+$(GST_UNIT): tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports -Iports/gstreamer -o $@ \
 		tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_CHECK_LIBS) -lcmocka -lm
 endif
 
-check: gst-check-build
-# after everything else is built: the sub-make must not race the parent for the library
-gst-check-build: deps-test all
+# make deps installs the packages (before the make that runs the tests reads
+# the makefiles); the plugin and its test then build after everything else:
+# the sub-make must not race the parent for the library
+ifneq ($(GST),0)
+DEPS_TARGETS += deps-gst
+endif
+check-run: gst-check-build
+gst-check-build: all
 	@if [ "$(GST)" != 0 ] && [ -z "$(CROSS_COMPILE)" ]; then $(MAKE) --no-print-directory gst; fi
 
 clean: clean-gst

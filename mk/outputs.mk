@@ -3,4 +3,4 @@
 .PHONY: deps-outputs
 deps-outputs:
 	@sh scripts/deps.sh python3-numpy python3-pil python3-meshio
-check: deps-outputs
+DEPS_TARGETS += deps-outputs

@@ -390,7 +390,7 @@ DHPSF_API dhpsf_err dhpsf_process_frame_int(dhpsf_ctx *ctx, const dhpsf_band *fr
  * <= 0); 1 for a valid depth that would round to 0; 65535 from there on
  * (saturating). n values from z_mm to out (host order); codes_per_mm > 0.
  */
-void dhpsf_depth_to_u16(const float *z_mm, size_t n, float codes_per_mm, uint16_t *out);
+DHPSF_API void dhpsf_depth_to_u16(const float *z_mm, size_t n, float codes_per_mm, uint16_t *out);
 
 /* -------------------------------------------------------- tile estimator */
 
