@@ -47,6 +47,7 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
+    if (c->workers == 0) c->workers = 1;
     c->annulus_lo_px = real_put(lo);
     c->annulus_hi_px = real_put(hi);
     c->smooth_px = real_put(sm);
@@ -71,5 +72,6 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     if (c->median != 1 && c->median != 3 && c->median != 5) return DHPSF_ERR_ARG;
     if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG) return DHPSF_ERR_ARG;
     if (!(conf >= 0 && conf <= REAL(1e6))) return DHPSF_ERR_ARG;
+    if (c->workers < 1 || c->workers > DHPSF_MAX_WORKERS) return DHPSF_ERR_ARG;
     return DHPSF_OK;
 }

@@ -20,6 +20,7 @@ const char *dhpsf_strerror(int err)
     case DHPSF_ERR_DEVICE_LOST: return "device lost";
     case DHPSF_ERR_FRAME_SIZE: return "frame size does not fit the configuration";
     case DHPSF_ERR_CAL_CRC: return "calibration: checksum mismatch";
+    case DHPSF_ERR_RUNNER: return "runner failed or uses more workers than the workspace holds";
     default: return "unknown error";
     }
 }

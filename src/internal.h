@@ -32,6 +32,15 @@ typedef struct {
     int flat;             /* fixed: no texture above the rounding of the mean */
 } dhpsf_scratch;
 
+/* A depth tile's forward spectrum, kept from its estimate to its
+ * restoration (a later batch, maybe another worker), with the tile's mean
+ * and what the fixed build's inverse needs to undo its scaling. */
+typedef struct {
+    dhpsf_cpx *spec;      /* nh*m */
+    dhpsf_s mu;
+    int in_shift, flat;
+} dhpsf_slot;
+
 /* Geometry of one axis of the tile grid for one frame. */
 typedef struct {
     int len;      /* frame length along the axis */
@@ -89,6 +98,18 @@ struct dhpsf_ctx {
     dhpsf_s *zsel;             /* median scratch (median^2) */
     dhpsf_s *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
     float *row_depth, *row_conf, *row_out; /* width: rows handed to the sink */
+    /* Parallel batches (stream.c). A job on worker w runs the kernels on
+     * views[w]: a copy of this context, refreshed before every batch, whose
+     * s is wscratch[w] (wscratch[0] = s) and fft wfft[w]: KissFFT's real
+     * transforms keep a work buffer inside the plan. So kernels may write
+     * only through ctx->s (their own scratch) and into the acc columns of
+     * their tile. */
+    dhpsf_scratch *wscratch;   /* cfg.workers */
+    dhpsf_fft2 *wfft;          /* cfg.workers; [0] = fft */
+    dhpsf_ctx *views;          /* cfg.workers */
+    dhpsf_slot *slots;         /* cols_cap: the depth row's spectra (not with depth_only) */
+    dhpsf_runner_fn runner;
+    void *runner_opaque;
     int cols_cap, raw_rows;
     /* frame state */
     int in_frame;

@@ -8,6 +8,8 @@
  *    (N/4) of the edge, so that every pixel has at least half a window's
  *    weight. Border tiles restore with the parameters of the nearest depth tile.
  * Inner tiles compute their forward FFT once, for cepstrum and Wiener alike.
+ * The tiles of a row are jobs of batches that a caller's runner may spread
+ * over workers (see "batches" below); the bookkeeping stays serial.
  * Rows are kept in a ring of M rows; an inner tile row is processed the
  * moment its last row arrives, border rows when the depth row they lean on
  * is known. Outputs leave through the sink as soon as they are final. */
@@ -65,20 +67,35 @@ dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
     return DHPSF_OK;
 }
 
-/* ------------------------------------------------------------ per tile */
+/* ------------------------------------------------------------ batches */
 
-/* Wiener-filters the tile spectrum in ctx->s.spec and overlap-adds it. */
-static void restore_spectrum_and_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu, dhpsf_s theta, dhpsf_s p)
-{
-    dhpsf_wiener_apply(ctx, theta, p);
-    dhpsf_tile_overlap_add(ctx, plane, y0, x0, mu);
-}
+/* Tiles are independent jobs of a batch, run by the caller's runner (or
+ * serially): a depth batch estimates every depth tile of a tile row; then
+ * restoration batches filter and overlap-add. Overlapping tiles must not add
+ * into acc at the same time, and float sums must not depend on who finished
+ * first, so restoration runs in `passes` batches, pass p holding the tiles
+ * whose column index is p modulo passes: they are at least one tile width
+ * apart. Every pixel then receives its contributions in pass order, for any
+ * worker count. */
+enum { BATCH_DEPTH, BATCH_RESTORE };
 
-static void restore_tile(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s theta, dhpsf_s p)
+typedef struct {
+    dhpsf_ctx *ctx;
+    int kind, k, pass, passes;
+} dhpsf_batch;
+
+static int batch_init(void *opaque, int workers)
 {
-    dhpsf_s mu = dhpsf_tile_extract(ctx, plane, y0, x0);
-    dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-    restore_spectrum_and_add(ctx, plane, y0, x0, mu, theta, p);
+    dhpsf_batch *bt = (dhpsf_batch *)opaque;
+    dhpsf_ctx *ctx = bt->ctx;
+    int w;
+    if (workers < 1 || workers > ctx->cfg.workers) return DHPSF_ERR_RUNNER;
+    for (w = 0; w < workers; w++) {
+        ctx->views[w] = *ctx;
+        ctx->views[w].s = ctx->wscratch[w];
+        ctx->views[w].fft = ctx->wfft[w];
+    }
+    return 0;
 }
 
 /* Lobe pair to restore plane pl of depth column jd with: the depth plane's
@@ -92,65 +109,125 @@ static void params_for(const dhpsf_ctx *ctx, int pl, int jd, dhpsf_s *theta, dhp
         dhpsf_lookup_channel(ctx, pl, ctx->res_z[jd], theta, p);
 }
 
-/* A restoration-only tile row k (border rows, or border columns of an inner row). */
-static void restore_cols(dhpsf_ctx *ctx, int k, int j0, int j1)
+/* Depth tile j of row k: its estimate into the raw ring; its spectrum, mean
+ * and scaling kept in slot j for the restoration. */
+static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
 {
-    int j, pl;
-    dhpsf_s th, p;
-    for (j = j0; j <= j1; j++) {
-        int jd = j < 0 ? 0 : (j > ctx->ax.kd ? ctx->ax.kd : j);
-        for (pl = 0; pl < ctx->cfg.planes; pl++) {
-            params_for(ctx, pl, jd, &th, &p);
-            restore_tile(ctx, pl, k * ctx->ay.step, j * ctx->ax.step, th, p);
-        }
+    dhpsf_slot *sl = ctx->cfg.depth_only ? NULL : &ctx->slots[j];
+    dhpsf_est *raw = ctx->raw + (size_t)(k % ctx->raw_rows) * ctx->cols_cap;
+    dhpsf_s mu;
+    if (sl) v->s.spec = sl->spec;
+    mu = dhpsf_tile_extract(v, ctx->depth_plane, k * ctx->ay.step, j * ctx->ax.step);
+    dhpsf_fft2_forward(&v->fft, v->s.tile, v->s.rowspec, v->s.spec);
+    dhpsf_cepstrum_estimate(v, &raw[j]);
+    if (sl) { sl->mu = mu; sl->in_shift = v->s.in_shift; sl->flat = v->s.flat; }
+}
+
+/* Restoration tile (row k, column j) of plane pl: the depth plane's inner
+ * tiles reuse their slot, every other tile is transformed here. */
+static void restore_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j, int pl)
+{
+    const int inner = k >= 0 && k <= ctx->ay.kd && j >= 0 && j <= ctx->ax.kd && pl == ctx->depth_plane;
+    const int jd = j < 0 ? 0 : (j > ctx->ax.kd ? ctx->ax.kd : j);
+    const int y0 = k * ctx->ay.step, x0 = j * ctx->ax.step;
+    dhpsf_s mu, th, p;
+    if (inner) {
+        const dhpsf_slot *sl = &ctx->slots[j];
+        v->s.spec = sl->spec;
+        v->s.in_shift = sl->in_shift;
+        v->s.flat = sl->flat;
+        mu = sl->mu;
+    } else {
+        mu = dhpsf_tile_extract(v, pl, y0, x0);
+        dhpsf_fft2_forward(&v->fft, v->s.tile, v->s.rowspec, v->s.spec);
+    }
+    params_for(ctx, pl, jd, &th, &p);
+    dhpsf_wiener_apply(v, th, p);
+    dhpsf_tile_overlap_add(v, pl, y0, x0, mu);
+}
+
+static void batch_job(void *opaque, int i, int worker)
+{
+    const dhpsf_batch *bt = (const dhpsf_batch *)opaque;
+    dhpsf_ctx *ctx = bt->ctx, *v = &ctx->views[worker];
+    v->s.spec = ctx->wscratch[worker].spec;
+    if (bt->kind == BATCH_DEPTH) {
+        depth_job(ctx, v, bt->k, i);
+    } else {
+        const int planes = ctx->cfg.planes;
+        restore_job(ctx, v, bt->k, ctx->ax.kr0 + bt->pass + (i / planes) * bt->passes, i % planes);
     }
 }
 
-/* Inner tile row k: estimate every depth tile, restore it with its own
- * parameters (or a neighbour's when invalid), then the border columns. */
-static void process_depth_row(dhpsf_ctx *ctx, int k)
+/* One batch of jobs [0, count), through the runner or serially on worker 0. */
+static dhpsf_err run_batch(dhpsf_ctx *ctx, dhpsf_batch *bt, int count)
 {
-    const int y0 = k * ctx->ay.step;
+    int i;
+    if (count <= 0) return DHPSF_OK;
+    if (ctx->runner)
+        return ctx->runner(ctx->runner_opaque, bt, batch_init, batch_job, 0, count) ? DHPSF_ERR_RUNNER : DHPSF_OK;
+    batch_init(bt, 1);
+    for (i = 0; i < count; i++) batch_job(bt, i, 0);
+    return DHPSF_OK;
+}
+
+/* Every restoration tile of row k, all planes, in passes. */
+static dhpsf_err restore_row(dhpsf_ctx *ctx, int k)
+{
+    const int cols = ctx->ax.kr1 - ctx->ax.kr0 + 1;
+    dhpsf_batch bt;
+    dhpsf_err e;
+    bt.ctx = ctx; bt.kind = BATCH_RESTORE; bt.k = k;
+    /* tiles `passes` columns apart do not overlap: passes·step >= N */
+    bt.passes = (ctx->n + ctx->ax.step - 1) / ctx->ax.step;
+    for (bt.pass = 0; bt.pass < bt.passes && bt.pass < cols; bt.pass++) {
+        e = run_batch(ctx, &bt, ctx->cfg.planes * ((cols - bt.pass + bt.passes - 1) / bt.passes));
+        if (e) return e;
+    }
+    return DHPSF_OK;
+}
+
+/* Inner tile row k: estimate every depth tile, pick the lobe pairs the row
+ * restores with (its own, or a neighbour's when unusable), then restore. */
+static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
+{
     dhpsf_est *raw = ctx->raw + (size_t)(k % ctx->raw_rows) * ctx->cols_cap;
-    int j, pl;
+    dhpsf_batch bt;
+    dhpsf_err e;
+    int j;
+    bt.ctx = ctx; bt.kind = BATCH_DEPTH; bt.k = k; bt.pass = 0; bt.passes = 1;
+    e = run_batch(ctx, &bt, ctx->ax.kd + 1);
+    if (e) return e;
     for (j = 0; j <= ctx->ax.kd; j++) {
-        const int x0 = j * ctx->ax.step;
-        dhpsf_s mu, pc = 0;
-        dhpsf_est t;
-        int usable;
-        mu = dhpsf_tile_extract(ctx, ctx->depth_plane, y0, x0);
-        dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-        dhpsf_cepstrum_estimate(ctx, &t);
+        dhpsf_est *t = &raw[j];
+        dhpsf_s pc = 0;
         /* A tile below the confidence threshold gets no depth, but its own
          * lobe pair (θ inside the calibrated range) still restores it better
          * than a neighbour's, and a restoration that never switches at a
          * threshold keeps the fixed and float builds in step. */
-        usable = t.has_peak && dhpsf_lookup_z(ctx, t.theta, &t.z, &pc);
-        if (!usable) t.valid = 0;
-        raw[j] = t;
+        int usable = t->has_peak && dhpsf_lookup_z(ctx, t->theta, &t->z, &pc);
+        if (!usable) t->valid = 0;
         if (usable) {
             /* the table's p at this θ is steadier than the tile's own p */
-            ctx->res_theta[j] = t.theta;
+            ctx->res_theta[j] = t->theta;
             ctx->res_p[j] = pc;
-            ctx->res_z[j] = t.z;
+            ctx->res_z[j] = t->z;
         } else if (k == 0) {
             ctx->res_theta[j] = j > 0 ? ctx->res_theta[j - 1] : ctx->theta_fallback;
             ctx->res_p[j] = j > 0 ? ctx->res_p[j - 1] : ctx->p_fallback;
             ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
-        if (ctx->cfg.depth_only) continue;
-        restore_spectrum_and_add(ctx, ctx->depth_plane, y0, x0, mu, ctx->res_theta[j], ctx->res_p[j]);
-        for (pl = 0; pl < ctx->cfg.planes; pl++)
-            if (pl != ctx->depth_plane) {
-                dhpsf_s th, p;
-                params_for(ctx, pl, j, &th, &p);
-                restore_tile(ctx, pl, y0, x0, th, p);
-            }
     }
-    if (!ctx->cfg.depth_only) {
-        restore_cols(ctx, k, ctx->ax.kr0, -1);
-        restore_cols(ctx, k, ctx->ax.kd + 1, ctx->ax.kr1);
-    }
+    return ctx->cfg.depth_only ? DHPSF_OK : restore_row(ctx, k);
+}
+
+dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque)
+{
+    if (!ctx) return DHPSF_ERR_ARG;
+    if (ctx->in_frame) return DHPSF_ERR_STATE;
+    ctx->runner = runner;
+    ctx->runner_opaque = runner ? runner_opaque : NULL;
+    return DHPSF_OK;
 }
 
 /* -------------------------------------------------------- depth output */
@@ -267,21 +344,25 @@ static void store_row(dhpsf_ctx *ctx, const dhpsf_band *b, int i, int y)
                         (const char *)b->plane[pl] + (size_t)i * b->row_stride, b->type, b->pixel_stride);
 }
 
-static void process_ready(dhpsf_ctx *ctx)
+static dhpsf_err process_ready(dhpsf_ctx *ctx)
 {
     const dhpsf_axis *a = &ctx->ay;
+    dhpsf_err e;
     while (ctx->next_rrow <= a->kd && ctx->next_rrow * a->step + ctx->m <= ctx->rows_in) {
         int k = ctx->next_rrow;
-        process_depth_row(ctx, k);
+        e = process_depth_row(ctx, k);
+        if (e) return e;
         ctx->depth_rows_est = k + 1;
         if (k == 0 && !ctx->cfg.depth_only) {
             int kk;
-            for (kk = a->kr0; kk < 0; kk++) restore_cols(ctx, kk, ctx->ax.kr0, ctx->ax.kr1);
+            for (kk = a->kr0; kk < 0; kk++)
+                if ((e = restore_row(ctx, kk)) != DHPSF_OK) return e;
         }
         ctx->next_rrow++;
         emit_restored_until(ctx, ctx->next_rrow * a->step < a->len ? ctx->next_rrow * a->step : a->len);
         advance_depth(ctx, 0);
     }
+    return DHPSF_OK;
 }
 
 static dhpsf_err check_band(const dhpsf_ctx *ctx, const dhpsf_band *b)
@@ -327,7 +408,8 @@ dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *b)
     for (i = 0; i < b->rows; i++) {
         store_row(ctx, b, i, ctx->rows_in);
         ctx->rows_in++;
-        process_ready(ctx);
+        e = process_ready(ctx);
+        if (e) { ctx->in_frame = 0; return e; }
     }
     return DHPSF_OK;
 }
@@ -335,13 +417,15 @@ dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *b)
 dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx)
 {
     const dhpsf_axis *a;
+    dhpsf_err e;
     int k;
     if (!ctx) return DHPSF_ERR_ARG;
     if (!ctx->in_frame || ctx->rows_in != ctx->ay.len) return DHPSF_ERR_STATE;
     a = &ctx->ay;
-    process_ready(ctx);
+    e = process_ready(ctx);
     if (!ctx->cfg.depth_only)
-        for (k = a->kd + 1; k <= a->kr1; k++) restore_cols(ctx, k, ctx->ax.kr0, ctx->ax.kr1);
+        for (k = a->kd + 1; k <= a->kr1 && !e; k++) e = restore_row(ctx, k);
+    if (e) { ctx->in_frame = 0; return e; }
     emit_restored_until(ctx, a->len);
     advance_depth(ctx, 1);
     ctx->in_frame = 0;

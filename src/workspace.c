@@ -25,17 +25,41 @@ static void derive(const dhpsf_config *cfg, int *r, int *ks)
     *r = RCEIL(2 * real_get(cfg->annulus_hi_px)) + *ks + 1;
 }
 
+/* One worker's scratch (internal.h: dhpsf_scratch); s == NULL only sizes. */
+static void scratch(carver *k, dhpsf_scratch *s, int m, int nh, int n, int w, int depth_only)
+{
+    const int reg = w * w;
+#define SFIELD(dst, T, count) do { T *p_ = CARVE(k, T, count); if (s) s->dst = p_; } while (0)
+    if (s) memset(s, 0, sizeof *s);
+    SFIELD(tile, dhpsf_s, m * n);
+    SFIELD(rowspec, dhpsf_cpx, m * nh);
+    SFIELD(spec, dhpsf_cpx, nh * m);
+    if (!depth_only) SFIELD(spec2, dhpsf_cpx, nh * m);
+    SFIELD(logp, dhpsf_s, nh * m);
+    SFIELD(colbuf, dhpsf_cpx, 2 * m);
+    SFIELD(cep_rows, dhpsf_cpx, w * nh);
+    SFIELD(rowout, dhpsf_s, n);
+    SFIELD(cep, dhpsf_s, reg);
+    SFIELD(cep_tmp, dhpsf_s, reg);
+    SFIELD(sel, dhpsf_s, reg);
+    if (!depth_only) {
+        SFIELD(cos_a, dhpsf_s, m); SFIELD(sin_a, dhpsf_s, m);
+        SFIELD(cos_b, dhpsf_s, nh); SFIELD(sin_b, dhpsf_s, nh);
+        SFIELD(wf, dhpsf_s, m);
+    }
+#undef SFIELD
+}
+
 size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const dhpsf_calib *cal)
 {
     carver k;
-    int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, reg, cols_cap, med;
+    int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, med, i;
     size_t plan = dhpsf_fft2_plan_bytes(m, n);
     void *plan_mem;
     dhpsf_ctx *c;
     (void)ctx;   /* the context is carved from base itself */
     derive(cfg, &r, &ks);
     w = 2 * r + 1;
-    reg = w * w;
     med = cfg->median;
     cols_cap = (cfg->width - n) / (n / cfg->q > 0 ? n / cfg->q : 1) + 1;
     k.base = base; k.used = 0;
@@ -54,25 +78,28 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
         dhpsf_fft2_init(&c->fft, m, n, plan_mem, plan);
     }
 #define FIELD(dst, T, count) do { T *p_ = CARVE(&k, T, count); if (c) c->dst = p_; } while (0)
-    FIELD(s.tile, dhpsf_s, m * n);
-    FIELD(s.rowspec, dhpsf_cpx, m * nh);
-    FIELD(s.spec, dhpsf_cpx, nh * m);
-    if (!cfg->depth_only) FIELD(s.spec2, dhpsf_cpx, nh * m);
-    FIELD(s.logp, dhpsf_s, nh * m);
-    FIELD(s.colbuf, dhpsf_cpx, 2 * m);
-    FIELD(s.cep_rows, dhpsf_cpx, w * nh);
-    FIELD(s.rowout, dhpsf_s, n);
-    FIELD(s.cep, dhpsf_s, reg);
-    FIELD(s.cep_tmp, dhpsf_s, reg);
-    FIELD(s.sel, dhpsf_s, reg);
+    scratch(&k, c ? &c->s : NULL, m, nh, n, w, cfg->depth_only);
     if (!cfg->depth_only) {
-        FIELD(s.cos_a, dhpsf_s, m); FIELD(s.sin_a, dhpsf_s, m);
-        FIELD(s.cos_b, dhpsf_s, nh); FIELD(s.sin_b, dhpsf_s, nh);
-        FIELD(s.wf, dhpsf_s, m);
         FIELD(g_m, dhpsf_s, m); FIELD(g_n, dhpsf_s, nh);
         FIELD(acc, dhpsf_s, (size_t)cfg->planes * m * cfg->width);
         FIELD(wx, dhpsf_s, cfg->width);
         FIELD(row_out, float, cfg->width);
+    }
+    FIELD(wscratch, dhpsf_scratch, cfg->workers);
+    FIELD(views, dhpsf_ctx, cfg->workers);
+    FIELD(wfft, dhpsf_fft2, cfg->workers);
+    if (c) { c->wscratch[0] = c->s; c->wfft[0] = c->fft; }
+    for (i = 1; i < cfg->workers; i++) {
+        void *pm = carve(&k, plan);
+        scratch(&k, c ? &c->wscratch[i] : NULL, m, nh, n, w, cfg->depth_only);
+        if (c) dhpsf_fft2_init(&c->wfft[i], m, n, pm, plan);
+    }
+    if (!cfg->depth_only) {
+        FIELD(slots, dhpsf_slot, cols_cap);
+        for (i = 0; i < cols_cap; i++) {
+            dhpsf_cpx *p_ = CARVE(&k, dhpsf_cpx, (size_t)nh * m);
+            if (c) c->slots[i].spec = p_;
+        }
     }
     FIELD(win_m, dhpsf_s, m);
     FIELD(win_n, dhpsf_s, n);

@@ -4,9 +4,13 @@
  *      stdio, exit/abort/assert; objdump: no symbol in a writable data
  *      section (.data, .bss, common, thread-local; .data.rel.ro is fine:
  *      a const table of pointers, read-only after relocation);
+ *      nor to thread creation or locking (the core creates no thread:
+ *      parallelism comes from the caller's runner);
  *  (b) the whole API runs with tests/noalloc.so preloaded and armed (any
- *      malloc/calloc/realloc/free aborts). If this process was not started
- *      with the preload, it re-executes itself with LD_PRELOAD set.
+ *      malloc/calloc/realloc/free aborts), also through the pthread runner
+ *      (dhpsf/threads.h, created before arming: running batches allocates
+ *      nothing either). If this process was not started with the preload,
+ *      it re-executes itself with LD_PRELOAD set.
  * Environment: B (build dir, default build). */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -25,6 +29,7 @@
 #include <unistd.h>
 #include <cmocka.h>
 
+#include "dhpsf/threads.h"
 #include "testutil.h"
 
 static const char *build_dir(void)
@@ -41,7 +46,8 @@ static const char *const forbidden[] = {
     "putchar", "fputc", "fwrite", "perror", "fopen", "fclose", "fread", "exit", "_exit", "_Exit", "abort",
     "atexit", "__assert_fail", "qsort", "getenv", "setlocale", "time", "clock", "rand", "srand",
     "stdout", "stderr", "stdin", "__printf_chk", "__fprintf_chk", "__sprintf_chk", "__snprintf_chk",
-    "__vfprintf_chk", "longjmp", "signal", "raise", NULL};
+    "__vfprintf_chk", "longjmp", "signal", "raise", "pthread_create", "pthread_join", "pthread_mutex_lock",
+    "pthread_cond_wait", "thrd_create", "mtx_lock", "fork", "clone", "sem_wait", NULL};
 
 static int is_forbidden(const char *sym)
 {
@@ -192,7 +198,11 @@ static int armed_body(arm_fn arm, count_fn count)
     tu_capture cap;
     dhpsf_framebuf fb;
     dhpsf_sink sink, fsink;
-    dhpsf_ctx *ctx = NULL, *ctx3 = NULL;
+    dhpsf_ctx *ctx = NULL, *ctx3 = NULL, *ctx_mt = NULL;
+    dhpsf_threads *pool = dhpsf_threads_create(2);
+    dhpsf_config cfg_mt;
+    size_t sz_mt;
+    unsigned char *ws_mt_raw, *ws_mt;
     dhpsf_band band;
     dhpsf_grid g;
     dhpsf_tile t;
@@ -213,6 +223,12 @@ static int armed_body(arm_fn arm, count_fn count)
     ws3_raw = (unsigned char *)tu_xmalloc(sz3 + 64);
     ws = ws_raw + (64 - (uintptr_t)ws_raw % 64) % 64;
     ws3 = ws3_raw + (64 - (uintptr_t)ws3_raw % 64) % 64;
+    cfg_mt = cfg3;
+    cfg_mt.workers = 2;
+    sz_mt = dhpsf_workspace_size(&cfg_mt, &tc.cal);
+    ws_mt_raw = (unsigned char *)tu_xmalloc(sz_mt + 64);
+    ws_mt = ws_mt_raw + (64 - (uintptr_t)ws_mt_raw % 64) % 64;
+    if (!pool) { fprintf(stderr, "noalloc: no pthread runner\n"); return 18; }
     tu_capture_init(&cap, Wd, Ht, 1, 64, 64);
     memset(&fb, 0, sizeof fb);
     fb.width = Wd; fb.height = Ht;
@@ -230,6 +246,7 @@ static int armed_body(arm_fn arm, count_fn count)
     if (dhpsf_workspace_size(&cfg, &tc.cal) != sz) rc = 4;
     if (dhpsf_init(ws, sz, &cfg, &tc.cal, &ctx) != DHPSF_OK) rc = 5;
     if (dhpsf_init(ws3, sz3, &cfg3, &tc.cal, &ctx3) != DHPSF_OK) rc = 5;
+    if (dhpsf_init(ws_mt, sz_mt, &cfg_mt, &tc.cal, &ctx_mt) != DHPSF_OK) rc = 5;
     if (rc) goto out;
     stage("noalloc: process_frame (float or u16, framebuf sink)\n");
     dhpsf_framebuf_sink(&fb, &fsink);
@@ -261,6 +278,9 @@ static int armed_body(arm_fn arm, count_fn count)
     band.pixel_stride = 3;
     band.row_stride = (size_t)Wd * 3;
     if (dhpsf_process_frame(ctx3, &band, NULL) != DHPSF_OK) rc = 10;
+    stage("noalloc: RGB through the pthread runner, 2 workers\n");
+    if (dhpsf_set_runner(ctx_mt, dhpsf_threads_run, pool) != DHPSF_OK) rc = 19;
+    if (dhpsf_process_frame(ctx_mt, &band, NULL) != DHPSF_OK) rc = 19;
     stage("noalloc: estimate_tile, grid_for, errors\n");
     if (dhpsf_estimate_tile(ctx, img, Wd, &t) != DHPSF_OK) rc = 11;
     if (dhpsf_grid_for(ctx, Ht, &g) != DHPSF_OK) rc = 12;
@@ -278,7 +298,8 @@ out:
     if (rc) fprintf(stderr, "noalloc: armed run failed at step %d\n", rc);
     tu_capture_free(&cap);
     free(cb); free(text); free(src); free(img); free(depth); free(restored); free(rgb); free(tiles);
-    free(ws_raw); free(ws3_raw); free(u16);
+    free(ws_raw); free(ws3_raw); free(ws_mt_raw); free(u16);
+    dhpsf_threads_destroy(pool);
     return rc;
 }
 

@@ -46,7 +46,8 @@ typedef enum {
     DHPSF_ERR_IO = -12,            /* reserved for ports and tools */
     DHPSF_ERR_DEVICE_LOST = -13,   /* reserved for ports: device vanished mid-stream */
     DHPSF_ERR_FRAME_SIZE = -14,    /* frame smaller than one tile, or wider than configured */
-    DHPSF_ERR_CAL_CRC = -15        /* calibration blob: checksum mismatch */
+    DHPSF_ERR_CAL_CRC = -15,       /* calibration blob: checksum mismatch */
+    DHPSF_ERR_RUNNER = -16         /* the runner failed, or wants more workers than the workspace holds */
 } dhpsf_err;
 
 /* A static, human-readable string for any value (unknown codes included). */
@@ -169,7 +170,11 @@ typedef struct {
                              negative → 0 (every tile with a peak is valid) */
     int peak;             /* sub-pixel peak: DHPSF_PEAK_FIT (ours, default) or DHPSF_PEAK_COG
                              (the paper: centre of gravity of the s-neighbourhood); 0 → FIT */
+    int workers;          /* per-worker scratch sets in the workspace: the most workers a
+                             runner (dhpsf_set_runner) may use, [1, DHPSF_MAX_WORKERS]; 0 → 1 */
 } dhpsf_config;
+
+#define DHPSF_MAX_WORKERS 64
 
 enum { DHPSF_PEAK_FIT = 1, DHPSF_PEAK_COG = 2 };
 
@@ -290,6 +295,43 @@ typedef struct {
 
 /* Fills *sink so that it writes into *fb. */
 void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
+
+/* ------------------------------------------------------------ parallelism */
+
+/*
+ * The core never creates a thread; the caller may hand it a runner that
+ * spreads independent jobs over workers (the model of libjxl's
+ * JxlParallelRunner). For every batch of jobs the core calls
+ *
+ *     runner(runner_opaque, jobs, init, run, begin, end)
+ *
+ * and the runner must, on the calling thread, first call init(jobs, W) with
+ * the number of workers W >= 1 it will use; if init returns non-zero, return
+ * that value at once. Otherwise call run(jobs, i, worker) exactly once for
+ * every i in [begin, end), from any threads, with 0 <= worker < W and never
+ * two calls with the same worker id at the same time; return 0 once every
+ * call has returned (non-zero if it could not run them). Jobs of one batch
+ * are independent, so any order is fine.
+ *
+ * Per-worker scratch lives in the workspace: W must not exceed
+ * dhpsf_config.workers (init fails with DHPSF_ERR_RUNNER otherwise). Outputs
+ * are bit-identical for every W, with or without a runner. The sink is only
+ * ever called on the caller's thread, between batches.
+ * A ready pthread runner ships outside the core: dhpsf/threads.h, libdhpsf_threads.
+ */
+typedef int (*dhpsf_job_init_fn)(void *jobs, int workers);
+typedef void (*dhpsf_job_fn)(void *jobs, int index, int worker);
+typedef int (*dhpsf_runner_fn)(void *runner_opaque, void *jobs, dhpsf_job_init_fn init,
+                               dhpsf_job_fn run, int begin, int end);
+
+/*
+ * Sets the runner for the following frames (runner == NULL: serial, on the
+ * caller's thread, the default). runner_opaque is passed through and must
+ * outlive its use. DHPSF_ERR_STATE inside a frame. A runner that fails
+ * mid-frame makes dhpsf_push_rows / dhpsf_frame_end return DHPSF_ERR_RUNNER
+ * and abandons the frame (start the next with dhpsf_frame_begin).
+ */
+dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque);
 
 /* -------------------------------------------------------- tile estimator */
 
