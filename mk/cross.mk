@@ -40,6 +40,9 @@ CROSS_TRIPLE_armhf := arm-linux-gnueabihf
 CROSS_QEMU_aarch64 := qemu-aarch64
 CROSS_QEMU_armhf := qemu-arm
 CROSS_CFLAGS ?= -O2 -g
+# Debian's armhf baseline has no NEON (VFPv3-D16); the cameras this runs on do,
+# and the float build's vector transforms need it (src/fft.h DHPSF_FFT_VEC).
+CROSS_ARCH_CFLAGS_armhf ?= -mfpu=neon
 CROSS_LDFLAGS ?= -static
 # Test programs: all but those that cannot run on the target (test_noalloc preloads a
 # host .so and inspects host objects) and, unless CROSS_FULL=1, those too slow under
@@ -76,13 +79,17 @@ $$(XB_$(1))/libcmocka.a: $(CMOCKA_SRC)/src/cmocka.c | check-cross-deps
 # The library through the top Makefile (FORCE: the sub-make decides what is stale).
 $$(XB_$(1))/libdhpsf.a: FORCE-cross $(KISSFFT_DIR)/kiss_fft.c | check-cross-deps
 	@$$(MAKE) --no-print-directory B=$$(XB_$(1)) CROSS_COMPILE=$(CROSS_TRIPLE_$(1))- CC=$(CROSS_TRIPLE_$(1))-gcc PIC= \
-	    KISSFFT_DIR=$(KISSFFT_DIR) CFLAGS="$(CROSS_CFLAGS)" $$@
+	    KISSFFT_DIR=$(KISSFFT_DIR) CFLAGS="$(CROSS_CFLAGS) $(CROSS_ARCH_CFLAGS_$(1))" $$@
+
+$$(XB_$(1))/libdhpsf_threads.a: $$(XB_$(1))/libdhpsf.a
+	@$$(MAKE) --no-print-directory B=$$(XB_$(1)) CROSS_COMPILE=$(CROSS_TRIPLE_$(1))- CC=$(CROSS_TRIPLE_$(1))-gcc PIC= \
+	    KISSFFT_DIR=$(KISSFFT_DIR) CFLAGS="$(CROSS_CFLAGS) $(CROSS_ARCH_CFLAGS_$(1))" $$@
 
 $$(XB_$(1))/t/%.o: tests/%.c $$(wildcard tests/*.h) $$(wildcard tools/*.h) include/dhpsf/dhpsf.h \
                    $(CMOCKA_SRC)/src/cmocka.c | check-cross-deps
 	@mkdir -p $$(@D)
 	@echo "  CC      $$< ($(1))"
-	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra $(CROSS_TEST_CPPFLAGS) -I$(CMOCKA_SRC)/include \
+	@$$(XCC_$(1)) $(CROSS_CFLAGS) $(CROSS_ARCH_CFLAGS_$(1)) -std=c99 -Wall -Wextra $(CROSS_TEST_CPPFLAGS) -I$(CMOCKA_SRC)/include \
 	    -c $$< -o $$@
 
 # the tools' helpers without the PNG previews (no libpng for the target)
@@ -94,8 +101,8 @@ $$(XB_$(1))/libtools.a: $$(XB_$(1))/tools/imgio.o $$(XB_$(1))/tools/toolutil.o
 	@$(CROSS_TRIPLE_$(1))-ar rcs $$@ $$^
 
 $$(XB_$(1))/t/test_%: $$(XB_$(1))/t/test_%.o $$(XB_$(1))/t/testutil.o $$(XB_$(1))/libtools.a \
-                      $$(XB_$(1))/libdhpsf.a $$(XB_$(1))/libcmocka.a
-	@$$(XCC_$(1)) $(CROSS_CFLAGS) $(CROSS_LDFLAGS) -o $$@ $$^ -lm
+                      $$(XB_$(1))/libdhpsf_threads.a $$(XB_$(1))/libdhpsf.a $$(XB_$(1))/libcmocka.a
+	@$$(XCC_$(1)) $(CROSS_CFLAGS) $(CROSS_ARCH_CFLAGS_$(1)) $(CROSS_LDFLAGS) -o $$@ $$^ -lm -lpthread
 
 .PRECIOUS: $$(XB_$(1))/t/%.o $$(XB_$(1))/tools/%.o
 

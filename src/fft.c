@@ -93,7 +93,11 @@ size_t dhpsf_fft2_plan_bytes(int m, int n)
     PLAN_R(n, 1, NULL, &b);
     PLAN_C(m, 0, NULL, &c);
     PLAN_C(m, 1, NULL, &d);
+#if DHPSF_FFT_VEC
+    return align16(a) + align16(b) + align16(c) + align16(d) + align16(dhpsf_fft2_vec_bytes(m, n));
+#else
     return align16(a) + align16(b) + align16(c) + align16(d);
+#endif
 }
 
 
@@ -113,12 +117,19 @@ int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes)
         if (*slot[k] == NULL) return -1;
         p += align16(len);
     }
+    f->vec = NULL;
+#if DHPSF_FFT_VEC
+    dhpsf_fft2_vec_init(f, p);
+#endif
     return 0;
 }
 
 void dhpsf_fft2_forward(const dhpsf_fft2 *f, const dhpsf_s *tile, dhpsf_cpx *rowspec, dhpsf_cpx *spec)
 {
     int r, c;
+#if DHPSF_FFT_VEC
+    if (f->vec) { dhpsf_fft2_vec_forward(f, tile, spec); return; }
+#endif
     for (r = 0; r < f->m; r++)
         kiss_fftr((kiss_fftr_cfg)f->row_fwd, tile + (size_t)r * f->n, (kiss_fft_cpx *)(rowspec + (size_t)r * f->nh));
     for (c = 0; c < f->nh; c++)
@@ -130,6 +141,9 @@ void dhpsf_fft2_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *r
 {
     int r, c;
     const int m = f->m, nh = f->nh;
+#if DHPSF_FFT_VEC
+    if (f->vec) { dhpsf_fft2_vec_inverse(f, spec, tile); return; }
+#endif
     for (c = 0; c < nh; c++) {
         /* column inverse lands in the last row of rowspec as scratch would
          * alias; use tile memory (m*n floats >= 2*m floats) instead. */
@@ -159,6 +173,9 @@ void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r
     const int m = f->m, n = f->n, nh = f->nh, w = 2 * r + 1;
     kiss_fft_cpx *in = (kiss_fft_cpx *)colbuf, *z = (kiss_fft_cpx *)colbuf + m;
     int c, k, v, u;
+#if DHPSF_FFT_VEC
+    if (f->vec) { dhpsf_fft2_vec_inverse_sym_partial(f, L, r, out); return; }
+#endif
     for (c = 0; c < nh; c += 2) {
         const dhpsf_s *a = L + (size_t)c * m;
         const dhpsf_s *b = (c + 1 < nh) ? L + (size_t)(c + 1) * m : NULL;

@@ -17,9 +17,20 @@ typedef float dhpsf_s;
 #endif
 typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft_cpx */
 
+/* The float build's own vectorised transforms (fft_vec_f32.c) where the
+ * compiler has vector extensions and the target SIMD registers; KissFFT
+ * everywhere else, and always in the fixed build. */
+#if !DHPSF_FIXED && !defined(DHPSF_NO_VEC) && (defined(__GNUC__) || defined(__clang__)) && \
+    (defined(__SSE2__) || defined(__ARM_NEON) || defined(__aarch64__))
+#define DHPSF_FFT_VEC 1
+#else
+#define DHPSF_FFT_VEC 0
+#endif
+
 typedef struct {
     int m, n, nh;          /* rows, columns, n/2+1 */
     void *row_fwd, *row_inv, *col_fwd, *col_inv;   /* KissFFT plans */
+    void *vec;             /* vector plan and work areas; NULL: KissFFT (tests switch) */
 } dhpsf_fft2;
 
 /* Bytes of plan memory for an m×n tile (0 if a size is unsupported). */
@@ -47,4 +58,12 @@ void dhpsf_fft2_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *r
 void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r,
                                     dhpsf_cpx *colbuf, dhpsf_cpx *rows, dhpsf_s *rowout, dhpsf_s *out);
 
+#if DHPSF_FFT_VEC
+/* fft_vec_f32.c: the same three transforms, V at a time. */
+size_t dhpsf_fft2_vec_bytes(int m, int n);
+void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem);
+void dhpsf_fft2_vec_forward(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *spec);
+void dhpsf_fft2_vec_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, float *tile);
+void dhpsf_fft2_vec_inverse_sym_partial(const dhpsf_fft2 *f, const float *L, int r, float *out);
+#endif
 #endif
