@@ -1,18 +1,30 @@
-/* make bench: timing of the float pipeline on a 1024×1024 frame, M = 256,
- * q = 4, one core. Prints one "name value unit" per line. Best of several
- * runs, so a busy machine inflates less. fft_only_ms replays exactly the
- * transforms the one-plane depth + restore pass performs (same counts, same
- * sizes, same buffers), which is why this tool looks at the internals. */
+/* make bench: timing of the pipeline on a 1024×1024 frame, M = 256, q = 4.
+ * Prints one "name value unit" per line; best of RUNS runs, so a busy
+ * machine inflates less; ratios are taken between figures of this one run.
+ *  - fft_only_ms replays exactly the transforms the one-plane depth +
+ *    restore pass performs (same counts, sizes, buffers), which is why this
+ *    tool looks at the internals; *_scalar_fft_* switch the float build's
+ *    vector transforms off (KissFFT, the reference);
+ *  - fftw_forward_ms: FFTW 3 (single precision, one thread, FFTW_MEASURE
+ *    plan) doing only the depth grid's forward 2-D real transforms, the floor
+ *    any implementation of the method pays. FFTW is linked by this program
+ *    only, never by the library;
+ *  - depth_restore_mt_ms: the same frame through the pthread runner with
+ *    `threads` workers (--threads N, default the online cores).
+ * --frames N [--threads T]: only process N frames (for callgrind). */
+#include <fftw3.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include "dhpsf/dhpsf.h"
+#include "dhpsf/threads.h"
 #include "internal.h"
 
 #define W 1024
 #define H 1024
+#define TILE 256
 #define RUNS 5
 
 static double now(void)
@@ -29,14 +41,14 @@ static float urand(void)
     return (float)((rng >> 11) * (1.0 / 9007199254740992.0));
 }
 
-static dhpsf_ctx *make_ctx(int planes, int depth_only, const dhpsf_calib *cal, size_t *bytes)
+static dhpsf_ctx *make_ctx(int planes, int depth_only, int workers, const dhpsf_calib *cal, size_t *bytes)
 {
     dhpsf_config cfg;
     dhpsf_ctx *ctx = NULL;
     void *ws;
     memset(&cfg, 0, sizeof cfg);
     cfg.width = W; cfg.planes = planes; cfg.depth_only = depth_only;
-    cfg.tile_w = cfg.tile_h = 256; cfg.q = 4;
+    cfg.tile_w = cfg.tile_h = TILE; cfg.q = 4; cfg.workers = workers;
     *bytes = dhpsf_workspace_size(&cfg, cal);
     if (posix_memalign(&ws, DHPSF_WORKSPACE_ALIGN, *bytes) != 0) ws = NULL;
     if (!ws || dhpsf_init(ws, *bytes, &cfg, cal, &ctx) != DHPSF_OK) {
@@ -44,6 +56,14 @@ static dhpsf_ctx *make_ctx(int planes, int depth_only, const dhpsf_calib *cal, s
         exit(1);
     }
     return ctx;
+}
+
+/* The KissFFT path instead of the vector transforms (no-op without them). */
+static void scalar_fft(dhpsf_ctx *ctx)
+{
+    int w;
+    ctx->fft.vec = NULL;
+    for (w = 0; w < ctx->cfg.workers; w++) ctx->wfft[w].vec = NULL;
 }
 
 static double run(dhpsf_ctx *ctx, const dhpsf_band *b)
@@ -59,30 +79,80 @@ static double run(dhpsf_ctx *ctx, const dhpsf_band *b)
     return best * 1e3;
 }
 
+/* The pipeline's own transforms for one frame: per inner tile forward +
+ * partial cepstrum inverse + restoration inverse; per border tile forward +
+ * inverse. */
+static double fft_only(dhpsf_ctx *c1, int inner, int border)
+{
+    dhpsf_scratch *s = &c1->s;
+    double best = 1e30;
+    int i, run_i;
+    for (i = 0; i < c1->m * c1->n; i++) s->tile[i] = (dhpsf_s)(urand() * 1e8f);
+    dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec);
+    for (i = 0; i < c1->nh * c1->m; i++) s->logp[i] = s->spec[i].r;
+    for (run_i = 0; run_i < RUNS; run_i++) {
+        double t0 = now();
+        for (i = 0; i < inner + border; i++) {
+            dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec2);
+            if (i < inner)
+                dhpsf_fft2_inverse_sym_partial(&c1->fft, s->logp, c1->r, s->colbuf, s->cep_rows, s->rowout, s->cep);
+            dhpsf_fft2_inverse(&c1->fft, s->spec, s->rowspec, s->tile);
+        }
+        t0 = (now() - t0) * 1e3;
+        if (t0 < best) best = t0;
+    }
+    return best;
+}
+
+/* FFTW: the depth grid's forward transforms, nothing else. */
+static double fftw_forward(int count)
+{
+    float *in = fftwf_alloc_real((size_t)TILE * TILE);
+    fftwf_complex *out = fftwf_alloc_complex((size_t)TILE * (TILE / 2 + 1));
+    fftwf_plan p;
+    double best = 1e30;
+    int i, run_i;
+    p = fftwf_plan_dft_r2c_2d(TILE, TILE, in, out, FFTW_MEASURE);
+    for (i = 0; i < TILE * TILE; i++) in[i] = urand();
+    for (run_i = 0; run_i < RUNS; run_i++) {
+        double t0 = now();
+        for (i = 0; i < count; i++) {
+            in[i] += 1.0f;   /* not the same input every time */
+            fftwf_execute(p);
+        }
+        t0 = (now() - t0) * 1e3;
+        if (t0 < best) best = t0;
+    }
+    fftwf_destroy_plan(p);
+    fftwf_free(in);
+    fftwf_free(out);
+    return best;
+}
+
 int main(int argc, char **argv)
 {
     static float z[2] = { 950.0f, 1050.0f }, th[2] = { 5.0f, 175.0f }, pp[2] = { 6.5f, 7.5f };
     dhpsf_calib cal;
     dhpsf_band b;
     dhpsf_grid g;
-    size_t bytes1, bytes3, bytesd;
+    size_t bytes1, bytes3, bytesd, bytesmt;
     uint8_t *img = malloc((size_t)W * H * 3);
-    dhpsf_ctx *c1, *c3, *cd;
-    double t_depth, t_dr, t_rgb, t_fft = 1e30;
-    int i, run_i, inner, border;
+    dhpsf_ctx *c1, *c3, *cd, *cmt, *cs;
+    dhpsf_threads *pool;
+    double t_depth, t_dr, t_rgb, t_fft, t_fft_s, t_fftw, t_mt, t_dr_s;
+    int i, inner, border, threads = 0, frames = -1;
 
+    for (i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc) threads = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = atoi(argv[++i]);
+        else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N]\n"); return 2; }
+    }
+    if (threads <= 0) threads = dhpsf_threads_online_cores();
     memset(&cal, 0, sizeof cal);
     cal.n = 2; cal.z_mm = z; cal.theta_deg = th; cal.p_px = pp;
     cal.sigma_px = 1.3f; cal.theta_min_deg = 5.0f; cal.theta_max_deg = 175.0f;
     cal.p_min_px = 6.5f; cal.p_max_px = 7.5f;
     for (i = 0; i < W * H * 3; i++) img[i] = (uint8_t)(40.0f + 170.0f * urand());
-
-    cd = make_ctx(1, 1, &cal, &bytesd);
-    c1 = make_ctx(1, 0, &cal, &bytes1);
-    c3 = make_ctx(3, 0, &cal, &bytes3);
-    dhpsf_grid_for(c1, H, &g);
-    inner = g.cols * g.rows;
-    border = g.restore_cols * g.restore_rows - inner;
 
     memset(&b, 0, sizeof b);
     b.width = W; b.rows = H; b.planes = 1; b.type = DHPSF_SAMPLE_U8;
@@ -90,50 +160,68 @@ int main(int argc, char **argv)
     /* --frames N: just process N frames (one plane, depth + restore), for
      * instruction counting under callgrind: the difference of two counts
      * is the cost of one frame without the set-up. */
-    if (argc == 3 && strcmp(argv[1], "--frames") == 0) {
-        int k, nf = atoi(argv[2]);
-        for (k = 0; k < nf; k++)
+    if (frames >= 0) {
+        int k;
+        c1 = make_ctx(1, 0, threads, &cal, &bytes1);
+        pool = threads > 1 ? dhpsf_threads_create(threads) : NULL;
+        if (pool) dhpsf_set_runner(c1, dhpsf_threads_run, pool);
+        dhpsf_grid_for(c1, H, &g);
+        for (k = 0; k < frames; k++)
             if (dhpsf_process_frame(c1, &b, NULL) != DHPSF_OK) return 1;
-        printf("tiles %d restore_tiles %d\n", inner, inner + border);
+        printf("tiles %d restore_tiles %d\n", g.cols * g.rows, g.restore_cols * g.restore_rows);
+        dhpsf_threads_destroy(pool);
         return 0;
     }
+    cd = make_ctx(1, 1, 1, &cal, &bytesd);
+    c1 = make_ctx(1, 0, 1, &cal, &bytes1);
+    cs = make_ctx(1, 0, 1, &cal, &bytes1);
+    scalar_fft(cs);
+    c3 = make_ctx(3, 0, 1, &cal, &bytes3);
+    cmt = make_ctx(1, 0, threads, &cal, &bytesmt);
+    pool = dhpsf_threads_create(threads);
+    if (!pool || dhpsf_set_runner(cmt, dhpsf_threads_run, pool) != DHPSF_OK) {
+        fprintf(stderr, "dhpsf-bench: no thread runner\n");
+        return 1;
+    }
+    dhpsf_grid_for(c1, H, &g);
+    inner = g.cols * g.rows;
+    border = g.restore_cols * g.restore_rows - inner;
+
+    t_fftw = fftw_forward(inner);
     t_depth = run(cd, &b);
     t_dr = run(c1, &b);
+    t_mt = run(cmt, &b);
+    t_dr_s = run(cs, &b);
+    t_fft = fft_only(c1, inner, border);
+    t_fft_s = fft_only(cs, inner, border);
     b.planes = 3; b.pixel_stride = 3; b.row_stride = 3 * W;
     b.plane[0] = img; b.plane[1] = img + 1; b.plane[2] = img + 2;
     t_rgb = run(c3, &b);
 
-    /* The same transforms, nothing else: per inner tile forward + partial
-     * cepstrum inverse + restoration inverse; per border tile forward + inverse. */
-    {
-        dhpsf_scratch *s = &c1->s;
-        for (i = 0; i < c1->m * c1->n; i++) s->tile[i] = (dhpsf_s)(urand() * 1e8f);
-        dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec);
-        for (i = 0; i < c1->nh * c1->m; i++) s->logp[i] = s->spec[i].r;
-        for (run_i = 0; run_i < RUNS; run_i++) {
-            double t0 = now();
-            for (i = 0; i < inner + border; i++) {
-                dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec2);
-                if (i < inner)
-                    dhpsf_fft2_inverse_sym_partial(&c1->fft, s->logp, c1->r, s->colbuf, s->cep_rows, s->rowout, s->cep);
-                dhpsf_fft2_inverse(&c1->fft, s->spec, s->rowspec, s->tile);
-            }
-            t0 = (now() - t0) * 1e3;
-            if (t0 < t_fft) t_fft = t0;
-        }
-    }
     printf("arithmetic %s\n", dhpsf_arithmetic());
+    printf("vector_fft %s\n", c1->fft.vec ? "yes" : "no");
+    printf("threads %d count\n", threads);
     printf("tiles %d count\n", inner);
     printf("restore_tiles %d count\n", inner + border);
+    printf("fftw_forward_ms %.2f ms\n", t_fftw);
     printf("fft_only_ms %.2f ms\n", t_fft);
+    printf("fft_only_scalar_fft_ms %.2f ms\n", t_fft_s);
     printf("depth_ms %.2f ms\n", t_depth);
     printf("depth_ms_per_tile %.3f ms\n", t_depth / inner);
     printf("depth_restore_ms %.2f ms\n", t_dr);
-    printf("depth_restore_over_fft %.3f ratio\n", t_dr / t_fft);
+    printf("depth_restore_scalar_fft_ms %.2f ms\n", t_dr_s);
+    printf("depth_restore_mt_ms %.2f ms\n", t_mt);
     printf("depth_restore_rgb_ms %.2f ms\n", t_rgb);
+    printf("depth_restore_over_fft %.3f ratio\n", t_dr / t_fft);
+    printf("depth_restore_over_fftw %.2f ratio (target <= 4)\n", t_dr / t_fftw);
+    printf("depth_restore_mt_over_fftw %.2f ratio (target <= 2.2 with 2 threads)\n", t_mt / t_fftw);
+    printf("mt_speedup %.2f ratio (target >= 1.8 with 2 threads)\n", t_dr / t_mt);
+    printf("rgb_over_one_plane %.2f ratio (target <= 2)\n", t_rgb / t_dr);
     printf("workspace_bytes %zu bytes\n", bytes1);
     printf("workspace_depth_only_bytes %zu bytes\n", bytesd);
     printf("workspace_rgb_bytes %zu bytes\n", bytes3);
+    printf("workspace_mt_bytes %zu bytes\n", bytesmt);
+    dhpsf_threads_destroy(pool);
     free(img);
     return 0;
 }
