@@ -5,6 +5,6 @@
 deps-bench:
 	@sh scripts/deps.sh libfftw3-dev valgrind
 
-$(B)/tools/dhpsf-bench.o: include/dhpsf/threads.h | deps-bench
+$(B)/tools/bench/dhpsf-bench.o: include/dhpsf/threads.h | deps-bench
 $(B)/dhpsf-bench: TOOL_LIBS += -lfftw3f
 bench: deps-bench

@@ -118,6 +118,7 @@ int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes)
         p += align16(len);
     }
     f->vec = NULL;
+    f->vops = NULL;
 #if DHPSF_FFT_VEC
     dhpsf_fft2_vec_init(f, p);
 #endif
@@ -128,7 +129,7 @@ void dhpsf_fft2_forward(const dhpsf_fft2 *f, const dhpsf_s *tile, dhpsf_cpx *row
 {
     int r, c;
 #if DHPSF_FFT_VEC
-    if (f->vec) { dhpsf_fft2_vec_forward(f, tile, spec); return; }
+    if (f->vec) { f->vops->forward(f, tile, spec); return; }
 #endif
     for (r = 0; r < f->m; r++)
         kiss_fftr((kiss_fftr_cfg)f->row_fwd, tile + (size_t)r * f->n, (kiss_fft_cpx *)(rowspec + (size_t)r * f->nh));
@@ -142,7 +143,7 @@ void dhpsf_fft2_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *r
     int r, c;
     const int m = f->m, nh = f->nh;
 #if DHPSF_FFT_VEC
-    if (f->vec) { dhpsf_fft2_vec_inverse(f, spec, tile); return; }
+    if (f->vec) { f->vops->inverse(f, spec, tile); return; }
 #endif
     for (c = 0; c < nh; c++) {
         /* column inverse lands in the last row of rowspec as scratch would
@@ -174,7 +175,7 @@ void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r
     kiss_fft_cpx *in = (kiss_fft_cpx *)colbuf, *z = (kiss_fft_cpx *)colbuf + m;
     int c, k, v, u;
 #if DHPSF_FFT_VEC
-    if (f->vec) { dhpsf_fft2_vec_inverse_sym_partial(f, L, r, out); return; }
+    if (f->vec) { f->vops->inverse_sym_partial(f, L, r, out); return; }
 #endif
     for (c = 0; c < nh; c += 2) {
         const dhpsf_s *a = L + (size_t)c * m;

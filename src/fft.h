@@ -26,11 +26,20 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
 #else
 #define DHPSF_FFT_VEC 0
 #endif
+/* An 8-lane AVX variant besides, picked at run time (x86-64 only). */
+#if DHPSF_FFT_VEC && defined(__x86_64__) && !defined(DHPSF_NO_AVX)
+#define DHPSF_FFT_AVX 1
+#else
+#define DHPSF_FFT_AVX 0
+#endif
+
+struct dhpsf_fft_vec_ops;
 
 typedef struct {
     int m, n, nh;          /* rows, columns, n/2+1 */
     void *row_fwd, *row_inv, *col_fwd, *col_inv;   /* KissFFT plans */
     void *vec;             /* vector plan and work areas; NULL: KissFFT (tests switch) */
+    const struct dhpsf_fft_vec_ops *vops;   /* the vector variant in use */
 } dhpsf_fft2;
 
 /* Bytes of plan memory for an m×n tile (0 if a size is unsupported). */
@@ -59,11 +68,21 @@ void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r
                                     dhpsf_cpx *colbuf, dhpsf_cpx *rows, dhpsf_s *rowout, dhpsf_s *out);
 
 #if DHPSF_FFT_VEC
-/* fft_vec_f32.c: the same three transforms, V at a time. */
+/* fft_vec_tmpl.h: the same three transforms, `lanes` at a time. */
+typedef struct dhpsf_fft_vec_ops {
+    int lanes;
+    size_t (*bytes)(int m, int n);
+    void (*init)(dhpsf_fft2 *f, void *mem);
+    void (*forward)(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *spec);
+    void (*inverse)(const dhpsf_fft2 *f, const dhpsf_cpx *spec, float *tile);
+    void (*inverse_sym_partial)(const dhpsf_fft2 *f, const float *L, int r, float *out);
+} dhpsf_fft_vec_ops;
+extern const dhpsf_fft_vec_ops dhpsf_fft_vec_v4;
+#if DHPSF_FFT_AVX
+extern const dhpsf_fft_vec_ops dhpsf_fft_vec_v8;
+#endif
+/* fft_vec_f32.c: work-area bytes of the widest variant; picks the variant. */
 size_t dhpsf_fft2_vec_bytes(int m, int n);
 void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem);
-void dhpsf_fft2_vec_forward(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *spec);
-void dhpsf_fft2_vec_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, float *tile);
-void dhpsf_fft2_vec_inverse_sym_partial(const dhpsf_fft2 *f, const float *L, int r, float *out);
 #endif
 #endif

@@ -42,7 +42,7 @@ static double rel_err(const float *a, const float *b, size_t n)
     return sqrt(e / (s > 0 ? s : 1));
 }
 
-static void check_shape(int m, int n, int r)
+static void check_shape(const dhpsf_fft_vec_ops *ops, int m, int n, int r)
 {
     const int nh = n / 2 + 1, w = 2 * r + 1;
     size_t bytes = dhpsf_fft2_plan_bytes(m, n);
@@ -68,6 +68,8 @@ static void check_shape(int m, int n, int r)
     assert_int_equal(dhpsf_fft2_init(&f, m, n, (char *)mem + 16 - (uintptr_t)mem % 16, bytes), 0);
     assert_non_null(f.vec);
     vec = f.vec;
+    ops->init(&f, vec);
+    f.vops = ops;
     tu_rng_seed(&g, (uint64_t)(m * 7919 + n));
     for (i = 0; i < (size_t)m * n; i++) tile[i] = (float)(tu_rng_uniform(&g) - 0.5);
     dhpsf_fft2_forward(&f, tile, rowspec, sv);
@@ -87,7 +89,8 @@ static void check_shape(int m, int n, int r)
     f.vec = NULL;
     dhpsf_fft2_inverse_sym_partial(&f, L, r, colbuf, rows, rowout, ck);
     e_sym = rel_err(cv, ck, (size_t)w * w);
-    print_message("%4dx%-4d r=%2d  forward %.2e  inverse %.2e  cepstrum %.2e\n", m, n, r, e_fwd, e_inv, e_sym);
+    print_message("%d lanes %4dx%-4d r=%2d  forward %.2e  inverse %.2e  cepstrum %.2e\n", ops->lanes, m, n, r, e_fwd, e_inv, e_sym);
+    (void)0;
     /* single precision on both sides: ~1e-7 per stage, log2(mn) stages */
     assert_true(e_fwd < 2e-6);
     assert_true(e_inv < 2e-6);
@@ -96,19 +99,30 @@ static void check_shape(int m, int n, int r)
     free(cv); free(ck); free(colbuf); free(rows); free(rowout);
 }
 
+static void shapes(const dhpsf_fft_vec_ops *ops)
+{
+    check_shape(ops, 32, 32, 5);
+    check_shape(ops, 64, 32, 7);
+    check_shape(ops, 32, 64, 7);
+    check_shape(ops, 128, 128, 20);
+    check_shape(ops, 256, 256, 22);
+    check_shape(ops, 256, 64, 13);
+    check_shape(ops, 512, 512, 40);
+    check_shape(ops, 1024, 32, 9);
+    check_shape(ops, 32, 1024, 9);
+    check_shape(ops, 1024, 1024, 60);
+}
+
+/* Every variant this build has; the 8-lane one where the CPU runs AVX. */
 static void test_shapes(void **state)
 {
     (void)state;
-    check_shape(32, 32, 5);
-    check_shape(64, 32, 7);
-    check_shape(32, 64, 7);
-    check_shape(128, 128, 20);
-    check_shape(256, 256, 22);
-    check_shape(256, 64, 13);
-    check_shape(512, 512, 40);
-    check_shape(1024, 32, 9);
-    check_shape(32, 1024, 9);
-    check_shape(1024, 1024, 60);
+    shapes(&dhpsf_fft_vec_v4);
+#if DHPSF_FFT_AVX
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx")) shapes(&dhpsf_fft_vec_v8);
+    else print_message("CPU without AVX: 8-lane variant not run\n");
+#endif
 }
 #else
 static void test_shapes(void **state)

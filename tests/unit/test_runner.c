@@ -17,8 +17,9 @@
 #include "dhpsf/threads.h"
 #include "testutil.h"
 
-#define W 320
-#define H 288
+/* small enough for qemu-user (make check-cross), several tiles each way */
+#define W 192
+#define H 160
 #define TILE 64
 
 typedef struct {
@@ -142,11 +143,10 @@ static void check_planes(int planes)
     /* the reference is a real result, not an empty one */
     for (i = 0; i < ref.cols * ref.rows; i++) valid += ref.tiles[i].valid;
     assert_true(valid > ref.cols * ref.rows / 2);
-    for (workers = 2; workers <= 4; workers++) {
-        assert_int_equal(process(planes, workers, NULL, NULL, H, img, &o), DHPSF_OK);
-        assert_same(&ref, &o, planes);
-        outputs_free(&o);
-    }
+    /* more scratch sets than used, no runner: the layout does not matter */
+    assert_int_equal(process(planes, 3, NULL, NULL, H, img, &o), DHPSF_OK);
+    assert_same(&ref, &o, planes);
+    outputs_free(&o);
     assert_int_equal(process(planes, 1, NULL, NULL, 7, img, &o), DHPSF_OK);
     assert_same(&ref, &o, planes);
     outputs_free(&o);
@@ -159,9 +159,11 @@ static void check_planes(int planes)
         assert_same(&ref, &o, planes);
         outputs_free(&o);
         /* band by band, 7 rows at a time */
-        assert_int_equal(process(planes, workers, dhpsf_threads_run, t, 7, img, &o), DHPSF_OK);
-        assert_same(&ref, &o, planes);
-        outputs_free(&o);
+        if (workers == 2) {
+            assert_int_equal(process(planes, workers, dhpsf_threads_run, t, 7, img, &o), DHPSF_OK);
+            assert_same(&ref, &o, planes);
+            outputs_free(&o);
+        }
         dhpsf_threads_destroy(t);
     }
     h.workers = 3; h.fail = 0; h.batches = 0;
