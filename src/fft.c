@@ -85,6 +85,14 @@ static void *plan_r(int nfft, int inverse, void *mem, size_t *len)
 #define PLAN_C(n, inv, mem, len) ((void *)kiss_fft_alloc((n), (inv), (mem), (len)))
 #endif
 
+#if !DHPSF_FFT_VEC
+const struct dhpsf_fft_vec_ops *dhpsf_fft2_vec_variant(int i)
+{
+    (void)i;
+    return NULL;
+}
+#endif
+
 size_t dhpsf_fft2_plan_bytes(int m, int n)
 {
     size_t a = 0, b = 0, c = 0, d = 0;

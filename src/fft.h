@@ -85,4 +85,7 @@ extern const dhpsf_fft_vec_ops dhpsf_fft_vec_v8;
 size_t dhpsf_fft2_vec_bytes(int m, int n);
 void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem);
 #endif
+/* The vector variants this build and CPU can run, i = 0, 1, ...; NULL past
+ * the last (at once without vector transforms). For tests. */
+const struct dhpsf_fft_vec_ops *dhpsf_fft2_vec_variant(int i);
 #endif

@@ -22,14 +22,20 @@
 #define VEC(name) name##_v4
 #include "fft_vec_tmpl.h"
 
+const dhpsf_fft_vec_ops *dhpsf_fft2_vec_variant(int i)
+{
+    if (i == 0) return &dhpsf_fft_vec_v4;
+#if DHPSF_FFT_AVX
+    __builtin_cpu_init();
+    if (i == 1 && __builtin_cpu_supports("avx")) return &dhpsf_fft_vec_v8;
+#endif
+    return NULL;
+}
+
 /* The widest variant this CPU runs. */
 static const dhpsf_fft_vec_ops *best(void)
 {
-#if DHPSF_FFT_AVX
-    __builtin_cpu_init();
-    if (__builtin_cpu_supports("avx")) return &dhpsf_fft_vec_v8;
-#endif
-    return &dhpsf_fft_vec_v4;
+    return dhpsf_fft2_vec_variant(1) ? dhpsf_fft2_vec_variant(1) : dhpsf_fft2_vec_variant(0);
 }
 
 size_t dhpsf_fft2_vec_bytes(int m, int n)
@@ -47,4 +53,7 @@ void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem)
     f->vops = best();
     f->vops->init(f, mem);
 }
+#else
+/* ISO C wants a declaration in every translation unit */
+typedef int dhpsf_fft_vec_unused;
 #endif /* DHPSF_FFT_VEC */

@@ -7,6 +7,96 @@
 typedef float vf __attribute__((vector_size(V * sizeof(float))));
 #define VALIGN (V * sizeof(float))
 
+/* Lane shuffles: __builtin_shufflevector (Clang, GCC >= 12). Transposing
+ * V×V blocks in registers turns row-major tiles and spectra into lanes and
+ * back; without it, lane-by-lane copies do the same, slower. */
+#if defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 12)
+#define HAVE_SHUF 1
+#define SHUF(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
+#else
+#define HAVE_SHUF 0
+#endif
+
+static vf loadu(const float *p) { vf v; memcpy(&v, p, sizeof v); return v; }
+static void storeu(float *p, vf v) { memcpy(p, &v, sizeof v); }
+
+#if HAVE_SHUF
+/* r[i][j] -> r[j][i] */
+static void transpose(vf *r)
+{
+#if V == 4
+    const vf t0 = SHUF(r[0], r[1], 0, 4, 1, 5), t1 = SHUF(r[0], r[1], 2, 6, 3, 7);
+    const vf t2 = SHUF(r[2], r[3], 0, 4, 1, 5), t3 = SHUF(r[2], r[3], 2, 6, 3, 7);
+    r[0] = SHUF(t0, t2, 0, 1, 4, 5);
+    r[1] = SHUF(t0, t2, 2, 3, 6, 7);
+    r[2] = SHUF(t1, t3, 0, 1, 4, 5);
+    r[3] = SHUF(t1, t3, 2, 3, 6, 7);
+#else
+    vf s[8], u[8];
+    int i;
+    for (i = 0; i < 8; i += 2) {
+        s[i] = SHUF(r[i], r[i + 1], 0, 8, 1, 9, 2, 10, 3, 11);
+        s[i + 1] = SHUF(r[i], r[i + 1], 4, 12, 5, 13, 6, 14, 7, 15);
+    }
+    for (i = 0; i < 8; i += 4) {
+        u[i] = SHUF(s[i], s[i + 2], 0, 1, 8, 9, 2, 3, 10, 11);
+        u[i + 1] = SHUF(s[i], s[i + 2], 4, 5, 12, 13, 6, 7, 14, 15);
+        u[i + 2] = SHUF(s[i + 1], s[i + 3], 0, 1, 8, 9, 2, 3, 10, 11);
+        u[i + 3] = SHUF(s[i + 1], s[i + 3], 4, 5, 12, 13, 6, 7, 14, 15);
+    }
+    for (i = 0; i < 4; i++) {
+        r[2 * i] = SHUF(u[i], u[i + 4], 0, 1, 2, 3, 8, 9, 10, 11);
+        r[2 * i + 1] = SHUF(u[i], u[i + 4], 4, 5, 6, 7, 12, 13, 14, 15);
+    }
+#endif
+}
+
+/* V complex numbers (re, im lanes) to and from 2V interleaved floats. */
+static void store_cpx(float *p, vf re, vf im)
+{
+#if V == 4
+    storeu(p, SHUF(re, im, 0, 4, 1, 5));
+    storeu(p + V, SHUF(re, im, 2, 6, 3, 7));
+#else
+    storeu(p, SHUF(re, im, 0, 8, 1, 9, 2, 10, 3, 11));
+    storeu(p + V, SHUF(re, im, 4, 12, 5, 13, 6, 14, 7, 15));
+#endif
+}
+
+static void load_cpx(const float *p, vf *re, vf *im)
+{
+    const vf a = loadu(p), b = loadu(p + V);
+#if V == 4
+    *re = SHUF(a, b, 0, 2, 4, 6);
+    *im = SHUF(a, b, 1, 3, 5, 7);
+#else
+    *re = SHUF(a, b, 0, 2, 4, 6, 8, 10, 12, 14);
+    *im = SHUF(a, b, 1, 3, 5, 7, 9, 11, 13, 15);
+#endif
+}
+#else
+static void transpose(vf *r)
+{
+    vf t[V];
+    int i, j;
+    for (i = 0; i < V; i++)
+        for (j = 0; j < V; j++) t[j][i] = r[i][j];
+    memcpy(r, t, sizeof t);
+}
+
+static void store_cpx(float *p, vf re, vf im)
+{
+    int l;
+    for (l = 0; l < V; l++) { p[2 * l] = re[l]; p[2 * l + 1] = im[l]; }
+}
+
+static void load_cpx(const float *p, vf *re, vf *im)
+{
+    int l;
+    for (l = 0; l < V; l++) { (*re)[l] = p[2 * l]; (*im)[l] = p[2 * l + 1]; }
+}
+#endif
+
 /* The vector work areas of one plan, carved from its memory. */
 typedef struct {
     float *tw_m_re, *tw_m_im;   /* 3m/4 twiddles e^(−2πi t/m) */
@@ -116,30 +206,42 @@ static int cfft(const float *twr, const float *twi, int L, int inverse, vf *xr, 
 
 /* Row stage of the forward transform: rows r0 + l (real part) and
  * r0 + V + l (imaginary part) of lane l; their half spectra go to the column
- * blocks (lane = column). nrows < 2V rows at the end are zero-padded. */
-static void rows_forward(const dhpsf_fft2 *f, const vplan *p, const float *tile, int r0, int nrows)
+ * blocks (lane = column). m is a multiple of 2V (m >= 32, V <= 8). */
+static void rows_forward(const dhpsf_fft2 *f, const vplan *p, const float *tile, int r0)
 {
     const int n = f->n, m = f->m, nh = f->nh;
     const vf *zr, *zi;
-    int x, l, k;
-    for (x = 0; x < n; x++) {
-        vf a, b;
+    vf t[4][V];
+    int x, l, j, kb;
+    for (x = 0; x < n; x += V) {
         for (l = 0; l < V; l++) {
-            a[l] = l < nrows ? tile[(size_t)(r0 + l) * n + x] : 0.0f;
-            b[l] = V + l < nrows ? tile[(size_t)(r0 + V + l) * n + x] : 0.0f;
+            t[0][l] = loadu(tile + (size_t)(r0 + l) * n + x);
+            t[1][l] = loadu(tile + (size_t)(r0 + V + l) * n + x);
         }
-        p->xr[x] = a;
-        p->xi[x] = b;
+        transpose(t[0]);
+        transpose(t[1]);
+        for (j = 0; j < V; j++) { p->xr[x + j] = t[0][j]; p->xi[x + j] = t[1][j]; }
     }
     if (CFFT_N(p, 0, p->xr, p->xi, p->yr, p->yi)) { zr = p->yr; zi = p->yi; }
     else { zr = p->xr; zi = p->xi; }
-    for (k = 0; k < nh; k++) {
-        const int kc = (n - k) % n, blk = k / V, lane = k % V;
-        const vf ar = 0.5f * (zr[k] + zr[kc]), ai = 0.5f * (zi[k] - zi[kc]);
-        const vf br = 0.5f * (zi[k] + zi[kc]), bi = 0.5f * (zr[kc] - zr[k]);
-        vf *cr = p->cr + (size_t)blk * m, *ci = p->ci + (size_t)blk * m;
-        for (l = 0; l < V && l < nrows; l++) { cr[r0 + l][lane] = ar[l]; ci[r0 + l][lane] = ai[l]; }
-        for (l = 0; l < V && V + l < nrows; l++) { cr[r0 + V + l][lane] = br[l]; ci[r0 + V + l][lane] = bi[l]; }
+    /* blocks of V frequencies k (the last holds only k = n/2, other lanes 0):
+     * split the pair's spectra, transpose to lane = k, one store per row */
+    for (kb = 0; kb < nh; kb += V) {
+        vf *cr = p->cr + (size_t)(kb / V) * m + r0, *ci = p->ci + (size_t)(kb / V) * m + r0;
+        for (j = 0; j < V; j++) {
+            const int k = kb + j < nh ? kb + j : nh - 1, kc = (n - k) % n;
+            const vf zero = { 0.0f };
+            const int live = kb + j < nh;
+            t[0][j] = live ? 0.5f * (zr[k] + zr[kc]) : zero;
+            t[1][j] = live ? 0.5f * (zi[k] - zi[kc]) : zero;
+            t[2][j] = live ? 0.5f * (zi[k] + zi[kc]) : zero;
+            t[3][j] = live ? 0.5f * (zr[kc] - zr[k]) : zero;
+        }
+        for (j = 0; j < 4; j++) transpose(t[j]);
+        for (l = 0; l < V; l++) {
+            cr[l] = t[0][l]; ci[l] = t[1][l];
+            cr[V + l] = t[2][l]; ci[V + l] = t[3][l];
+        }
     }
 }
 
@@ -147,16 +249,21 @@ static void vec_forward(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *spec)
 {
     const int m = f->m, nh = f->nh;
     vplan p;
-    int r, b, k, l;
+    int r, b, kb, j, l;
     get(f, &p);
-    for (r = 0; r < m; r += 2 * V) rows_forward(f, &p, tile, r, m - r < 2 * V ? m - r : 2 * V);
+    for (r = 0; r < m; r += 2 * V) rows_forward(f, &p, tile, r);
     for (b = 0; b < p.nblk; b++) {
         vf *cr = p.cr + (size_t)b * m, *ci = p.ci + (size_t)b * m;
         const vf *zr, *zi;
         if (CFFT_M(&p, 0, cr, ci, p.yr, p.yi)) { zr = p.yr; zi = p.yi; } else { zr = cr; zi = ci; }
-        for (l = 0; l < V && b * V + l < nh; l++) {
-            dhpsf_cpx *o = spec + (size_t)(b * V + l) * m;
-            for (k = 0; k < m; k++) { o[k].r = zr[k][l]; o[k].i = zi[k][l]; }
+        /* V row frequencies at a time, transposed to lane = k, interleaved */
+        for (kb = 0; kb < m; kb += V) {
+            vf tr[V], ti[V];
+            for (j = 0; j < V; j++) { tr[j] = zr[kb + j]; ti[j] = zi[kb + j]; }
+            transpose(tr);
+            transpose(ti);
+            for (l = 0; l < V && b * V + l < nh; l++)
+                store_cpx(&spec[(size_t)(b * V + l) * m + kb].r, tr[l], ti[l]);
         }
     }
 }
@@ -169,22 +276,29 @@ static void rows_inverse(const dhpsf_fft2 *f, const vplan *p, const vf *cr, cons
                          const int *ra, const int *rb, const vf **outa, const vf **outb)
 {
     const int n = f->n, nh = f->nh;
-    int k, l;
-    for (k = 0; k < nh; k++) {
-        const int blk = k / V, lane = k % V;
-        const vf *br = cr + (size_t)blk * stride_blk, *bi = ci + (size_t)blk * stride_blk;
-        vf xar, xai, xbr, xbi;
+    int k, l, kb;
+    for (kb = 0; kb < nh; kb += V) {
+        const vf *br = cr + (size_t)(kb / V) * stride_blk, *bi = ci + (size_t)(kb / V) * stride_blk;
+        vf t[4][V];
+        int j;
         for (l = 0; l < V; l++) {
-            xar[l] = br[ra[l]][lane]; xai[l] = bi[ra[l]][lane];
-            xbr[l] = br[rb[l]][lane]; xbi[l] = bi[rb[l]][lane];
+            t[0][l] = br[ra[l]]; t[1][l] = bi[ra[l]];
+            t[2][l] = br[rb[l]]; t[3][l] = bi[rb[l]];
         }
-        if (k == 0 || k == n / 2) { const vf zero = { 0.0f }; xai = zero; xbi = zero; }
-        /* Z = Xa + i·Xb at k, conj(Xa) + i·conj(Xb) at n − k */
-        p->xr[k] = xar - xbi;
-        p->xi[k] = xai + xbr;
-        if (k > 0 && k < n / 2) {
-            p->xr[n - k] = xar + xbi;
-            p->xi[n - k] = xbr - xai;
+        for (j = 0; j < 4; j++) transpose(t[j]);
+        for (j = 0; j < V && kb + j < nh; j++) {
+            const vf zero = { 0.0f };
+            const vf xar = t[0][j], xbr = t[2][j];
+            vf xai = t[1][j], xbi = t[3][j];
+            k = kb + j;
+            if (k == 0 || k == n / 2) { xai = zero; xbi = zero; }
+            /* Z = Xa + i·Xb at k, conj(Xa) + i·conj(Xb) at n − k */
+            p->xr[k] = xar - xbi;
+            p->xi[k] = xai + xbr;
+            if (k > 0 && k < n / 2) {
+                p->xr[n - k] = xar + xbi;
+                p->xi[n - k] = xbr - xai;
+            }
         }
     }
     if (CFFT_N(p, 1, p->xr, p->xi, p->yr, p->yi)) { *outa = p->yr; *outb = p->yi; }
@@ -195,18 +309,19 @@ static void rows_inverse(const dhpsf_fft2 *f, const vplan *p, const vf *cr, cons
 static void cols_inverse(const dhpsf_fft2 *f, vplan *p, const dhpsf_cpx *spec)
 {
     const int m = f->m, nh = f->nh;
-    int b, k, l;
+    int b, kb, l, j;
     for (b = 0; b < p->nblk; b++) {
         vf *cr = p->cr + (size_t)b * m, *ci = p->ci + (size_t)b * m;
-        for (k = 0; k < m; k++) {
-            vf zr, zi;
+        for (kb = 0; kb < m; kb += V) {
+            vf tr[V], ti[V];
             for (l = 0; l < V; l++) {
-                const int c = b * V + l;
-                zr[l] = c < nh ? spec[(size_t)c * m + k].r : 0.0f;
-                zi[l] = c < nh ? spec[(size_t)c * m + k].i : 0.0f;
+                const vf zero = { 0.0f };
+                if (b * V + l < nh) load_cpx(&spec[(size_t)(b * V + l) * m + kb].r, &tr[l], &ti[l]);
+                else { tr[l] = zero; ti[l] = zero; }
             }
-            cr[k] = zr;
-            ci[k] = zi;
+            transpose(tr);
+            transpose(ti);
+            for (j = 0; j < V; j++) { cr[kb + j] = tr[j]; ci[kb + j] = ti[j]; }
         }
         if (CFFT_M(p, 1, cr, ci, p->yr, p->yi)) {
             memcpy(cr, p->yr, sizeof(vf) * (size_t)m);
@@ -219,26 +334,23 @@ static void vec_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, float *tile)
 {
     const int m = f->m, n = f->n;
     vplan p;
-    int r0, l, x;
+    int r0, l, x, j;
     get(f, &p);
     cols_inverse(f, &p, spec);
     for (r0 = 0; r0 < m; r0 += 2 * V) {
-        int ra[V], rb[V], na = 0, nb = 0;
+        int ra[V], rb[V];
         const vf *a, *b;
-        for (l = 0; l < V; l++) {
-            ra[l] = r0 + l < m ? r0 + l : m - 1;
-            rb[l] = r0 + V + l < m ? r0 + V + l : m - 1;
-            if (r0 + l < m) na = l + 1;
-            if (r0 + V + l < m) nb = l + 1;
-        }
+        for (l = 0; l < V; l++) { ra[l] = r0 + l; rb[l] = r0 + V + l; }
         rows_inverse(f, &p, p.cr, p.ci, m, ra, rb, &a, &b);
-        for (l = 0; l < na; l++) {
-            float *o = tile + (size_t)(r0 + l) * n;
-            for (x = 0; x < n; x++) o[x] = a[x][l];
-        }
-        for (l = 0; l < nb; l++) {
-            float *o = tile + (size_t)(r0 + V + l) * n;
-            for (x = 0; x < n; x++) o[x] = b[x][l];
+        for (x = 0; x < n; x += V) {
+            vf ta[V], tb[V];
+            for (j = 0; j < V; j++) { ta[j] = a[x + j]; tb[j] = b[x + j]; }
+            transpose(ta);
+            transpose(tb);
+            for (l = 0; l < V; l++) {
+                storeu(tile + (size_t)(r0 + l) * n + x, ta[l]);
+                storeu(tile + (size_t)(r0 + V + l) * n + x, tb[l]);
+            }
         }
     }
 }

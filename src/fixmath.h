@@ -23,6 +23,13 @@ uint32_t dhpsf_atan2_bam(int32_t y, int32_t x);
 /* cos and sin of a binary angle in Q30, |error| < 4e-9. */
 void dhpsf_sincos_q30(uint32_t angle, int32_t *c, int32_t *s);
 
+/* 1/den for den in [1, 2^31]: returns y in Q30 and *k with
+ * 1/den = y · 2^k / 2^62 (y in (2^30, 2^31]), relative error < 2^-28.
+ * A linear seed and three Newton steps (4, 8, 16, 30 bits): multiplies
+ * only, where a 64-bit division would cost a library call on 32-bit ARM
+ * (__aeabi_ldivmod) and tens of cycles elsewhere. */
+uint32_t dhpsf_recip_q30(uint32_t den, int *k);
+
 /* floor(sqrt(x)). */
 uint32_t dhpsf_isqrt64(uint64_t x);
 

@@ -1,7 +1,8 @@
 /* Wiener restoration filter, fixed build (method: wiener_f32.c).
  * θ Q16 degrees, p Q16 px. Phases are binary angles, so the per-index
  * increments of the lobe-pair transfer wrap for free; cos/sin by CORDIC,
- * Q30. Ĥ0 factors Q30, 1/SNR Q30, the real gain Q22 (kept in s.logp,
+ * Q30. The gain divides by a Newton reciprocal (fixmath.c), not by a 64-bit
+ * division per sample. Ĥ0 factors Q30, 1/SNR Q30, the real gain Q22 (kept in s.logp,
  * free at this point), the filtered spectrum block-scaled so its peak is
  * just below 2^30: spec2 = gain · spec · 2^wiener_exp. */
 #include "internal.h"
@@ -35,8 +36,14 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
         for (k = 0; k < m; k++) {
             int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
             int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
-            int64_t den = ((h * h) >> 30) + ctx->inv_snr;
-            int64_t g = (h * ((int64_t)1 << 22)) / den, pr, pi;
+            int64_t den = ((h * h) >> 30) + ctx->inv_snr, g, pr, pi;
+            /* g = h·2^22 / den, by the reciprocal (den <= 2^31: h² <= 2^60,
+             * 1/SNR <= 2^30); truncated towards zero like the division */
+            int kr;
+            const uint64_t y = dhpsf_recip_q30((uint32_t)den, &kr);
+            const uint64_t ah = (uint64_t)(h < 0 ? -h : h);
+            g = (int64_t)((ah * y) >> (40 - kr));
+            if (h < 0) g = -g;
             uint64_t a;
             f[k] = dhpsf_sat32(g);
             pr = (int64_t)in[k].r * f[k];

@@ -123,5 +123,23 @@ else
     fi
 fi
 
+# ------------------------------------------ --threads: the same bytes
+cases=$((cases + 1))
+if "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d1.pfm" --restored "$tmp/r1.pgm" --threads 1 \
+       >/dev/null 2>"$tmp/err" &&
+   "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d3.pfm" --restored "$tmp/r3.pgm" --threads 3 \
+       >/dev/null 2>>"$tmp/err" &&
+   cmp -s "$tmp/d1.pfm" "$tmp/d3.pfm" && cmp -s "$tmp/r1.pgm" "$tmp/r3.pgm" && cmp -s "$tmp/d1.pfm" "$tmp/d.pfm"; then
+    echo "ok   --threads 1 and 3 (and the default) write identical depth and restored files"
+else
+    echo "FAIL --threads: outputs differ or a run failed"
+    sed 's/^/    /' "$tmp/err" | head -5
+    failed=$((failed + 1))
+fi
+if "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d0.pfm" --threads 0 >/dev/null 2>"$tmp/err"; then
+    echo "FAIL --threads 0 accepted"
+    failed=$((failed + 1))
+fi
+
 echo "cli: $((cases - failed)) of $cases cases passed"
 [ "$failed" -eq 0 ]

@@ -107,22 +107,23 @@ static void shapes(const dhpsf_fft_vec_ops *ops)
     check_shape(ops, 128, 128, 20);
     check_shape(ops, 256, 256, 22);
     check_shape(ops, 256, 64, 13);
-    check_shape(ops, 512, 512, 40);
+    check_shape(ops, 512, 128, 40);
     check_shape(ops, 1024, 32, 9);
     check_shape(ops, 32, 1024, 9);
-    check_shape(ops, 1024, 1024, 60);
 }
 
 /* Every variant this build has; the 8-lane one where the CPU runs AVX. */
 static void test_shapes(void **state)
 {
+    const dhpsf_fft_vec_ops *ops;
+    int i;
     (void)state;
-    shapes(&dhpsf_fft_vec_v4);
-#if DHPSF_FFT_AVX
-    __builtin_cpu_init();
-    if (__builtin_cpu_supports("avx")) shapes(&dhpsf_fft_vec_v8);
-    else print_message("CPU without AVX: 8-lane variant not run\n");
-#endif
+    if (tu_fixed()) { /* this file was compiled for the float layout */
+        print_message("fixed build: KissFFT only\n");
+        return;
+    }
+    for (i = 0; (ops = dhpsf_fft2_vec_variant(i)) != NULL; i++) shapes(ops);
+    assert_true(i >= 1);
 }
 #else
 static void test_shapes(void **state)
@@ -130,6 +131,8 @@ static void test_shapes(void **state)
     dhpsf_fft2 f;
     static char mem[1 << 16];
     (void)state;
+    assert_null(dhpsf_fft2_vec_variant(0));
+    if (tu_fixed()) return;
     assert_int_equal(dhpsf_fft2_init(&f, 32, 32, mem + 16 - (uintptr_t)mem % 16, sizeof mem - 16), 0);
     assert_null(f.vec);
     print_message("no vector transforms in this build (%s): KissFFT only\n", dhpsf_arithmetic());

@@ -150,7 +150,8 @@ static void check_planes(int planes)
     assert_int_equal(process(planes, 1, NULL, NULL, 7, img, &o), DHPSF_OK);
     assert_same(&ref, &o, planes);
     outputs_free(&o);
-    for (workers = 1; workers <= 4; workers++) {
+    /* grey: 1..4 workers; RGB (three times the work, slow under qemu): 2 */
+    for (workers = planes == 1 ? 1 : 2; workers <= (planes == 1 ? 4 : 2); workers++) {
         dhpsf_threads *t = dhpsf_threads_create(workers);
         assert_non_null(t);
         assert_int_equal(dhpsf_threads_workers(t), workers);

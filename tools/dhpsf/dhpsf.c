@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 
 #include "dhpsf/dhpsf.h"
+#include "dhpsf/threads.h"
 #include "dhpsf/pixfmt.h"
 #include "imgio.h"
 #include "preview.h"
@@ -32,6 +33,7 @@ typedef struct {
     const char *depth, *conf, *restored, *grid, *depth_png, *out_dir, *tiles;
     int verbose;
     int bayer;        /* dhpsf_cfa of a raw mosaic input (--bayer), 0 = none */
+    int threads;      /* --threads, 0 = the online cores */
     dhpsf_config cfg; /* only what the user set; 0 = default */
 } options;
 
@@ -41,6 +43,7 @@ typedef struct {
     size_t ws_size;
     dhpsf_ctx *ctx;
     dhpsf_config cfg;
+    dhpsf_threads *pool;  /* the runner every context gets (dhpsf/threads.h) */
     int valid;
 } engine;
 
@@ -98,6 +101,8 @@ static void usage(FILE *f)
           "  --peak fit|cog            sub-pixel cepstrum peak: Gaussian fit (default) or\n"
           "                            the paper's centre of gravity\n"
           "  --depth-only              no restoration\n"
+          "  --threads N               workers, 1..64 (default: the online cores); outputs\n"
+          "                            are bit-identical for every N\n"
           "  --bayer RGGB|GRBG|GBRG|BGGR  the input PGM is a raw Bayer mosaic: bilinear demosaic\n"
           "                            to RGB first (restored output: PPM)\n"
           "  -v, --verbose             time of each stage on stderr\n"
@@ -213,6 +218,10 @@ static int apply_valued(options *o, const char *opt, const char *val)
         o->bayer = (int)dhpsf_pixfmt_cfa_from_name(val);
         if (o->bayer == DHPSF_CFA_NONE)
             return bad_value(opt, val, "RGGB, GRBG, GBRG or BGGR");
+    } else if (strcmp(opt, "--threads") == 0) {
+        if (tool_parse_int(val, 1, DHPSF_MAX_WORKERS, &v) != 0)
+            return bad_value(opt, val, "an integer in 1..64");
+        o->threads = (int)v;
     } else if (strcmp(opt, "--peak") == 0) {
         if (strcmp(val, "fit") == 0) c->peak = DHPSF_PEAK_FIT;
         else if (strcmp(val, "cog") == 0) c->peak = DHPSF_PEAK_COG;
@@ -227,7 +236,7 @@ static int is_valued(const char *opt)
     static const char *const names[] = {
         "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
         "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
-        "--snr", "--median", "--conf-min", "--peak", "--bayer"};
+        "--snr", "--median", "--conf-min", "--peak", "--bayer", "--threads"};
     size_t i;
     for (i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(opt, names[i]) == 0)
@@ -324,6 +333,7 @@ static int parse_args(int argc, char **argv, options *o)
 static void engine_free(engine *en)
 {
     free(en->ws);
+    dhpsf_threads_destroy(en->pool);
     memset(en, 0, sizeof *en);
 }
 
@@ -331,8 +341,10 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
                           const char *in, int height)
 {
     dhpsf_config cfg = *want;
-    dhpsf_err e = dhpsf_config_resolve(&cfg, cal);
+    dhpsf_err e;
     size_t size;
+    cfg.workers = dhpsf_threads_workers(en->pool);
+    e = dhpsf_config_resolve(&cfg, cal);
     if (e == DHPSF_OK && height < cfg.tile_h)
         e = DHPSF_ERR_FRAME_SIZE;
     if (e == DHPSF_ERR_FRAME_SIZE) {
@@ -373,6 +385,7 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
         en->ws_size = size;
     }
     e = dhpsf_init(en->ws, en->ws_size, &cfg, cal, &en->ctx);
+    if (e == DHPSF_OK && cfg.workers > 1) e = dhpsf_set_runner(en->ctx, dhpsf_threads_run, en->pool);
     if (e != DHPSF_OK) {
         report("%s: init failed: %s", in, dhpsf_strerror(e));
         return -1;
@@ -815,7 +828,11 @@ int main(int argc, char **argv)
         return rc == 1 ? 0 : 2;
     }
     cb = malloc(sizeof *cb);
-    if (cb == NULL) {
+    en.pool = dhpsf_threads_create(o.threads);
+    if (en.pool == NULL) {
+        report("cannot start %d worker threads", o.threads ? o.threads : dhpsf_threads_online_cores());
+        rc = 1;
+    } else if (cb == NULL) {
         report("out of memory");
         rc = 1;
     } else if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) {

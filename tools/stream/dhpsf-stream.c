@@ -26,6 +26,7 @@
 
 #include "dhpsf/capture.h"
 #include "dhpsf/dhpsf.h"
+#include "dhpsf/threads.h"
 #include "dhpsf/pixfmt.h"
 #include "imgio.h"
 #include "preview.h"
@@ -45,6 +46,7 @@ typedef struct {
     int n_formats;
     long frames;
     int buffers, timeout_ms, band_rows, quiet, capture_only;
+    int threads; /* --threads, 0 = the online cores */
     dhpsf_config cfg; /* only what the user set */
 } options;
 
@@ -85,6 +87,7 @@ static void usage(FILE *f)
           "  --band-rows N           rows converted at a time for formats the core cannot\n"
           "                          read in place (default 32)\n"
           "  --tile N, --q Q, --conf-min C   processing, as for dhpsf\n"
+          "  --threads N             workers, 1..64 (default: the online cores)\n"
           "  --quiet                 no per-second statistics (the summary stays)\n"
           "  --capture-only          capture and convert every frame, no depth (measures the\n"
           "                          capture path; no --out/--z16)\n"
@@ -179,6 +182,9 @@ static int apply_valued(options *o, const char *opt, const char *val)
     } else if (strcmp(opt, "--q") == 0) {
         if (tool_parse_int(val, 1, 8, &v) != 0) return bad_value(opt, val, "an integer in 1..8");
         o->cfg.q = (int)v;
+    } else if (strcmp(opt, "--threads") == 0) {
+        if (tool_parse_int(val, 1, DHPSF_MAX_WORKERS, &v) != 0) return bad_value(opt, val, "an integer in 1..64");
+        o->threads = (int)v;
     } else if (strcmp(opt, "--conf-min") == 0) {
         if (tool_parse_float(val, FLT_MIN, 1e6, &d) != 0) return bad_value(opt, val, "a number in (0, 1e6]");
         o->cfg.conf_min = (float)d;
@@ -192,7 +198,7 @@ static int parse_args(int argc, char **argv, options *o)
 {
     static const char *const valued[] = {"--device", "--calib", "--out",     "--z16",  "--size",
                                          "--format", "--frames", "--buffers", "--timeout", "--band-rows",
-                                         "--tile",   "--q",      "--conf-min", "--camera"};
+                                         "--tile",   "--q",      "--conf-min", "--camera", "--threads"};
     int i;
     memset(o, 0, sizeof *o);
     o->timeout_ms = 2000;
@@ -389,6 +395,7 @@ typedef struct {
     uint16_t *z16;
     dhpsf_tile *tiles;
     FILE *z16f;
+    dhpsf_threads *pool;
     window sec, all;
 } resources;
 
@@ -396,6 +403,7 @@ static void release_all(resources *r)
 {
     dhpsf_capture_close(r->cap);
     free(r->ws);
+    dhpsf_threads_destroy(r->pool);
     free(r->scratch);
     free(r->depth);
     free(r->zsort);
@@ -476,6 +484,12 @@ int main(int argc, char **argv)
     cfg.width = info->width;
     cfg.planes = 1;
     cfg.depth_only = 1;
+    r.pool = dhpsf_threads_create(o.threads);
+    if (!r.pool) {
+        report("cannot start %d worker threads", o.threads ? o.threads : dhpsf_threads_online_cores());
+        goto done;
+    }
+    cfg.workers = dhpsf_threads_workers(r.pool);
     e = dhpsf_config_resolve(&cfg, &cb->cal);
     if (e == DHPSF_OK && info->height < cfg.tile_h) e = DHPSF_ERR_FRAME_SIZE;
     if (e == DHPSF_ERR_FRAME_SIZE) {
@@ -494,6 +508,7 @@ int main(int argc, char **argv)
         goto done;
     }
     e = dhpsf_init(r.ws, ws_size, &cfg, &cb->cal, &ctx);
+    if (e == DHPSF_OK && cfg.workers > 1) e = dhpsf_set_runner(ctx, dhpsf_threads_run, r.pool);
     if (e == DHPSF_OK) e = dhpsf_grid_for(ctx, info->height, &g);
     if (e != DHPSF_OK) {
         report("init failed: %s", dhpsf_strerror(e));
