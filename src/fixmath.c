@@ -150,17 +150,3 @@ int32_t dhpsf_f32bits_to_q(uint32_t bits, int frac, int *ok)
     return (int32_t)((bits >> 31) ? -v : v);
 }
 
-uint32_t dhpsf_recip_q30(uint32_t den, int *k)
-{
-    /* x = den·2^k / 2^32 in [1/2, 1); y ≈ 1/x in Q30, seed 48/17 − 32/17·x */
-    const int sh = dhpsf_clz64((uint64_t)den) - 32;
-    const uint64_t x = (uint64_t)den << sh;                 /* Q32 */
-    uint64_t y = 3031741621u - ((2021161080u * x) >> 32);  /* Q30 */
-    int i;
-    for (i = 0; i < 3; i++) {
-        uint64_t xy = (x * y) >> 32;                         /* Q30, about 1 */
-        y = (y * (((uint64_t)2 << 30) - xy)) >> 30;
-    }
-    *k = sh;
-    return (uint32_t)y;
-}

@@ -25,10 +25,28 @@ void dhpsf_sincos_q30(uint32_t angle, int32_t *c, int32_t *s);
 
 /* 1/den for den in [1, 2^31]: returns y in Q30 and *k with
  * 1/den = y · 2^k / 2^62 (y in (2^30, 2^31]), relative error < 2^-28.
- * A linear seed and three Newton steps (4, 8, 16, 30 bits): multiplies
- * only, where a 64-bit division would cost a library call on 32-bit ARM
- * (__aeabi_ldivmod) and tens of cycles elsewhere. */
-uint32_t dhpsf_recip_q30(uint32_t den, int *k);
+ * A linear seed (48/17 − 32/17·x) and three Newton steps (4, 8, 16, 30
+ * bits): multiplies only, where a 64-bit division would cost a library call
+ * on 32-bit ARM (__aeabi_ldivmod) and tens of cycles elsewhere. Inline: it
+ * runs once per spectrum sample in the Wiener gain. */
+static inline uint32_t dhpsf_recip_q30(uint32_t den, int *k)
+{
+    int sh = 0, i;
+    uint64_t x, y;
+#if defined(__GNUC__) || defined(__clang__)
+    sh = __builtin_clz(den);
+#else
+    while (!(den << sh & 0x80000000u)) sh++;
+#endif
+    x = (uint64_t)den << sh;                          /* x·2^-32 in [1/2, 1) */
+    y = 3031741621u - ((2021161080u * x) >> 32);      /* ≈ 1/x, Q30 */
+    for (i = 0; i < 3; i++) {
+        const uint64_t xy = (x * y) >> 32;            /* Q30, about 1 */
+        y = (y * (((uint64_t)2 << 30) - xy)) >> 30;
+    }
+    *k = sh;
+    return (uint32_t)y;
+}
 
 /* floor(sqrt(x)). */
 uint32_t dhpsf_isqrt64(uint64_t x);

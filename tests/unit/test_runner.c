@@ -18,8 +18,8 @@
 #include "testutil.h"
 
 /* small enough for qemu-user (make check-cross), several tiles each way */
-#define W 192
-#define H 160
+#define W 160
+#define H 128
 #define TILE 64
 
 typedef struct {
