@@ -522,7 +522,7 @@ static void test_strerror(void **state)
 {
     int e;
     (void)state;
-    for (e = 0; e >= -14; e--) {
+    for (e = 0; e >= DHPSF_ERR_RUNNER; e--) {
         const char *s = dhpsf_strerror(e);
         assert_non_null(s);
         assert_true(strlen(s) > 3);
@@ -535,6 +535,8 @@ static void test_strerror(void **state)
     assert_int_equal(DHPSF_ERR_CAL_VERSION, -5);
     assert_int_equal(DHPSF_ERR_CAL_MONOTONE, -10);
     assert_int_equal(DHPSF_ERR_FRAME_SIZE, -14);
+    assert_int_equal(DHPSF_ERR_SAMPLE, -16);
+    assert_int_equal(DHPSF_ERR_RUNNER, -17);
 }
 
 int main(void)
