@@ -1,7 +1,8 @@
 /*
  * dhpsf — single-shot depth and image restoration for a double-helix PSF camera.
  *
- * Public API of the core library (float build). The core never allocates,
+ * Public API of the core library, the same for both arithmetic builds (float,
+ * and FIXED=1: see dhpsf_arithmetic and docs/fixed-point.md). The core never allocates,
  * never prints and keeps no mutable global state: every byte it touches is
  * either the caller's workspace (see dhpsf_workspace_size / dhpsf_init), the
  * caller's input, or the caller's output sink. One context per thread.
@@ -23,9 +24,22 @@
 extern "C" {
 #endif
 
+/* The one source of the version: the Makefile (SONAME libdhpsf.so.MAJOR),
+ * the pkg-config file and `dhpsf --version` read these lines. */
 #define DHPSF_VERSION_MAJOR 0
 #define DHPSF_VERSION_MINOR 1
 #define DHPSF_VERSION_PATCH 0
+
+/* Marks every public function. The library is compiled with
+ * -fvisibility=hidden, so these are the only symbols libdhpsf.so exports
+ * (tests/platform/test_abi.sh checks it). A vendor may predefine DHPSF_API. */
+#ifndef DHPSF_API
+#if defined(__GNUC__) && __GNUC__ >= 4
+#define DHPSF_API __attribute__((visibility("default")))
+#else
+#define DHPSF_API
+#endif
+#endif
 
 /* ---------------------------------------------------------------- errors */
 
@@ -52,10 +66,10 @@ typedef enum {
 } dhpsf_err;
 
 /* A static, human-readable string for any value (unknown codes included). */
-const char *dhpsf_strerror(int err);
+DHPSF_API const char *dhpsf_strerror(int err);
 
 /* "float" or "fixed": the arithmetic this build of the library uses. */
-const char *dhpsf_arithmetic(void);
+DHPSF_API const char *dhpsf_arithmetic(void);
 
 /* ----------------------------------------------------------- calibration */
 
@@ -87,7 +101,7 @@ typedef struct {
     float smooth_px;          /* suggested cepstrum smoothing s */
     float wiener_snr;         /* suggested Wiener SNR, 0 or [1, 1e6] */
     float conf_min;           /* suggested confidence threshold */
-    /* Per-colour tables (ALGORITHM.md §4, ours): channels = 3 gives θ and p of
+    /* Per-colour tables (docs/algorithm.md §4, ours): channels = 3 gives θ and p of
      * the R, G, B lobe pairs at the same z_mm samples; each theta_ch[c] obeys
      * the rules of theta_deg (same direction). The depth table
      * (theta_deg, p_px) is then the depth plane's (G). channels = 0 or 1: one
@@ -113,10 +127,28 @@ typedef struct {
  * If line_out is not NULL it receives the 1-based line of the first error
  * (0 when the error is not tied to a line). Never reads past text+len.
  */
-dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out);
+DHPSF_API dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out);
 
-/* Checks every invariant listed at dhpsf_calib; parse calls it too. */
-dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
+/*
+ * What a check rejected, so that a program can name it to its user. Every
+ * string is static (never freed, valid for the program's life).
+ */
+typedef struct {
+    const char *field;   /* the member as spelled in dhpsf_calib or dhpsf_config: "p_px",
+                            "theta_ch[2]", "tile_w", ...; NULL when nothing was rejected */
+    int index;           /* 0-based sample of an array member (z_mm, theta_deg, ...), else -1 */
+    int calib;           /* 1: a dhpsf_calib member; 0: a dhpsf_config member */
+    int defaulted;       /* 1: the config member was 0 and its default broke the rule */
+    const char *rule;    /* the rule broken, e.g. "in (0, 256] px" */
+} dhpsf_problem;
+
+/* Checks every invariant listed at dhpsf_calib; parse calls it too. The
+ * same as dhpsf_calib_check(cal, NULL). */
+DHPSF_API dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
+
+/* dhpsf_calib_validate that also says what it rejected (why may be NULL;
+ * on DHPSF_OK why->field is NULL). */
+DHPSF_API dhpsf_err dhpsf_calib_check(const dhpsf_calib *cal, dhpsf_problem *why);
 
 /*
  * Writes `cal` in the text format into out[0..cap), NUL-terminated. Returns
@@ -125,7 +157,7 @@ dhpsf_err dhpsf_calib_validate(const dhpsf_calib *cal);
  * length the text needs (add 1 for the NUL). Values are written with 9
  * significant digits, enough to read back every float bit for bit.
  */
-int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
+DHPSF_API int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
 
 /*
  * z for a measured orientation theta_deg in [0, 180): the unique unwrapped
@@ -134,7 +166,7 @@ int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap);
  * calibrated range is invalid, never clamped. p_out (may be NULL) receives
  * the calibrated p at that θ (NaN when invalid).
  */
-float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
+DHPSF_API float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
 
 /*
  * θ and p of channel c (0..2; any c for a single-table calibration) at
@@ -142,14 +174,14 @@ float dhpsf_calib_z(const dhpsf_calib *cal, float theta_deg, float *p_out);
  * table's z range or for a bad channel. theta_out is unwrapped (may leave
  * [0, 180)).
  */
-dhpsf_err dhpsf_calib_at_z(const dhpsf_calib *cal, int channel, float z_mm, float *theta_out, float *p_out);
+DHPSF_API dhpsf_err dhpsf_calib_at_z(const dhpsf_calib *cal, int channel, float z_mm, float *theta_out, float *p_out);
 
 /* ------------------------------------------------------------ processing */
 
 /*
  * Configuration. Every field left 0 takes a default; dhpsf_config_resolve
  * shows the values actually used. Defaults come from the calibration where it
- * has an opinion, otherwise from the paper (ALGORITHM.md §2–3, §5).
+ * has an opinion, otherwise from the paper (docs/algorithm.md §2–3, §5).
  */
 typedef struct {
     int width;            /* frame width in px, required; the workspace scales with it */
@@ -183,10 +215,17 @@ enum { DHPSF_PEAK_FIT = 1, DHPSF_PEAK_COG = 2 };
  * (DHPSF_ERR_ARG for a value out of range, DHPSF_ERR_FORMAT for planes,
  * DHPSF_ERR_FRAME_SIZE when width < tile_w; the frame height is checked by
  * dhpsf_frame_begin). */
-dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);
+DHPSF_API dhpsf_err dhpsf_config_resolve(dhpsf_config *cfg, const dhpsf_calib *cal);
+
+/* The checks of dhpsf_config_resolve on a copy of *cfg (cfg is not changed),
+ * reporting the member that failed: a dhpsf_config member, or a dhpsf_calib
+ * one (why->calib = 1) when the calibration does not validate. why may be
+ * NULL. Returns what dhpsf_config_resolve and dhpsf_init would return for
+ * this configuration. */
+DHPSF_API dhpsf_err dhpsf_config_check(const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_problem *why);
 
 /* Bytes of workspace the configuration needs (0 if cfg or cal is invalid). */
-size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal);
+DHPSF_API size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal);
 
 #define DHPSF_WORKSPACE_ALIGN 16
 
@@ -199,11 +238,11 @@ typedef struct dhpsf_ctx dhpsf_ctx;
  * arrays are referenced, not copied. Errors: DHPSF_ERR_ARG, _SIZE, _ALIGN,
  * or the calibration/config validation error.
  */
-dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg,
+DHPSF_API dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg,
                      const dhpsf_calib *cal, dhpsf_ctx **ctx);
 
 /* The resolved configuration a context runs with. */
-const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx);
+DHPSF_API const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx);
 
 /* Sample types of input bands. Values are used as they are (no scaling):
  * the restored output comes back in the same units, as float. */
@@ -270,7 +309,7 @@ typedef struct {
     int restore_cols, restore_rows;  /* tiles of the restoration grid (depth grid + border) */
 } dhpsf_grid;
 
-dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);
+DHPSF_API dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);
 
 /*
  * Streaming: frame_begin, then push_rows with bands in order until `height`
@@ -278,12 +317,12 @@ dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);
  * as they are final. height must be >= tile_h; the band width must equal the
  * configured width (>= tile_w).
  */
-dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink);
-dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *band);
-dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx);
+DHPSF_API dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink);
+DHPSF_API dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *band);
+DHPSF_API dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx);
 
 /* The three calls above with the whole frame as one band (band->rows = height). */
-dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink *sink);
+DHPSF_API dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink *sink);
 
 /*
  * A ready-made sink that writes into caller-owned full-frame buffers.
@@ -299,7 +338,55 @@ typedef struct {
 } dhpsf_framebuf;
 
 /* Fills *sink so that it writes into *fb. */
-void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
+DHPSF_API void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
+
+/* ------------------------------------------------------ integer outputs */
+
+/*
+ * The same outputs in integers, for firmware that must not touch floating
+ * point (the FIXED=1 build links no float helper when only these are used):
+ * dhpsf_frame_begin_int / dhpsf_process_frame_int beside their float
+ * versions, from the same context; dhpsf_push_rows and dhpsf_frame_end are
+ * shared. Each value is the float output rounded to nearest (halves away
+ * from zero) in the unit stated, converted without floating point, so both
+ * builds give exactly the float interface's numbers in these units.
+ */
+#define DHPSF_DEPTH_INVALID 0u      /* depth_dmm of an invalid pixel or tile */
+#define DHPSF_DEPTH_DMM_MAX 65535u  /* depth_dmm saturates here (z >= 6553.45 mm) */
+#define DHPSF_CONF_ROW_FRAC 8       /* conf rows: uint16, Q8.8 (conf·256), saturating at 65535 */
+#define DHPSF_TILE_FRAC 16          /* the Q16.16 fields of dhpsf_tile_int */
+
+/* One estimate per tile of the depth grid, in integers (dhpsf_tile). */
+typedef struct {
+    int32_t theta_q16;    /* θ in degrees, Q16.16, [0, 180·2^16); -1 if no peak */
+    int32_t p_q16;        /* p in px, Q16.16; -1 if no peak */
+    int32_t conf_q16;     /* confidence, Q16.16, >= 0, saturating at INT32_MAX */
+    uint16_t z_dmm;       /* z in 0.1 mm after the median filter, 1..65535; 0 = invalid */
+    uint16_t valid;       /* 1 when valid (then z_dmm != 0), else 0 */
+} dhpsf_tile_int;
+
+/*
+ * Integer sink. Called like dhpsf_sink (caller's thread, data valid only
+ * during the call, any callback may be NULL).
+ *  depth:    pixel row y: depth_dmm[width] (0.1 mm, DHPSF_DEPTH_INVALID = 0
+ *            for invalid) and conf_q8[width] (Q8.8, see DHPSF_CONF_ROW_FRAC);
+ *  restored: plane `plane` of row y, width values in the input's units
+ *            (a U8 input gives ~0..255), not clamped: the Wiener filter may
+ *            ring slightly below 0 or above the input's maximum;
+ *  tiles:    one final row of the depth grid.
+ */
+typedef struct {
+    void *user;
+    void (*depth)(void *user, int y, const uint16_t *depth_dmm, const uint16_t *conf_q8, int width);
+    void (*restored)(void *user, int plane, int y, const int32_t *data, int width);
+    void (*tiles)(void *user, int grid_row, const dhpsf_tile_int *tiles, int grid_cols);
+} dhpsf_sink_int;
+
+/* dhpsf_frame_begin with an integer sink (NULL: outputs discarded). */
+DHPSF_API dhpsf_err dhpsf_frame_begin_int(dhpsf_ctx *ctx, int height, const dhpsf_sink_int *sink);
+
+/* dhpsf_process_frame with an integer sink. */
+DHPSF_API dhpsf_err dhpsf_process_frame_int(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink_int *sink);
 
 /*
  * Depth in millimetres to 16-bit codes, codes_per_mm per mm (10: 0.1 mm, the
@@ -308,7 +395,7 @@ void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
  * <= 0); 1 for a valid depth that would round to 0; 65535 from there on
  * (saturating). n values from z_mm to out (host order); codes_per_mm > 0.
  */
-void dhpsf_depth_to_u16(const float *z_mm, size_t n, float codes_per_mm, uint16_t *out);
+DHPSF_API void dhpsf_depth_to_u16(const float *z_mm, size_t n, float codes_per_mm, uint16_t *out);
 
 /* ------------------------------------------------------------ parallelism */
 
@@ -345,7 +432,7 @@ typedef int (*dhpsf_runner_fn)(void *runner_opaque, void *jobs, dhpsf_job_init_f
  * mid-frame makes dhpsf_push_rows / dhpsf_frame_end return DHPSF_ERR_RUNNER
  * and abandons the frame (start the next with dhpsf_frame_begin).
  */
-dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque);
+DHPSF_API dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque);
 
 /* -------------------------------------------------------- tile estimator */
 
@@ -356,7 +443,7 @@ dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_
  * only (no calibration range check, z left NaN). Uses the context's
  * workspace, so it must not run concurrently with streaming on the same ctx.
  */
-dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out);
+DHPSF_API dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out);
 
 #ifdef __cplusplus
 }

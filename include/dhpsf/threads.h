@@ -28,26 +28,26 @@ extern "C" {
 typedef struct dhpsf_threads dhpsf_threads;
 
 /* Processors online (sysconf), at least 1 and at most DHPSF_MAX_WORKERS. */
-int dhpsf_threads_online_cores(void);
+DHPSF_API int dhpsf_threads_online_cores(void);
 
 /*
  * A runner with `workers` workers, [1, DHPSF_MAX_WORKERS]; 0 → online
  * cores. Allocates itself and starts workers − 1 threads (none for 1).
  * NULL when out of memory, out of range, or a thread cannot be started.
  */
-dhpsf_threads *dhpsf_threads_create(int workers);
+DHPSF_API dhpsf_threads *dhpsf_threads_create(int workers);
 
 /* The worker count: use it as dhpsf_config.workers. */
-int dhpsf_threads_workers(const dhpsf_threads *t);
+DHPSF_API int dhpsf_threads_workers(const dhpsf_threads *t);
 
 /* The dhpsf_runner_fn; runner_opaque is the dhpsf_threads. Uses
  * min(workers, end − begin) workers. Returns 0, or init's non-zero value. */
-int dhpsf_threads_run(void *runner_opaque, void *jobs, dhpsf_job_init_fn init, dhpsf_job_fn run,
+DHPSF_API int dhpsf_threads_run(void *runner_opaque, void *jobs, dhpsf_job_init_fn init, dhpsf_job_fn run,
                       int begin, int end);
 
 /* Stops and joins the threads and frees the runner (NULL is fine). Not
  * while a batch runs. */
-void dhpsf_threads_destroy(dhpsf_threads *t);
+DHPSF_API void dhpsf_threads_destroy(dhpsf_threads *t);
 
 #ifdef __cplusplus
 }
