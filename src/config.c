@@ -63,6 +63,7 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
+    if (c->workers == 0) c->workers = 1;
     c->annulus_lo_px = real_put(lo);
     c->annulus_hi_px = real_put(hi);
     c->smooth_px = real_put(sm);
@@ -96,6 +97,8 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG)
         BAD(DHPSF_ERR_ARG, "peak", u.peak, "DHPSF_PEAK_FIT or DHPSF_PEAK_COG");
     if (!(conf >= 0 && conf <= REAL(1e6))) BAD(DHPSF_ERR_ARG, "conf_min", !real_is_zero(u.conf_min), "in [0, 1e6]");
+    if (c->workers < 1 || c->workers > DHPSF_MAX_WORKERS)
+        BAD(DHPSF_ERR_ARG, "workers", u.workers, "in [1, DHPSF_MAX_WORKERS] (64)");
     return DHPSF_OK;
 }
 
