@@ -153,9 +153,9 @@ LC_CHECK_TESTS := $(LC_UNIT) tests/ports/test_libcamera_nocamera.sh tests/ports/
 
 .PHONY: check-libcamera-versions check-libcamera-one
 ifneq ($(LIBCAMERA),0)
-check: check-libcamera-versions
+check-run: check-libcamera-versions
 endif
-check-libcamera-versions: deps-libcamera all
+check-libcamera-versions: all
 	@MAKE="$(MAKE)" B=$(B) sh scripts/check-libcamera-versions.sh "$(LC_ARCHIVE_DIR)" $(LC_ARCHIVE_VERSIONS)
 
 # One release, in a sub-make with PKG_CONFIG_PATH at it (the script's call).
