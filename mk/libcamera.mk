@@ -95,7 +95,7 @@ $(LC_STAMP):
 	@mkdir -p $(@D)
 	@rm -f $(B)/.libcamera-*
 	@touch $@
-$(B)/ports/capture.o: $(LC_STAMP)
+$(B)/ports/capture.o $(LC_DIR)/libcamera_backend.o: $(LC_STAMP)
 
 .PHONY: deps-libcamera clean-libcamera
 
