@@ -1,6 +1,7 @@
 # Shared by tests/ports/test_libcamera_*.sh (sourced, after `here` is set):
 # the programs under test, the skip when the port is not built, a temporary
-# folder, ok/bad/finish, and the valgrind run of the probe.
+# folder, ok/bad (tests/support/shelltest.sh), finish, and the valgrind run
+# of the probe.
 B=${B:-build}
 PROBE=$B/tests/libcamera_probe
 STREAM=$B/dhpsf-stream
@@ -12,13 +13,8 @@ fi
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-lc.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT INT TERM
 
-failed=0
-ok() { echo "ok   $1"; }
-bad() {
-    echo "FAIL $1"
-    [ -f "$tmp/err" ] && sed 's/^/     | /' "$tmp/err" | head -20
-    failed=$((failed + 1))
-}
+# ok, bad and $failed
+. "$here/../support/shelltest.sh"
 finish() {
     [ "$failed" -eq 0 ] || {
         echo "$failed failed"
