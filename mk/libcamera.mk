@@ -99,6 +99,7 @@ $(B)/ports/capture.o $(LC_DIR)/libcamera_backend.o: $(LC_STAMP)
 
 .PHONY: deps-libcamera clean-libcamera
 
+DEPS_TARGETS += deps-libcamera
 deps-libcamera:
 	@sh scripts/deps.sh libcamera-dev pkg-config g++
 
@@ -120,7 +121,7 @@ $(LC_LIB): $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
 LC_HANDLE_OBJ := $(B)/ports/capture_handle.o
 # Own rule (an explicit rule: the generic one for tests/unit/ does not apply).
 $(LC_UNIT): tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) \
-		tests/support/testutil.h | deps-test
+		tests/support/testutil.h
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests/support -o $@ \
 		tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) -lcmocka -lm
@@ -152,9 +153,9 @@ LC_CHECK_TESTS := $(LC_UNIT) tests/ports/test_libcamera_nocamera.sh tests/ports/
 
 .PHONY: check-libcamera-versions check-libcamera-one
 ifneq ($(LIBCAMERA),0)
-check: check-libcamera-versions
+check-run: check-libcamera-versions
 endif
-check-libcamera-versions: deps-libcamera all
+check-libcamera-versions: all
 	@MAKE="$(MAKE)" B=$(B) sh scripts/check-libcamera-versions.sh "$(LC_ARCHIVE_DIR)" $(LC_ARCHIVE_VERSIONS)
 
 # One release, in a sub-make with PKG_CONFIG_PATH at it (the script's call).

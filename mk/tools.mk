@@ -6,9 +6,9 @@
 # on the include path.
 TOOL_CFLAGS = -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Itools/common -I$(<D)
 
-$(B)/tools/%.o: tools/%.c $(TOOL_HDRS) include/dhpsf/dhpsf.h | deps-build
+$(B)/tools/%.o: tools/%.c $(TOOL_HDRS) include/dhpsf/dhpsf.h
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(TOOL_CFLAGS) -c $< -o $@
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TOOL_CFLAGS) -c $< -o $@
 
 # tool_objs,DIR: the objects of one program's folder
 tool_objs = $(patsubst tools/%.c,$(B)/tools/%.o,$(wildcard tools/$(1)/*.c))
@@ -16,7 +16,7 @@ tool_objs = $(patsubst tools/%.c,$(B)/tools/%.o,$(wildcard tools/$(1)/*.c))
 # tool_program,BINARY,DIR: BINARY from tools/DIR/*.c, the helpers and the library
 define tool_program
 $(B)/$(1): $(call tool_objs,$(2)) $(TOOL_COMMON_OBJ) $(LIB)
-	$$(CC) $$(CFLAGS) -o $$@ $(call tool_objs,$(2)) $(TOOL_COMMON_OBJ) $$(TOOL_LIBS)
+	$$(CC) $$(CFLAGS) $$(LDFLAGS) -o $$@ $(call tool_objs,$(2)) $(TOOL_COMMON_OBJ) $$(TOOL_LIBS)
 endef
 $(eval $(call tool_program,dhpsf,dhpsf))
 $(eval $(call tool_program,dhpsf-calib,calib))

@@ -149,3 +149,4 @@ int32_t dhpsf_f32bits_to_q(uint32_t bits, int frac, int *ok)
     if (v > INT32_MAX) { if (ok) *ok = 0; v = INT32_MAX; }
     return (int32_t)((bits >> 31) ? -v : v);
 }
+

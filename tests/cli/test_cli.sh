@@ -92,6 +92,14 @@ bad "option missing its value" --calib "$CAL" --in "$tmp/ok.pgm" --depth
 bad "bad tile value" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --tile 48
 bad "non-numeric q" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --q four
 bad "unwritable output" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/no/such/dir/d.pfm"
+# the library names the rejected field (dhpsf_config_check) and the message the option
+names() {
+    cases=$((cases + 1))
+    if grep -q -- "$2" "$tmp/err"; then echo "ok   $1 names it: $2"; else
+        echo "FAIL $1: the message does not name '$2': $(cat "$tmp/err")"; failed=$((failed + 1)); fi
+}
+bad "annulus too wide for the tile" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --annulus 5,40
+names "annulus too wide for the tile" "--annulus: annulus_hi_px must be"
 
 # -------------------------------------------------------------- good run
 cases=$((cases + 1))
@@ -121,6 +129,24 @@ else
             ;;
         esac
     fi
+fi
+
+# ------------------------------------------ --threads: the same bytes
+cases=$((cases + 1))
+if "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d1.pfm" --restored "$tmp/r1.pgm" --threads 1 \
+       >/dev/null 2>"$tmp/err" &&
+   "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d3.pfm" --restored "$tmp/r3.pgm" --threads 3 \
+       >/dev/null 2>>"$tmp/err" &&
+   cmp -s "$tmp/d1.pfm" "$tmp/d3.pfm" && cmp -s "$tmp/r1.pgm" "$tmp/r3.pgm" && cmp -s "$tmp/d1.pfm" "$tmp/d.pfm"; then
+    echo "ok   --threads 1 and 3 (and the default) write identical depth and restored files"
+else
+    echo "FAIL --threads: outputs differ or a run failed"
+    sed 's/^/    /' "$tmp/err" | head -5
+    failed=$((failed + 1))
+fi
+if "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d0.pfm" --threads 0 >/dev/null 2>"$tmp/err"; then
+    echo "FAIL --threads 0 accepted"
+    failed=$((failed + 1))
 fi
 
 echo "cli: $((cases - failed)) of $cases cases passed"

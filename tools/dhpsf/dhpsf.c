@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 
 #include "dhpsf/dhpsf.h"
+#include "dhpsf/threads.h"
 #include "dhpsf/pixfmt.h"
 #include "camera.h"
 #include "imgio.h"
@@ -37,6 +38,7 @@ typedef struct {
     const char *depth_png16, *ply, *camera;
     int verbose;
     int bayer;        /* dhpsf_cfa of a raw mosaic input (--bayer), 0 = none */
+    int threads;      /* --threads, 0 = the online cores */
     dhpsf_config cfg; /* only what the user set; 0 = default */
 } options;
 
@@ -46,6 +48,7 @@ typedef struct {
     size_t ws_size;
     dhpsf_ctx *ctx;
     dhpsf_config cfg;
+    dhpsf_threads *pool;  /* the runner every context gets (dhpsf/threads.h) */
     int valid;
 } engine;
 
@@ -109,6 +112,8 @@ static void usage(FILE *f)
           "  --peak fit|cog            sub-pixel cepstrum peak: Gaussian fit (default) or\n"
           "                            the paper's centre of gravity\n"
           "  --depth-only              no restoration\n"
+          "  --threads N               workers, 1..64 (default: the online cores); outputs\n"
+          "                            are bit-identical for every N\n"
           "  --bayer RGGB|GRBG|GBRG|BGGR  the input PGM is a raw Bayer mosaic: bilinear demosaic\n"
           "                            to RGB first (restored output: PPM)\n"
           "  -v, --verbose             time of each stage on stderr\n"
@@ -221,6 +226,10 @@ static int apply_valued(options *o, const char *opt, const char *val)
         o->bayer = (int)dhpsf_pixfmt_cfa_from_name(val);
         if (o->bayer == DHPSF_CFA_NONE)
             return bad_value(opt, val, "RGGB, GRBG, GBRG or BGGR");
+    } else if (strcmp(opt, "--threads") == 0) {
+        if (tool_parse_int(val, 1, DHPSF_MAX_WORKERS, &v) != 0)
+            return bad_value(opt, val, "an integer in 1..64");
+        o->threads = (int)v;
     } else if (strcmp(opt, "--peak") == 0) {
         if (strcmp(val, "fit") == 0) c->peak = DHPSF_PEAK_FIT;
         else if (strcmp(val, "cog") == 0) c->peak = DHPSF_PEAK_COG;
@@ -236,7 +245,7 @@ static int is_valued(const char *opt)
         "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
         "--depth-png16", "--ply", "--intrinsics",
         "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
-        "--snr", "--median", "--conf-min", "--peak", "--bayer"};
+        "--snr", "--median", "--conf-min", "--peak", "--bayer", "--threads"};
     size_t i;
     for (i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(opt, names[i]) == 0)
@@ -341,32 +350,58 @@ static int parse_args(int argc, char **argv, options *o)
 static void engine_free(engine *en)
 {
     free(en->ws);
+    dhpsf_threads_destroy(en->pool);
     memset(en, 0, sizeof *en);
+}
+
+/* The option that sets a dhpsf_config member (dhpsf_problem.field). */
+static const char *option_of(const char *field)
+{
+    static const char *const map[][2] = {
+        { "tile_w", "--tile/--tile-w" }, { "tile_h", "--tile/--tile-h" }, { "q", "--q" },
+        { "annulus_lo_px", "--annulus" }, { "annulus_hi_px", "--annulus" }, { "smooth_px", "--smooth" },
+        { "wiener_sigma", "--wiener-sigma" }, { "wiener_snr", "--snr" }, { "median", "--median" },
+        { "conf_min", "--conf-min" }, { "peak", "--peak" }, { "depth_only", "--depth-only" },
+        { "width", "the input's width" }, { "planes", "the input's planes" },
+    };
+    size_t i;
+    for (i = 0; field && i < sizeof map / sizeof map[0]; i++)
+        if (strcmp(map[i][0], field) == 0) return map[i][1];
+    return field ? field : "?";
 }
 
 static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_calib *cal,
                           const char *in, int height)
 {
     dhpsf_config cfg = *want;
-    dhpsf_err e = dhpsf_config_resolve(&cfg, cal);
+    dhpsf_problem why;
+    dhpsf_err e;
     size_t size;
-    if (e == DHPSF_OK && height < cfg.tile_h)
-        e = DHPSF_ERR_FRAME_SIZE;
-    if (e == DHPSF_ERR_FRAME_SIZE) {
+    cfg.workers = dhpsf_threads_workers(en->pool);
+    e = dhpsf_config_check(&cfg, cal, &why);
+    if (e == DHPSF_OK) e = dhpsf_config_resolve(&cfg, cal);
+    if (e == DHPSF_OK && height < cfg.tile_h) {
         report("%s: frame %dx%d is smaller than the %dx%d tile (choose a smaller --tile)", in,
                want->width, height, cfg.tile_w, cfg.tile_h);
         return -1;
     }
-    if (e != DHPSF_OK && cfg.q < 2 && !cfg.depth_only) {
-        report("%s: restoration needs overlapping tiles: --q 2..8 (or --depth-only)", in);
+    if (e == DHPSF_ERR_FRAME_SIZE) {
+        report("%s: frame width %d is smaller than the tile (choose a smaller --tile)", in, want->width);
+        return -1;
+    }
+    if (e != DHPSF_OK && why.calib) {
+        if (why.index >= 0)
+            report("%s: calibration rejected: %s[%d] must be %s (%s)", in, why.field, why.index, why.rule,
+                   dhpsf_strerror(e));
+        else
+            report("%s: calibration rejected: %s must be %s (%s)", in, why.field ? why.field : "?",
+                   why.rule ? why.rule : "valid", dhpsf_strerror(e));
         return -1;
     }
     if (e != DHPSF_OK) {
-        report("%s: configuration rejected (tile %dx%d, q %d, annulus %g..%g px, smooth %g px, "
-               "wiener-sigma %g, snr %g, median %d, conf-min %g): %s",
-               in, cfg.tile_w, cfg.tile_h, cfg.q, cfg.annulus_lo_px, cfg.annulus_hi_px,
-               cfg.smooth_px, cfg.wiener_sigma, cfg.wiener_snr, cfg.median, cfg.conf_min,
-               dhpsf_strerror(e));
+        report("%s: %s%s: %s must be %s", in, option_of(why.field),
+               why.defaulted ? " (not given: the default from the calibration)" : "", why.field ? why.field : "?",
+               why.rule ? why.rule : "valid");
         return -1;
     }
     if (en->valid && memcmp(&en->cfg, &cfg, sizeof cfg) == 0)
@@ -390,6 +425,7 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
         en->ws_size = size;
     }
     e = dhpsf_init(en->ws, en->ws_size, &cfg, cal, &en->ctx);
+    if (e == DHPSF_OK && cfg.workers > 1) e = dhpsf_set_runner(en->ctx, dhpsf_threads_run, en->pool);
     if (e != DHPSF_OK) {
         report("%s: init failed: %s", in, dhpsf_strerror(e));
         return -1;
@@ -832,7 +868,11 @@ int main(int argc, char **argv)
         return rc == 1 ? 0 : 2;
     }
     cb = malloc(sizeof *cb);
-    if (cb == NULL) {
+    en.pool = dhpsf_threads_create(o.threads);
+    if (en.pool == NULL) {
+        report("cannot start %d worker threads", o.threads ? o.threads : dhpsf_threads_online_cores());
+        rc = 1;
+    } else if (cb == NULL) {
         report("out of memory");
         rc = 1;
     } else if (with_report(tool_load_calib(o.calib, cb, err, sizeof err), err)) {
