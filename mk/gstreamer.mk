@@ -22,7 +22,7 @@ GST_DIR := $(B)/ports/gstreamer
 # dispatcher or back-ends: a pipeline links no V4L2 or libcamera code
 GST_OBJ := $(GST_DIR)/gstdhpsf.o $(GST_DIR)/gstdhpsfdepth.o $(B)/ports/capture_handle.o
 GST_HDRS := ports/gstreamer/gstdhpsfdepth.h include/dhpsf/dhpsf.h include/dhpsf/capture.h \
-	include/dhpsf/pixfmt.h include/dhpsf/calib_blob.h
+	include/dhpsf/pixfmt.h include/dhpsf/calib_blob.h include/dhpsf/threads.h
 
 ifneq ($(GST),0)
 ifeq ($(CROSS_COMPILE),)
@@ -56,15 +56,17 @@ $(GST_DIR)/%.o: ports/gstreamer/%.c $(GST_HDRS)
 	$(CC) $(CFLAGS) -fPIC -fvisibility=hidden -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports \
 		-Iports/gstreamer -c $< -o $@
 
-$(GST_PLUGIN): $(GST_OBJ) $(LIB) ports/gstreamer/exports.map
-	$(CC) -shared -o $@ $(GST_OBJ) $(LIB) -Wl,--version-script=ports/gstreamer/exports.map \
-		-Wl,-z,defs $(GST_LIBS) -lm
+# the pthread runner (mk/threads.mk, read after this file: spelled out here)
+GST_THREADS_LIB := $(B)/libdhpsf_threads.a
+$(GST_PLUGIN): $(GST_OBJ) $(GST_THREADS_LIB) $(LIB) ports/gstreamer/exports.map
+	$(CC) -shared -o $@ $(GST_OBJ) $(GST_THREADS_LIB) $(LIB) -Wl,--version-script=ports/gstreamer/exports.map \
+		-Wl,-z,defs $(GST_LIBS) -lpthread -lm
 
 # links the element's objects directly (its GObject type is not exported by the plugin)
-$(GST_UNIT): tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_HDRS)
+$(GST_UNIT): tests/ports/test_gstreamer.c $(GST_OBJ) $(GST_THREADS_LIB) $(LIB) $(GST_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports -Iports/gstreamer -o $@ \
-		tests/ports/test_gstreamer.c $(GST_OBJ) $(LIB) $(GST_CHECK_LIBS) -lcmocka -lm
+		tests/ports/test_gstreamer.c $(GST_OBJ) $(GST_THREADS_LIB) $(LIB) $(GST_CHECK_LIBS) -lcmocka -lpthread -lm
 endif
 
 # make deps installs the packages (before the make that runs the tests reads

@@ -136,6 +136,15 @@ static gboolean load_calibration(GstDhpsfDepth *self)
 
 /* ---------------------------------------------------------------- engine */
 
+/* the runner outlives contexts (threads are not restarted per caps change) */
+static void free_pool(GstDhpsfDepth *self)
+{
+    dhpsf_threads_destroy(self->pool);
+    self->pool = NULL;
+    self->pool_asked = -1;
+    self->ctx = NULL;
+}
+
 static void free_engine(GstDhpsfDepth *self)
 {
     free(self->ws);
@@ -158,7 +167,7 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     dhpsf_err e;
     gboolean changed;
     gsize npix, size;
-    int planes;
+    int planes, threads;
 
     GST_OBJECT_LOCK(self);
     changed = self->settings_changed;
@@ -170,6 +179,7 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     cfg.median = self->set.median;
     cfg.wiener_snr = self->set.wiener_snr;
     cfg.wiener_sigma = self->set.wiener_sigma;
+    threads = self->set.threads;
     self->codes_per_mm = (gint)self->set.depth_unit;
     GST_OBJECT_UNLOCK(self);
 
@@ -181,6 +191,20 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     cfg.width = self->width;
     cfg.planes = planes;
     cfg.depth_only = want_image ? 0 : 1;
+    /* the pthread runner of dhpsf/threads.h; 1 thread: none, the streaming thread works alone */
+    if (threads != self->pool_asked) {
+        dhpsf_threads_destroy(self->pool);
+        self->pool = NULL;
+        self->ctx = NULL;
+        self->pool_asked = threads;
+        if (threads != 1 && (self->pool = dhpsf_threads_create(threads)) == NULL) {
+            GST_ELEMENT_ERROR(self, RESOURCE, FAILED, ("Cannot start %d worker threads",
+                                                       threads ? threads : dhpsf_threads_online_cores()),
+                              (NULL));
+            return FALSE;
+        }
+    }
+    cfg.workers = self->pool ? dhpsf_threads_workers(self->pool) : 1;
     if (self->ctx && memcmp(&cfg, &self->cfg_asked, sizeof cfg) == 0) return TRUE;
 
     free_engine(self);
@@ -210,6 +234,7 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     }
     self->ws_size = size;
     e = dhpsf_init(self->ws, size, &cfg, &self->cb->cal, &self->ctx);
+    if (e == DHPSF_OK && cfg.workers > 1) e = dhpsf_set_runner(self->ctx, dhpsf_threads_run, self->pool);
     if (e != DHPSF_OK) {
         self->ctx = NULL;
         GST_ELEMENT_ERROR(self, LIBRARY, INIT, ("Initialisation failed: %s", dhpsf_strerror(e)), (NULL));
@@ -221,8 +246,9 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     self->restored = g_new(float, npix * (gsize)planes);
     self->scratch_n = dhpsf_capture_scratch_floats(self->fourcc, self->width, planes, BAND_ROWS);
     self->scratch = g_new(float, self->scratch_n ? self->scratch_n : 1);
-    GST_INFO_OBJECT(self, "%dx%d, %d plane(s)%s, tile %dx%d, q %d: %zu bytes of workspace", self->width,
-                    self->height, planes, cfg.depth_only ? ", depth only" : "", cfg.tile_w, cfg.tile_h, cfg.q, size);
+    GST_INFO_OBJECT(self, "%dx%d, %d plane(s)%s, tile %dx%d, q %d, %d worker(s): %zu bytes of workspace",
+                    self->width, self->height, planes, cfg.depth_only ? ", depth only" : "", cfg.tile_w, cfg.tile_h,
+                    cfg.q, cfg.workers, size);
     return TRUE;
 }
 
@@ -613,10 +639,6 @@ static void set_property(GObject *obj, guint id, const GValue *v, GParamSpec *ps
     }
     self->settings_changed = TRUE;
     GST_OBJECT_UNLOCK(self);
-    if (id == PROP_THREADS && g_value_get_int(v) != 1)
-        GST_WARNING_OBJECT(self, "threads=%d: this build processes each frame on the streaming thread "
-                                 "(the core has no parallel runner yet)",
-                           g_value_get_int(v));
 }
 
 static void get_property(GObject *obj, guint id, GValue *v, GParamSpec *ps)
@@ -654,6 +676,7 @@ static GstStateChangeReturn change_state(GstElement *element, GstStateChange tra
     ret = GST_ELEMENT_CLASS(gst_dhpsf_depth_parent_class)->change_state(element, transition);
     if (transition == GST_STATE_CHANGE_PAUSED_TO_READY) {
         free_engine(self);
+        free_pool(self);
         gst_caps_replace(&self->in_caps, NULL);
         gst_caps_replace(&self->failed_caps, NULL);
     }
@@ -668,6 +691,7 @@ static void finalize(GObject *obj)
 {
     GstDhpsfDepth *self = GST_DHPSF_DEPTH(obj);
     free_engine(self);
+    free_pool(self);
     gst_caps_replace(&self->in_caps, NULL);
     gst_caps_replace(&self->failed_caps, NULL);
     gst_flow_combiner_free(self->flow);
@@ -698,7 +722,8 @@ static void gst_dhpsf_depth_init(GstDhpsfDepth *self)
     self->depthpad = add_src(self, &depth_template);
     self->imagepad = add_src(self, &image_template);
     self->confpad = add_src(self, &conf_template);
-    self->set.threads = 1;
+    self->set.threads = 0;
+    self->pool_asked = -1; /* no runner made yet */
     self->set.depth_unit = GST_DHPSF_DEPTH_UNIT_TENTH_MM;
     self->codes_per_mm = GST_DHPSF_DEPTH_UNIT_TENTH_MM;
 }
@@ -741,9 +766,9 @@ static void gst_dhpsf_depth_class_init(GstDhpsfDepthClass *klass)
     g_object_class_install_property(
         oc, PROP_THREADS,
         g_param_spec_int("threads", "Threads",
-                         "Worker threads for the core. This build has no parallel runner: every frame is "
-                         "processed on the streaming thread whatever the value (other values log a warning)",
-                         0, 64, 1, rw));
+                         "Workers for the core's tiles (the pthread runner of dhpsf/threads.h; the streaming "
+                         "thread is one of them); 0 = the online cores, 1 = the streaming thread alone",
+                         0, DHPSF_MAX_WORKERS, 0, rw));
     g_object_class_install_property(
         oc, PROP_DEPTH_UNIT,
         g_param_spec_enum("depth-unit", "Depth unit", "Millimetres per code on the depth pad (0 = invalid)",

@@ -16,6 +16,7 @@
 #include <gst/video/video.h>
 
 #include "dhpsf/dhpsf.h"
+#include "dhpsf/threads.h"
 
 G_BEGIN_DECLS
 
@@ -61,6 +62,8 @@ struct _GstDhpsfDepth {
 
     void *ws;
     gsize ws_size;
+    dhpsf_threads *pool;        /* the core's runner; NULL for one worker */
+    gint pool_asked;            /* the threads property pool was made for; -1 none yet */
     dhpsf_ctx *ctx;
     dhpsf_config cfg_asked;     /* what ws/ctx were made for */
     gint codes_per_mm;

@@ -407,6 +407,47 @@ static void test_depth_unit_mm(void **state)
     gst_harness_teardown(h);
 }
 
+/* threads: 1 (the streaming thread alone) and 3 workers give the library's
+ * depth and restored image, bit for bit; the context has that many workers. */
+static void test_threads(void **state)
+{
+    static lib_out want;
+    dhpsf_pixfmt_image img = {DHPSF_PIX_GREY, W, H, frame8, W, W * H};
+    const int counts[] = {1, 3};
+    size_t k;
+    (void)state;
+    library_outputs(&img, 1, 0, &want);
+    for (k = 0; k < sizeof counts / sizeof *counts; k++) {
+        GstElement *e = gst_element_factory_make("dhpsfdepth", NULL);
+        GstHarness *h, *hi;
+        GstBuffer *out;
+        GstMapInfo m;
+        int i, diff = 0;
+        g_object_set(e, "calibration", cal_text, "tile", TILE, "threads", counts[k], NULL);
+        h = gst_harness_new_with_element(e, "sink", "depth");
+        hi = gst_harness_new_with_element(e, NULL, "image");
+        gst_object_unref(e);
+        gst_harness_set_src_caps_str(h, CAPS_GRAY8);
+        assert_int_equal(gst_harness_push(h, frame_buffer(GST_VIDEO_FORMAT_GRAY8, 1, W, 0)), GST_FLOW_OK);
+        out = gst_harness_pull(h);
+        check_samples_u16(out, want.depth);
+        gst_buffer_unref(out);
+        out = gst_harness_pull(hi);
+        assert_true(gst_buffer_map(out, &m, GST_MAP_READ));
+        for (i = 0; i < W * H; i++) {
+            float r = want.restored[0][i] + 0.5f;
+            unsigned q = !(r > 0.0f) ? 0u : r >= 255.0f ? 255u : (unsigned)r;
+            diff += m.data[i] != q;
+        }
+        gst_buffer_unmap(out, &m);
+        gst_buffer_unref(out);
+        assert_int_equal(diff, 0);
+        assert_int_equal(GST_DHPSF_DEPTH(h->element)->cfg_asked.workers, counts[k]);
+        gst_harness_teardown(hi);
+        gst_harness_teardown(h);
+    }
+}
+
 /* The first error message on the element's bus, or NULL. */
 static gchar *error_text(GstBus *bus)
 {
@@ -519,6 +560,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_rgb),
         cmocka_unit_test(test_bayer),
         cmocka_unit_test(test_depth_unit_mm),
+        cmocka_unit_test(test_threads),
         cmocka_unit_test(test_bad_calibration),
         cmocka_unit_test(test_frame_smaller_than_tile),
         cmocka_unit_test(test_caps_template),
