@@ -1,8 +1,14 @@
-# make eval: measured depth accuracy and restoration quality on simulated
-# scenes (scripts/eval.sh, docs/accuracy.md). tests/eval_test.sh runs a
-# smaller set with bounds as part of make check.
-.PHONY: eval
-eval: deps-build all
+# make eval: depth and restoration on real photographs through three phase
+# elements, scored per pixel, held-out third reported apart (eval/run.py,
+# docs/accuracy.md); then the fixed build against the float one on the same
+# frames (scripts/agree.sh). tests/eval_test.sh runs a subset with bounds in
+# make check. Python is Debian's (the benchmark only, never the library).
+EVAL_PY ?= /usr/bin/python3
+EVAL_PKGS := python3-numpy python3-scipy python3-pil python3-skimage opencv-doc
+.PHONY: eval deps-eval
+deps-eval:
+	@sh scripts/deps.sh $(EVAL_PKGS)
+eval: deps-build deps-eval all
 	@$(MAKE) --no-print-directory FIXED=1 B=build/fixed build/fixed/dhpsf >/dev/null
-	@B=$(B) sh scripts/eval.sh
+	@B=$(B) $(EVAL_PY) eval/run.py --out out/eval
 	@B=$(B) sh scripts/agree.sh

@@ -1,0 +1,533 @@
+#!/usr/bin/python3
+"""make eval: depth and restoration on real photographs through three phase
+elements, scored per pixel as a user sees it (docs/accuracy.md).
+
+    B=build /usr/bin/python3 eval/run.py [--quick] [--cases c01,c05] [--out out/eval]
+
+Cases come from eval/cases.txt (committed, held-out third fixed before any
+tuning); textures from eval/textures.txt (Debian data packages). For every
+case: simulate the scene with dhpsf-sim, run dhpsf with our defaults at
+M = 256 and 128 and with the paper's method at M = 256, and score.
+
+Scoring, per pixel of the full frame (depth to the frame edges counts):
+  textured   pixels outside the flat rectangles (grown by 16 px) and outside
+             the depth-edge mask: within one tile step (M/q) of a jump of
+             > 2 mm between neighbouring truth pixels (a tile straddling a
+             jump has no single depth; the mask is the same for every method)
+  coverage   share of textured pixels with a depth (NaN = invalid = miss)
+  within k   share of textured pixels within ±k mm (invalid = miss)
+  precision  share of the valid textured pixels within ±2 mm
+  RMSE       over the valid textured pixels
+  flat rej.  share of flat pixels (rectangles shrunk by 16 px) left invalid
+  PSNR       restored and coded against the all-in-focus image, each after a
+             least-squares gain and offset, 16 px margin, peak = maxval
+Exit status 1 only when a tool fails.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+from PIL import Image
+from scipy import ndimage
+
+B = os.environ.get("B", "build")
+SIM = os.path.join(B, "dhpsf-sim")
+CALIB = os.path.join(B, "dhpsf-calib")
+DHPSF = os.path.join(B, "dhpsf")
+W, H = 640, 448
+
+# The three phase elements: the paper's design (dhpsf-sim defaults) and two
+# that differ in rotation range, depth range and lobe separation in pixels.
+ELEMENTS = {
+    "A": {"design": [], "cal": (940, 1060), "scene": (950, 1050),
+          "what": "paper: 165 deg over 920..1080 mm, lobes 16.7 px"},
+    "B": {"design": ["--rotation", "130", "--range-near", "950", "--range-far", "1060", "--pixel", "1.5"],
+          "cal": (950, 1060), "scene": (960, 1050),
+          "what": "124 deg over 950..1060 mm, lobes 15.3 px (1.5 um pixels)"},
+    "C": {"design": ["--rotation", "150", "--range-near", "930", "--range-far", "1070", "--pixel", "1.1"],
+          "cal": (935, 1065), "scene": (945, 1055),
+          "what": "145 deg over 930..1070 mm, lobes 21.8 px (1.1 um pixels)"},
+}
+
+OPTIONS = {
+    "ours256": ["--tile", "256", "--q", "4"],
+    "paper256": ["--tile", "256", "--q", "4", "--peak", "cog", "--wiener-sigma", "18", "--snr", "33",
+                 "--conf-min", "1e-6"],
+    "ours128": ["--tile", "128", "--q", "4"],
+}
+
+
+def log(msg):
+    sys.stderr.write(msg + "\n")
+    sys.stderr.flush()
+
+
+def run(cmd, logf):
+    with open(logf, "a") as lf:
+        lf.write("$ " + " ".join(cmd) + "\n")
+        lf.flush()
+        r = subprocess.run(cmd, stdout=lf, stderr=subprocess.STDOUT)
+    if r.returncode != 0:
+        with open(logf) as lf:
+            tail = lf.readlines()[-5:]
+        sys.stderr.write("".join(tail))
+        sys.exit("eval: failed: " + " ".join(cmd))
+
+
+# ------------------------------------------------------------ image files
+
+def read_pnm(path):
+    im = Image.open(path)
+    a = np.asarray(im)
+    if a.dtype == np.uint8:
+        return a.astype(np.float64), 255.0
+    # 16-bit PGM/PPM: PIL gives int32 'I' for grey; read colour ourselves
+    return a.astype(np.float64), float(pnm_maxval(path))
+
+
+def pnm_maxval(path):
+    with open(path, "rb") as f:
+        toks = []
+        while len(toks) < 4:
+            line = f.readline()
+            if line.startswith(b"#"):
+                continue
+            toks += line.split()
+    return int(toks[3])
+
+
+def read_ppm16(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    toks, pos = [], 0
+    while len(toks) < 4:
+        while data[pos:pos + 1].isspace():
+            pos += 1
+        if data[pos:pos + 1] == b"#":
+            pos = data.index(b"\n", pos) + 1
+            continue
+        end = pos
+        while not data[end:end + 1].isspace():
+            end += 1
+        toks.append(data[pos:end])
+        pos = end
+    pos += 1
+    w, h, mv = int(toks[1]), int(toks[2]), int(toks[3])
+    ch = 3 if toks[0] == b"P6" else 1
+    dt = ">u2" if mv > 255 else "u1"
+    a = np.frombuffer(data, dtype=dt, count=w * h * ch, offset=pos).reshape(h, w, ch) if ch == 3 else \
+        np.frombuffer(data, dtype=dt, count=w * h, offset=pos).reshape(h, w)
+    return a.astype(np.float64), float(mv)
+
+
+def read_img(path):
+    return read_ppm16(path)
+
+
+def read_pfm(path):
+    with open(path, "rb") as f:
+        kind = f.readline().strip()
+        dims = f.readline().split()
+        while not dims:
+            dims = f.readline().split()
+        w, h = int(dims[0]), int(dims[1])
+        scale = float(f.readline())
+        ch = 3 if kind == b"PF" else 1
+        a = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4", count=w * h * ch)
+    a = a.reshape(h, w, ch) if ch == 3 else a.reshape(h, w)
+    return np.flipud(a).astype(np.float64)
+
+
+def write_pfm(path, a):
+    a = np.asarray(a, dtype="<f4")
+    with open(path, "wb") as f:
+        f.write(b"Pf\n%d %d\n-1.0\n" % (a.shape[1], a.shape[0]))
+        f.write(np.flipud(a).tobytes())
+
+
+# --------------------------------------------------------------- textures
+
+def textures():
+    out = {}
+    with open("eval/textures.txt") as f:
+        for line in f:
+            if line.strip() and not line.startswith("#"):
+                p = line.split()
+                out[p[0]] = (p[1], p[2], p[3:] if len(p) > 3 else [])
+    return out
+
+
+def make_texture(name, spec, out_dir):
+    """The photograph resized to cover W×H and cropped to its centre; PPM for
+    colour sources, PGM for grey ones (dhpsf-sim copies grey into colour)."""
+    kind, src, extra = spec
+    im = Image.open(src)
+    if im.mode not in ("L", "RGB"):
+        im = im.convert("RGB")
+    for e in extra:
+        if e.startswith("jpeg="):
+            import io
+            buf = io.BytesIO()
+            im.save(buf, "JPEG", quality=int(e[5:]))
+            buf.seek(0)
+            im = Image.open(buf)
+            im.load()
+    s = max(W / im.width, H / im.height)
+    if abs(s - 1.0) > 1e-9:
+        im = im.resize((max(W, round(im.width * s)), max(H, round(im.height * s))), Image.LANCZOS)
+    x0, y0 = (im.width - W) // 2, (im.height - H) // 2
+    im = im.crop((x0, y0, x0 + W, y0 + H))
+    path = os.path.join(out_dir, name + (".ppm" if im.mode == "RGB" else ".pgm"))
+    im.save(path)
+    return path
+
+
+# ----------------------------------------------------------------- shapes
+
+def smooth_surface(seed, corr_px, zn, zf):
+    """Gaussian-filtered white noise, stretched to fill zn..zf: a smooth
+    random surface whose slope grows as corr_px falls."""
+    rng = np.random.default_rng(seed)
+    a = ndimage.gaussian_filter(rng.standard_normal((H, W)), corr_px, mode="reflect")
+    a = (a - a.min()) / (a.max() - a.min())
+    return zn + (zf - zn) * a
+
+
+def shape_args(shape, seed, zn, zf, d):
+    if shape == "steps":
+        return ["--shape", "steps", "--bands", "3"]
+    if shape == "slant-x":
+        return ["--shape", "slant"]
+    if shape == "sphere":
+        return ["--shape", "sphere"]
+    if shape == "slant-y":
+        z = zn + (zf - zn) * (np.arange(H)[:, None] + 0.5) / H * np.ones((1, W))
+    elif shape == "smooth-gentle":
+        z = zn + 0.4 * (smooth_surface(seed, 90, zn, zf) - zn) + 0.3 * (zf - zn)
+    elif shape == "smooth-steep":
+        z = smooth_surface(seed, 40, zn, zf)
+    else:
+        sys.exit("eval: unknown shape " + shape)
+    p = os.path.join(d, "shape.pfm")
+    write_pfm(p, z)
+    return ["--shape", p]
+
+
+# ------------------------------------------------------------ calibration
+
+def calibrations(out, elements, steps, logf):
+    cals = {}
+    for el in elements:
+        e = ELEMENTS[el]
+        cgh = os.path.join(out, "el" + el, "cgh.pfm")
+        if not os.path.exists(cgh):
+            run([SIM, "design", "--out", os.path.dirname(cgh)] + e["design"], logf)
+        for st in steps:
+            d = os.path.join(out, "el%s_cal%d" % (el, st))
+            z0, z1 = e["cal"]
+            run([SIM, "stack", "--out", d + "/grey", "--cgh", cgh, "--z0", str(z0), "--z1", str(z1),
+                 "--step", str(st)], logf)
+            run([CALIB, "--stack", d + "/grey/stack.csv", "--out", d + "/grey.txt"], logf)
+            run([SIM, "stack", "--out", d + "/rgb", "--cgh", cgh, "--z0", str(z0), "--z1", str(z1),
+                 "--step", str(st), "--rgb"], logf)
+            run([CALIB, "--stack", d + "/rgb/G/stack.csv", "--out", d + "/green.txt"], logf)
+            r = subprocess.run([CALIB, "--stack", d + "/rgb/channels.csv", "--out", d + "/rgb.txt"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            note = None
+            if r.returncode != 0:  # refused per-channel table: green's for all three, said so
+                note = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "refused"
+                with open(d + "/green.txt") as a, open(d + "/rgb.txt", "w") as b:
+                    b.write(a.read())
+            cals[(el, st)] = {"grey": d + "/grey.txt", "green": d + "/green.txt", "rgb": d + "/rgb.txt",
+                              "cgh": cgh, "note": note}
+    return cals
+
+
+# ---------------------------------------------------------------- scoring
+
+def fit_psnr(img, ref, peak, margin=16):
+    a = img[margin:-margin, margin:-margin].reshape(-1)
+    b = ref[margin:-margin, margin:-margin].reshape(-1)
+    A = np.stack([a, np.ones_like(a)], 1)
+    coef, *_ = np.linalg.lstsq(A, b, rcond=None)
+    mse = np.mean((A @ coef - b) ** 2)
+    return 10 * math.log10(peak * peak / mse) if mse > 0 else float("inf")
+
+
+def masks(sc, step):
+    truth = read_pfm(os.path.join(sc, "truth_depth.pfm"))
+    jump = np.zeros(truth.shape, bool)
+    jump[:, 1:] |= np.abs(np.diff(truth, axis=1)) > 2.0
+    jump[1:, :] |= np.abs(np.diff(truth, axis=0)) > 2.0
+    edge = ndimage.binary_dilation(jump, iterations=step) if jump.any() else jump
+    fp = os.path.join(sc, "flat.pgm")
+    if os.path.exists(fp):
+        f = np.asarray(Image.open(fp)) > 0
+        flat_grown = ndimage.binary_dilation(f, iterations=16)
+        flat_core = ndimage.binary_erosion(f, iterations=16)
+    else:
+        flat_grown = np.zeros(truth.shape, bool)
+        flat_core = flat_grown
+    return truth, (~edge) & (~flat_grown), flat_core
+
+
+def score(sc, run_dir, set_name, case, step):
+    truth, textured, flat = masks(sc, step)
+    z = read_pfm(os.path.join(run_dir, set_name + ".depth.pfm"))
+    err = np.abs(z - truth)
+    valid = np.isfinite(z)
+    nt = max(1, int(textured.sum()))
+    vt = valid & textured
+    r = {"textured_px": int(textured.sum()), "coverage": vt.sum() / nt}
+    for k in (1, 2, 5):
+        r["within%d" % k] = (vt & (err <= k)).sum() / nt
+    r["precision2"] = (vt & (err <= 2)).sum() / max(1, int(vt.sum())) if vt.any() else float("nan")
+    r["rmse"] = float(np.sqrt(np.mean(err[vt] ** 2))) if vt.any() else float("nan")
+    r["flat_px"] = int(flat.sum())
+    r["flat_reject"] = float((~valid & flat).sum() / flat.sum()) if flat.any() else float("nan")
+    colour = case["colour"]
+    target, peak = read_img(os.path.join(sc, "allfocus." + ("pgm" if colour == "grey" else "ppm")))
+    coded_name = {"grey": "coded.pgm", "rgb": "coded.ppm", "bayer": "coded_demosaic.ppm"}[colour]
+    coded, _ = read_img(os.path.join(sc, coded_name))
+    rest, _ = read_img(os.path.join(run_dir, set_name + ".restored." + ("pgm" if colour == "grey" else "ppm")))
+    if colour == "grey":
+        r["psnr_coded"] = fit_psnr(coded, target, peak)
+        r["psnr_restored"] = fit_psnr(rest, target, peak)
+    else:  # mean over the channels of the per-channel PSNR
+        r["psnr_coded"] = float(np.mean([fit_psnr(coded[..., c], target[..., c], peak) for c in range(3)]))
+        r["psnr_restored"] = float(np.mean([fit_psnr(rest[..., c], target[..., c], peak) for c in range(3)]))
+    r["gain"] = r["psnr_restored"] - r["psnr_coded"]
+    r["tiles"] = tile_errors(os.path.join(run_dir, set_name + ".tiles.csv"), truth, step * 4, step)
+    return r
+
+
+def tile_errors(csv_path, truth, m, step):
+    """(conf, |error| mm, valid) per depth tile, against the Hann-weighted
+    mean truth under its window (for the confidence curve)."""
+    w = np.hanning(m + 2)[1:-1] if False else 0.5 * (1 - np.cos(2 * np.pi * np.arange(m) / (m - 1)))
+    win = np.outer(w, w)
+    out = []
+    with open(csv_path) as f:
+        next(f)
+        for line in f:
+            row, col, th, p, conf, z, valid = line.strip().split(",")
+            y0, x0 = int(row) * step, int(col) * step
+            t = truth[y0:y0 + m, x0:x0 + m]
+            if t.shape != (m, m):
+                continue
+            ref = float((t * win).sum() / win.sum())
+            zf = float(z) if z not in ("", "nan") else float("nan")
+            out.append((float(conf) if conf not in ("", "nan") else 0.0,
+                        abs(zf - ref) if math.isfinite(zf) else float("nan"), int(valid),
+                        float(t.max() - t.min())))
+    return out
+
+
+# ------------------------------------------------------------------- main
+
+def read_cases():
+    cases = []
+    with open("eval/cases.txt") as f:
+        for line in f:
+            if line.startswith("#") or not line.strip():
+                continue
+            p = line.split()
+            cases.append({"id": p[0], "split": p[1], "texture": p[2], "shape": p[3], "element": p[4],
+                          "cal_step": int(p[5]), "photons": float(p[6]), "read": float(p[7]),
+                          "bits": int(p[8]), "colour": p[9], "flat": int(p[10]), "seed": int(p[11])})
+    return cases
+
+
+def run_case(case, cals, tex, out, logf, sets):
+    d = os.path.join(out, case["id"])
+    sc = os.path.join(d, "scene")
+    os.makedirs(sc, exist_ok=True)
+    el = ELEMENTS[case["element"]]
+    cal = cals[(case["element"], case["cal_step"])]
+    zn, zf = el["scene"]
+    tpath = make_texture(case["texture"], tex[case["texture"]], d)
+    cmd = [SIM, "scene", "--out", sc, "--cgh", cal["cgh"], "--texture", tpath, "--z-near", str(zn),
+           "--z-far", str(zf), "--photons", str(case["photons"]), "--read-noise", str(case["read"]),
+           "--bits", str(case["bits"]), "--seed", str(case["seed"])]
+    cmd += shape_args(case["shape"], case["seed"], zn, zf, d)
+    if case["flat"]:
+        cmd += ["--flat", str(case["flat"]), "--flat-size", "0.35"]
+    if case["colour"] == "rgb":
+        cmd += ["--rgb"]
+    elif case["colour"] == "bayer":
+        cmd += ["--bayer", "RGGB"]
+    if not os.path.exists(os.path.join(sc, "truth_depth.pfm")):
+        run(cmd, logf)
+    res = {}
+    for s in sets:
+        calf = cal["grey"] if case["colour"] == "grey" else (cal["green"] if s.startswith("paper") else cal["rgb"])
+        inp = os.path.join(sc, "coded.ppm" if case["colour"] == "rgb" else "coded.pgm")
+        ext = "pgm" if case["colour"] == "grey" else "ppm"
+        c = [DHPSF, "--calib", calf, "--in", inp] + OPTIONS[s] + \
+            ["--depth", os.path.join(d, s + ".depth.pfm"), "--restored", os.path.join(d, s + ".restored." + ext),
+             "--tiles", os.path.join(d, s + ".tiles.csv")]
+        if case["colour"] == "bayer":
+            c += ["--bayer", "RGGB"]
+        run(c, logf)
+        step = int(OPTIONS[s][OPTIONS[s].index("--tile") + 1]) // 4
+        res[s] = score(sc, d, s, case, step)
+    return res
+
+
+def pct(v):
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else "%.1f" % (100 * v)
+
+
+def num(v, dec=2):
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else "%.*f" % (dec, v)
+
+
+def table(cases, results, sets):
+    print("| case | texture | shape | el | cal | photons/read/bits | colour | method | coverage % | "
+          "within 1 / 2 / 5 mm % | precision ±2 mm % | RMSE mm | flat rejected % | PSNR coded → restored dB | gain dB |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for c in cases:
+        for s in sets:
+            r = results[c["id"]][s]
+            print("| %s | %s | %s | %s | %d mm | %d/%g/%d | %s | %s | %s | %s / %s / %s | %s | %s | %s | %s → %s | %s |" % (
+                c["id"], c["texture"], c["shape"], c["element"], c["cal_step"], c["photons"], c["read"],
+                c["bits"], c["colour"], s, pct(r["coverage"]), pct(r["within1"]), pct(r["within2"]),
+                pct(r["within5"]), pct(r["precision2"]), num(r["rmse"]), pct(r["flat_reject"]),
+                num(r["psnr_coded"]), num(r["psnr_restored"]), num(r["gain"])))
+
+
+def pooled(cases, results, s):
+    tp = sum(results[c["id"]][s]["textured_px"] for c in cases)
+    cov = sum(results[c["id"]][s]["coverage"] * results[c["id"]][s]["textured_px"] for c in cases) / tp
+    w2 = sum(results[c["id"]][s]["within2"] * results[c["id"]][s]["textured_px"] for c in cases) / tp
+    fp = sum(results[c["id"]][s]["flat_px"] for c in cases)
+    fr = (sum(results[c["id"]][s]["flat_reject"] * results[c["id"]][s]["flat_px"] for c in cases
+              if results[c["id"]][s]["flat_px"]) / fp) if fp else float("nan")
+    gains = [results[c["id"]][s]["gain"] for c in cases]
+    return {"coverage": cov, "within2": w2, "precision2": w2 / cov if cov > 0 else float("nan"),
+            "flat_reject": fr, "gain_mean": float(np.mean(gains)), "gain_min": float(np.min(gains))}
+
+
+def summary(cases, results, label):
+    print("\n**%s (%d cases), pooled over pixels:**\n" % (label, len(cases)))
+    print("| method | coverage % | within ±2 mm % of textured | precision ±2 mm % | flat rejected % | "
+          "gain mean / min dB |")
+    print("|---|---|---|---|---|---|")
+    for s in ("ours256", "paper256", "ours128"):
+        if s not in results[cases[0]["id"]]:
+            continue
+        p = pooled(cases, results, s)
+        print("| %s | %s | %s | %s | %s | %s / %s |" % (s, pct(p["coverage"]), pct(p["within2"]),
+              pct(p["precision2"]), pct(p["flat_reject"]), num(p["gain_mean"]), num(p["gain_min"])))
+    if "paper256" not in results[cases[0]["id"]]:
+        return
+    o = pooled(cases, results, "ours256")
+    checks = [
+        ("coverage >= 90% of textured pixels", o["coverage"] >= 0.90, pct(o["coverage"])),
+        ("precision >= 95% within ±2 mm", o["precision2"] >= 0.95, pct(o["precision2"])),
+        ("flat pixels invalid >= 95%", not (o["flat_reject"] < 0.95), pct(o["flat_reject"])),
+        ("restored above coded on every case", o["gain_min"] > 0, "min %s dB" % num(o["gain_min"])),
+        ("mean gain >= +3 dB", o["gain_mean"] >= 3, num(o["gain_mean"]) + " dB"),
+    ]
+    worse_f = [c["id"] for c in cases if results[c["id"]]["ours256"]["psnr_restored"] <
+               results[c["id"]]["paper256"]["psnr_restored"]]
+    checks.append(("restored >= the paper's filter on every case", not worse_f,
+                   "below on " + (",".join(worse_f) if worse_f else "none")))
+    worse_d = [c["id"] for c in cases if results[c["id"]]["ours256"]["within2"] <
+               results[c["id"]]["paper256"]["within2"]]
+    checks.append(("within ±2 mm never below the paper's", not worse_d,
+                   "below on " + (",".join(worse_d) if worse_d else "none")))
+    print("\n| target (M = 256, defaults) | measured | met |")
+    print("|---|---|---|")
+    for name, ok, v in checks:
+        print("| %s | %s | %s |" % (name, v, "yes" if ok else "**no**"))
+
+
+def confidence_curve(cases, results, s="ours256"):
+    """Share of tiles (one depth under the window, within 2 mm span) off by
+    > 2 mm, per confidence bin: what the confidence means."""
+    rows = []
+    for c in cases:
+        for conf, err, valid, span in results[c["id"]][s]["tiles"]:
+            if span <= 2.0:
+                rows.append((conf, err))
+    if not rows:
+        return
+    edges = [0, 2, 3, 4, 5, 6, 8, 10, 15, 1e9]
+    print("\n**Confidence against error (%s, dev cases, tiles whose window spans <= 2 mm; error of the "
+          "tile's own estimate with the 3x3 median, invalid tiles included):**\n" % s)
+    print("| conf | tiles | with a peak in range % | off by > 2 mm % (of those) |")
+    print("|---|---|---|---|")
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = [e for cf, e in rows if a <= cf < b]
+        if not sel:
+            continue
+        fin = [e for e in sel if math.isfinite(e)]
+        bad = sum(1 for e in fin if e > 2.0)
+        print("| %g..%s | %d | %s | %s |" % (a, "inf" if b > 1e8 else "%g" % b, len(sel),
+              pct(len(fin) / len(sel)), pct(bad / len(fin)) if fin else "-"))
+
+
+def main():
+    args = sys.argv[1:]
+    out = "out/eval"
+    only = None
+    quick = False
+    i = 0
+    while i < len(args):
+        if args[i] == "--out":
+            out = args[i + 1]; i += 1
+        elif args[i] == "--cases":
+            only = set(args[i + 1].split(",")); i += 1
+        elif args[i] == "--quick":
+            quick = True
+        else:
+            sys.exit("usage: eval/run.py [--quick] [--cases ID,...] [--out DIR]")
+        i += 1
+    for t in (SIM, CALIB, DHPSF):
+        if not os.access(t, os.X_OK):
+            sys.exit("eval: missing %s (build with: make B=%s tools)" % (t, B))
+    os.makedirs(out, exist_ok=True)
+    logf = os.path.join(out, "log")
+    open(logf, "w").close()
+    t0 = time.time()
+    cases = [c for c in read_cases() if only is None or c["id"] in only]
+    sets = ["ours256", "paper256", "ours128"]
+    tex = textures()
+    need = sorted({(c["element"], c["cal_step"]) for c in cases})
+    cals = calibrations(out, sorted({e for e, _ in need}), sorted({s for _, s in need}), logf)
+    results = {}
+    for c in cases:
+        log("eval: %s (%s) %s %s el %s" % (c["id"], c["split"], c["texture"], c["shape"], c["element"]))
+        results[c["id"]] = run_case(c, cals, tex, out, logf, sets)
+    with open(os.path.join(out, "results.json"), "w") as f:
+        json.dump({"cases": cases, "results": results}, f)
+    held = [c for c in cases if c["split"] == "held"]
+    dev = [c for c in cases if c["split"] == "dev"]
+    print("## Held-out third (never used to choose a default)\n")
+    if held:
+        table(held, results, sets)
+        summary(held, results, "Held-out")
+    print("\n## Development cases\n")
+    if dev:
+        table(dev, results, sets)
+        summary(dev, results, "Development")
+        confidence_curve(dev, results)
+    print("\nScenes %dx%d px; textures eval/textures.txt; cases eval/cases.txt; elements:" % (W, H))
+    for k, e in ELEMENTS.items():
+        print("  %s: %s; calibrated %d..%d mm, scene depths %d..%d mm" % (k, e["what"], e["cal"][0], e["cal"][1],
+              e["scene"][0], e["scene"][1]))
+    for k, v in sorted(cals.items()):
+        if v["note"]:
+            print("NOTE: element %s, %d mm: per-channel calibration refused, colour uses green's table: %s" %
+                  (k[0], k[1], v["note"]))
+    print("Methods: ours256 = dhpsf defaults at M=256 q=4; paper256 = CoG, sigma-hat 18, SNR 33, no gate "
+          "(green's table for colour); ours128 = defaults at M=128. %d s." % (time.time() - t0))
+
+
+if __name__ == "__main__":
+    main()
