@@ -227,8 +227,9 @@ static int probe_init(probe *pr, int m, float smooth, float lo, float hi)
     dhpsf_err e;
     void *ws = NULL;
     if (smooth <= 0.0f) {
+        /* bootstrap; lo > 0: the stack's lower bound for p (stack_extent) */
+        lo = lo > 2.0f ? lo : 2.0f;
         smooth = 1.0f;
-        lo = 2.0f;
         /* The annulus must cover any plausible p yet (radius 2p plus the
          * smoothing) stay inside the tile, as config validation demands. */
         hi = fminf((float)m / 5.0f, 0.49f * (0.5f * (float)m - 2.0f - 3.0f * smooth));
@@ -575,6 +576,60 @@ static int measure(probe *pr, const stack *st, const sample *s, int which, meas 
     return rc;
 }
 
+static int cmp_float(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+/* The median over the stack of the RMS radius of each PSF's bright part
+ * (>= 0.1 of its peak) around its centre, px; NaN if none. Two lobes at ±p
+ * of width σ give sqrt(p² + σ²) ≥ p, so half of it is a lower bound for p
+ * that lies above a single lobe's own structure (rings, a zero order),
+ * which otherwise can outrank the pair at the smallest lags. */
+static float stack_extent(const stack *st, int m)
+{
+    float *r = malloc((size_t)st->n * sizeof *r), med = NAN;
+    int i, nr = 0;
+    if (!r)
+        return NAN;
+    for (i = 0; i < st->n; i++) {
+        char path[PATHLEN], err[ERRLEN];
+        img_t img;
+        plane pl;
+        float cx, cy, peak = 0.0f;
+        double sw = 0.0, sr = 0.0;
+        size_t k;
+        int x, y;
+        if (tool_path_join(path, sizeof path, st->dir, st->s[i].file) != 0 ||
+            img_read_pnm(path, &img, err, sizeof err) != 0)
+            continue;
+        memset(&pl, 0, sizeof pl);
+        if (make_plane(&img, img.channels == 3 ? 1 : 0, &pl) == 0 && find_centre(&pl, m, &cx, &cy) == 0) {
+            for (k = 0; k < (size_t)pl.w * (size_t)pl.h; k++)
+                peak = fmaxf(peak, pl.v[k]);
+            for (y = 0; y < pl.h; y++)
+                for (x = 0; x < pl.w; x++) {
+                    float v = pl.v[(size_t)y * (size_t)pl.w + (size_t)x];
+                    if (v >= 0.1f * peak) {
+                        sw += v;
+                        sr += v * ((x - cx) * (x - cx) + (y - cy) * (y - cy));
+                    }
+                }
+            if (sw > 0.0)
+                r[nr++] = (float)sqrt(sr / sw);
+        }
+        free(pl.v);
+        img_free(&img);
+    }
+    if (nr > 0) {
+        qsort(r, (size_t)nr, sizeof *r, cmp_float);
+        med = r[nr / 2];
+    }
+    free(r);
+    return med;
+}
+
 /* ---------------------------------------------------------- the table */
 
 /* Unwraps θ over z so that each step is the short way round, then
@@ -628,12 +683,6 @@ static int unwrap(const stack *st, const meas *m, int n, const char *tag, float 
         return -1;
     }
     return 0;
-}
-
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
 }
 
 static int suggested_tile(float p_max)
@@ -1121,8 +1170,11 @@ int main(int argc, char **argv)
         goto fail_read;
     if (rgb)
         st[1] = st[2] = st[0]; /* the same images, another plane each */
-    if (probe_init(&pr, tile, 0.0f, 0.0f, 0.0f) != 0)
-        goto fail_read;
+    {
+        float ext = stack_extent(&st[rgb ? 0 : (nst == 3 ? 1 : 0)], tile);
+        if (probe_init(&pr, tile, 0.0f, isfinite(ext) ? 0.5f * ext : 0.0f, 0.0f) != 0)
+            goto fail_read;
+    }
     for (c = 0; c < nch; c++)
         if (!(m[c] = calloc((size_t)st[0].n, sizeof *m[c]))) {
             fail("out of memory");
