@@ -2,7 +2,7 @@
 """make eval: depth and restoration on real photographs through three phase
 elements, scored per pixel as a user sees it (docs/accuracy.md).
 
-    B=build /usr/bin/python3 eval/run.py [--quick] [--cases c01,c05] [--out out/eval]
+    B=build /usr/bin/python3 eval/run.py [--cases c01,c05] [--sets ours256,paper256] [--out out/eval]
 
 Cases come from eval/cases.txt (committed, held-out third fixed before any
 tuning); textures from eval/textures.txt (Debian data packages). For every
@@ -58,6 +58,8 @@ OPTIONS = {
     "paper256": ["--tile", "256", "--q", "4", "--peak", "cog", "--wiener-sigma", "18", "--snr", "33",
                  "--conf-min", "1e-6"],
     "ours128": ["--tile", "128", "--q", "4"],
+    # development only (--sets): every tile with a peak, for the confidence curve
+    "ungated256": ["--tile", "256", "--q", "4", "--conf-min", "1e-6"],
 }
 
 
@@ -197,19 +199,32 @@ def smooth_surface(seed, corr_px, zn, zf):
     return zn + (zf - zn) * a
 
 
+# Depth span of each shape (mm) on the 640x448 scene, a crop of a full
+# sensor: a plane tilted 25 mm across 640 px is 170 mm across the paper's
+# 4384 px sensor. Steps use the element's whole scene range (the jumps are
+# masked). The span's centre is drawn per case (seed) inside the range.
+SPANS = {"steps": None, "slant-x": 25.0, "slant-y": 25.0, "sphere": 30.0, "smooth-gentle": 12.0,
+         "smooth-steep": 40.0}
+
+
 def shape_args(shape, seed, zn, zf, d):
-    if shape == "steps":
-        return ["--shape", "steps", "--bands", "3"]
+    """dhpsf-sim scene arguments for the depth map of one case."""
+    span = SPANS[shape]
+    if span is None:
+        return ["--shape", "steps", "--bands", "3", "--z-near", str(zn), "--z-far", str(zf)]
+    rng = np.random.default_rng(seed + 7)
+    zc = zn + span / 2 + rng.random() * (zf - zn - span)
+    lo, hi = zc - span / 2, zc + span / 2
     if shape == "slant-x":
-        return ["--shape", "slant"]
-    if shape == "sphere":
-        return ["--shape", "sphere"]
-    if shape == "slant-y":
-        z = zn + (zf - zn) * (np.arange(H)[:, None] + 0.5) / H * np.ones((1, W))
+        z = lo + (hi - lo) * (np.arange(W)[None, :] + 0.5) / W * np.ones((H, 1))
+    elif shape == "slant-y":
+        z = lo + (hi - lo) * (np.arange(H)[:, None] + 0.5) / H * np.ones((1, W))
+    elif shape == "sphere":
+        return ["--shape", "sphere", "--z-near", "%.1f" % lo, "--z-far", "%.1f" % hi]
     elif shape == "smooth-gentle":
-        z = zn + 0.4 * (smooth_surface(seed, 90, zn, zf) - zn) + 0.3 * (zf - zn)
+        z = smooth_surface(seed, 90, lo, hi)
     elif shape == "smooth-steep":
-        z = smooth_surface(seed, 40, zn, zf)
+        z = smooth_surface(seed, 40, lo, hi)
     else:
         sys.exit("eval: unknown shape " + shape)
     p = os.path.join(d, "shape.pfm")
@@ -229,11 +244,15 @@ def calibrations(out, elements, steps, logf):
         for st in steps:
             d = os.path.join(out, "el%s_cal%d" % (el, st))
             z0, z1 = e["cal"]
-            run([SIM, "stack", "--out", d + "/grey", "--cgh", cgh, "--z0", str(z0), "--z1", str(z1),
-                 "--step", str(st)], logf)
+            # simulator outputs are reused from an earlier run into the same
+            # directory (make eval starts from an empty one)
+            if not os.path.exists(d + "/grey/stack.csv"):
+                run([SIM, "stack", "--out", d + "/grey", "--cgh", cgh, "--z0", str(z0), "--z1", str(z1),
+                     "--step", str(st)], logf)
             run([CALIB, "--stack", d + "/grey/stack.csv", "--out", d + "/grey.txt"], logf)
-            run([SIM, "stack", "--out", d + "/rgb", "--cgh", cgh, "--z0", str(z0), "--z1", str(z1),
-                 "--step", str(st), "--rgb"], logf)
+            if not os.path.exists(d + "/rgb/channels.csv"):
+                run([SIM, "stack", "--out", d + "/rgb", "--cgh", cgh, "--z0", str(z0), "--z1", str(z1),
+                     "--step", str(st), "--rgb"], logf)
             run([CALIB, "--stack", d + "/rgb/G/stack.csv", "--out", d + "/green.txt"], logf)
             r = subprocess.run([CALIB, "--stack", d + "/rgb/channels.csv", "--out", d + "/rgb.txt"],
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -350,8 +369,8 @@ def run_case(case, cals, tex, out, logf, sets):
     cal = cals[(case["element"], case["cal_step"])]
     zn, zf = el["scene"]
     tpath = make_texture(case["texture"], tex[case["texture"]], d)
-    cmd = [SIM, "scene", "--out", sc, "--cgh", cal["cgh"], "--texture", tpath, "--z-near", str(zn),
-           "--z-far", str(zf), "--photons", str(case["photons"]), "--read-noise", str(case["read"]),
+    cmd = [SIM, "scene", "--out", sc, "--cgh", cal["cgh"], "--texture", tpath,
+           "--photons", str(case["photons"]), "--read-noise", str(case["read"]),
            "--bits", str(case["bits"]), "--seed", str(case["seed"])]
     cmd += shape_args(case["shape"], case["seed"], zn, zf, d)
     if case["flat"]:
@@ -448,6 +467,8 @@ def summary(cases, results, label):
 
 
 def confidence_curve(cases, results, s="ours256"):
+    if s not in results[cases[0]["id"]]:
+        return
     """Share of tiles (one depth under the window, within 2 mm span) off by
     > 2 mm, per confidence bin: what the confidence means."""
     rows = []
@@ -476,17 +497,17 @@ def main():
     args = sys.argv[1:]
     out = "out/eval"
     only = None
-    quick = False
+    sets = ["ours256", "paper256", "ours128"]
     i = 0
     while i < len(args):
         if args[i] == "--out":
             out = args[i + 1]; i += 1
         elif args[i] == "--cases":
             only = set(args[i + 1].split(",")); i += 1
-        elif args[i] == "--quick":
-            quick = True
+        elif args[i] == "--sets":
+            sets = args[i + 1].split(","); i += 1
         else:
-            sys.exit("usage: eval/run.py [--quick] [--cases ID,...] [--out DIR]")
+            sys.exit("usage: eval/run.py [--cases ID,...] [--sets SET,...] [--out DIR]")
         i += 1
     for t in (SIM, CALIB, DHPSF):
         if not os.access(t, os.X_OK):
@@ -496,7 +517,6 @@ def main():
     open(logf, "w").close()
     t0 = time.time()
     cases = [c for c in read_cases() if only is None or c["id"] in only]
-    sets = ["ours256", "paper256", "ours128"]
     tex = textures()
     need = sorted({(c["element"], c["cal_step"]) for c in cases})
     cals = calibrations(out, sorted({e for e, _ in need}), sorted({s for _, s in need}), logf)
@@ -516,7 +536,7 @@ def main():
     if dev:
         table(dev, results, sets)
         summary(dev, results, "Development")
-        confidence_curve(dev, results)
+        confidence_curve(dev, results, "ungated256" if "ungated256" in sets else "ours256")
     print("\nScenes %dx%d px; textures eval/textures.txt; cases eval/cases.txt; elements:" % (W, H))
     for k, e in ELEMENTS.items():
         print("  %s: %s; calibrated %d..%d mm, scene depths %d..%d mm" % (k, e["what"], e["cal"][0], e["cal"][1],

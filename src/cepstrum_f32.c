@@ -27,12 +27,12 @@ static void smooth(const dhpsf_ctx *ctx, float *a, float *tmp, int w)
     }
 }
 
-void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out)
+void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
 {
     dhpsf_scratch *s = &ctx->s;
     const int r = ctx->r, w = 2 * r + 1, total = ctx->nh * ctx->m;
     const float lo2 = ctx->ann_lo2, hi2 = ctx->ann_hi2;
-    float *cep = s->cep, best = -INFINITY, med, mad, spread, rc, sw = 0.0f, su = 0.0f, sv = 0.0f;
+    float *cep = s->cep, best = -INFINITY, med, mad, spread, rival, rc, sw = 0.0f, su = 0.0f, sv = 0.0f;
     int i, u, v, nsel = 0, bu = 0, bv = 0, irc;
 
     float peak = 0.0f, eps;
@@ -55,22 +55,49 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out)
         }
     smooth(ctx, cep, s->cep_tmp, w);
 
+    /* The pair's peak is searched on the calibrated locus (lags within the
+     * band around 2·p(θ), LOCUS_BAND) when `locus` is set; the median and
+     * spread are the whole half-annulus's. */
     for (v = 0; v <= r; v++)
         for (u = -r; u <= r; u++) {
             float rr = (float)(u * u + v * v), val;
+            int mk;
             if (rr < lo2 || rr > hi2 || (v == 0 && u <= 0)) continue;
             val = cep[(v + r) * w + (u + r)];
             s->sel[nsel++] = val;
-            if (val > best) { best = val; bu = u; bv = v; }
+            mk = locus ? ctx->locus[(v + r) * w + (u + r)] : LOCUS_BAND;
+            if (mk == LOCUS_BAND && val > best) { best = val; bu = u; bv = v; }
         }
     out->theta = NAN; out->p = NAN; out->conf = 0.0f; out->z = NAN; out->valid = 0; out->has_peak = 0;
-    if (nsel < 8) return;
+    if (nsel < 8 || best == -INFINITY) return;
     med = dhpsf_median(s->sel, nsel);
     for (i = 0; i < nsel; i++) s->sel[i] = fabsf(s->sel[i] - med);
     mad = dhpsf_median(s->sel, nsel);
     spread = 1.4826f * mad;
     if (!(best > med) || !(spread > 0.0f)) return;
-    out->conf = (best - med) / spread;
+    /* Confidence: the peak's margin over its strongest rival — any lag off
+     * the locus (an object periodicity, a straight edge) or another place
+     * on it farther than the guard — in units of the annulus's robust
+     * spread. An ambiguous tile scores near zero whatever its peak height. */
+    rival = med;
+    if (locus) {
+        const int g2 = ctx->locus_guard2;
+        for (v = 0; v <= r; v++)
+            for (u = -r; u <= r; u++) {
+                int mk = ctx->locus[(v + r) * w + (u + r)], d1, d2;
+                float val;
+                if (mk == LOCUS_NONE || mk == LOCUS_GUARD) continue;
+                val = cep[(v + r) * w + (u + r)];
+                if (!(val > rival)) continue;
+                if (mk == LOCUS_BAND) {
+                    d1 = (u - bu) * (u - bu) + (v - bv) * (v - bv);
+                    d2 = (u + bu) * (u + bu) + (v + bv) * (v + bv); /* point symmetry across v = 0 */
+                    if (d1 <= g2 || d2 <= g2) continue;
+                }
+                rival = val;
+            }
+    }
+    out->conf = (best - rival) / spread;
 
     /* Centre of gravity of the s-neighbourhood above the annulus median;
      * it may cross v = 0, which the full stored region allows. */

@@ -43,12 +43,12 @@ static int32_t gauss_offset(int32_t fl, int32_t f0, int32_t fr)
     return (int32_t)((((int64_t)a - c) * 32768) / den);
 }
 
-void dhpsf_cepstrum_estimate_q31(dhpsf_ctx *ctx, dhpsf_est *out)
+void dhpsf_cepstrum_estimate_q31(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
 {
     dhpsf_scratch *s = &ctx->s;
     const int r = ctx->r, w = 2 * r + 1, total = ctx->nh * ctx->m;
     const int32_t lo2 = ctx->ann_lo2, hi2 = ctx->ann_hi2;
-    int32_t *cep = s->cep, best = INT32_MIN, med, mad;
+    int32_t *cep = s->cep, best = INT32_MIN, med, mad, rival;
     uint64_t peak = 0, eps;
     int64_t sw = 0, su = 0, sv = 0, spread;
     int32_t su_q16, sv_q16;
@@ -77,13 +77,15 @@ void dhpsf_cepstrum_estimate_q31(dhpsf_ctx *ctx, dhpsf_est *out)
     for (v = 0; v <= r; v++)
         for (u = -r; u <= r; u++) {
             int32_t rr = u * u + v * v, val;
+            int mk;
             if (rr < lo2 || rr > hi2 || (v == 0 && u <= 0)) continue;
             val = cep[(v + r) * w + (u + r)];
             s->sel[nsel++] = val;
-            if (val > best) { best = val; bu = u; bv = v; }
+            mk = locus ? ctx->locus[(v + r) * w + (u + r)] : LOCUS_BAND;
+            if (mk == LOCUS_BAND && val > best) { best = val; bu = u; bv = v; }
         }
     out->theta = 0; out->p = 0; out->conf = 0; out->z = 0; out->valid = 0; out->has_peak = 0;
-    if (nsel < 8 || s->flat) return;
+    if (nsel < 8 || s->flat || best == INT32_MIN) return;
     med = dhpsf_median(s->sel, nsel);
     for (i = 0; i < nsel; i++) {
         int64_t d = (int64_t)s->sel[i] - med;
@@ -92,7 +94,26 @@ void dhpsf_cepstrum_estimate_q31(dhpsf_ctx *ctx, dhpsf_est *out)
     mad = dhpsf_median(s->sel, nsel);
     spread = ((int64_t)mad * 14826) / 10000;       /* 1.4826·MAD */
     if (best <= med || spread <= 0) return;
-    out->conf = dhpsf_sat32((((int64_t)best - med) * 65536) / spread);
+    /* margin over the strongest rival (cepstrum_f32.c) */
+    rival = med;
+    if (locus) {
+        const int g2 = ctx->locus_guard2;
+        for (v = 0; v <= r; v++)
+            for (u = -r; u <= r; u++) {
+                int mk = ctx->locus[(v + r) * w + (u + r)], d1, d2;
+                int32_t val;
+                if (mk == LOCUS_NONE || mk == LOCUS_GUARD) continue;
+                val = cep[(v + r) * w + (u + r)];
+                if (val <= rival) continue;
+                if (mk == LOCUS_BAND) {
+                    d1 = (u - bu) * (u - bu) + (v - bv) * (v - bv);
+                    d2 = (u + bu) * (u + bu) + (v + bv) * (v + bv);
+                    if (d1 <= g2 || d2 <= g2) continue;
+                }
+                rival = val;
+            }
+    }
+    out->conf = dhpsf_sat32((((int64_t)best - rival) * 65536) / spread);
 
     if (ctx->cfg.peak == DHPSF_PEAK_FIT) {
         const int32_t *pk = cep + (bv + r) * w + (bu + r);

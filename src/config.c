@@ -35,13 +35,14 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
         sm = G(cal->smooth_px) > 0 ? G(cal->smooth_px) : RMUL(REAL(0.75), G(cal->sigma_px));
         if (sm < REAL(0.5)) sm = REAL(0.5);
     }
-    /* σ̂ = 0.75·max(M,N)/(2πσ): somewhat below the lobe's own spectral width,
-     * i.e. more deblurring than the ringing-safe 1/(2πσ); it restores closest
-     * to the all-in-focus image on the simulator (make eval, docs/accuracy.md). */
+    /* σ̂ = max(M,N)/(2πσ): the spectral width of the calibrated lobe, a
+     * Gaussian of σ px (for the paper's σ ≈ 2.4 px at M = 256: 17, its 18). */
     sig = G(c->wiener_sigma);
-    if (real_is_zero(c->wiener_sigma)) sig = RDIV(RINT(big) * 3 / 4, RMUL(REAL(6.2831853), G(cal->sigma_px)));
+    if (real_is_zero(c->wiener_sigma)) sig = RDIV(RINT(big), RMUL(REAL(6.2831853), G(cal->sigma_px)));
+    /* SNR 0: measured per tile from the frame's own noise (wiener_*.c); a
+     * calibration may still fix one */
     snr = G(c->wiener_snr);
-    if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : REAL(33);
+    if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : 0;
     conf = G(c->conf_min);
     if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(6);
     else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
@@ -67,7 +68,7 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     if (!(2 * hi + 3 * sm + RINT(2) < RINT(small) / 2)) return DHPSF_ERR_ARG;
     if (!(sm >= REAL(0.25) && sm <= REAL(16))) return DHPSF_ERR_ARG;
     if (!(sig >= REAL(0.5) && sig <= REAL(1e4))) return DHPSF_ERR_ARG;
-    if (!(snr >= REAL(1) && snr <= REAL(1e6))) return DHPSF_ERR_ARG;
+    if (!(snr == 0 || (snr >= REAL(1) && snr <= REAL(1e6)))) return DHPSF_ERR_ARG;
     if (c->median != 1 && c->median != 3 && c->median != 5) return DHPSF_ERR_ARG;
     if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG) return DHPSF_ERR_ARG;
     if (!(conf >= 0 && conf <= REAL(1e6))) return DHPSF_ERR_ARG;

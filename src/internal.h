@@ -11,6 +11,19 @@
 #include "dhpsf/dhpsf.h"
 #include "fft.h"
 
+/* Noise-adaptive Wiener (wiener_*.c): radial frequency rings 1/90 cycles/px
+ * wide (rings.c); the rings from DHPSF_NOISE_RING up (ρ ≥ 0.456 cycles/px)
+ * carry only noise. */
+#define DHPSF_RINGS 64
+#define DHPSF_NOISE_RING 41
+#define DHPSF_ISNR_MAX 1024.0f   /* a ring of noise: the filter gain ≤ 1/1024 */
+#define DHPSF_LOGSD3 3.8476      /* three sd of the log of an exponential variable, 3·π/√6 */
+#define DHPSF_MODEL_FLOOR 0.01f  /* 1/SNR of the lobe-pair model's own error (make eval, dev cases) */
+#define DHPSF_MODEL_FLOOR_Q20 10486 /* the same, Q20 */
+#define DHPSF_ISNR_MAX_Q20 (1 << 30) /* DHPSF_ISNR_MAX, Q20 */
+/* rings.c: ring_of, ring_count, ring_noise */
+void dhpsf_rings_setup(dhpsf_ctx *ctx);
+
 /* Per-tile scratch of the estimator and the filter. */
 typedef struct {
     dhpsf_s *tile;        /* m*n real, windowed input then restored output */
@@ -68,12 +81,21 @@ struct dhpsf_ctx {
     dhpsf_s theta_fallback, p_fallback, z_fallback;
     dhpsf_s conf_min;          /* fixed: Q16 */
     dhpsf_s cog_radius;        /* max(1.5, s): centre-of-gravity radius (fixed: Q16) */
+    unsigned char *locus;      /* (2r+1)²: LOCUS_* class of each lag */
+    int locus_guard2;          /* squared lag distance within which a lag belongs to the peak */
     dhpsf_s inv_snr;           /* fixed: Q30 */
     int depth_plane;
     dhpsf_fft2 fft;
     dhpsf_scratch s;
     dhpsf_s *win_m, *win_n;    /* Hann windows (fixed: Q30) */
     dhpsf_s *g_m, *g_n;        /* Gaussian Ĥ0 factors over row (signed) / column frequency (fixed: Q30) */
+    unsigned char *ring_of;    /* nh·m (spectrum layout): ring of each frequency bin */
+    int ring_count[DHPSF_RINGS]; /* bins per ring */
+    int ring_noise;            /* first ring of the noise band */
+    dhpsf_s ring_g2[DHPSF_RINGS]; /* Ĥ0² at each ring's centre (fixed: Q30) */
+    dhpsf_s ring_thr[DHPSF_RINGS]; /* three standard errors of ring mean minus noise mean, log power
+                                      (float: natural log; fixed: log2, Q24) */
+    dhpsf_s *ring_isnr;        /* DHPSF_RINGS: the tile's 1/SNR per ring (fixed: Q20) */
     double inv_wsum;           /* float: 1 / Σ w over the 2-D window */
     int64_t wsum_q16;          /* fixed: Σ w over the 2-D window, Q16 */
     dhpsf_s *gauss;            /* smoothing kernel, 2*ks+1 (fixed: Q15, sums to 2^15) */
@@ -126,8 +148,18 @@ void DHPSF_K(dhpsf_lookup_channel)(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf
 void DHPSF_K(dhpsf_est_public)(const dhpsf_est *e, dhpsf_tile *t);
 #define dhpsf_est_public DHPSF_K(dhpsf_est_public)
 
-/* cepstrum_{f32,q31}.c: estimate θ, p, conf from the spectrum in ctx->s.spec. */
-void DHPSF_K(dhpsf_cepstrum_estimate)(dhpsf_ctx *ctx, dhpsf_est *out);
+/* Lag classes of ctx->locus over the (2r+1)² cepstrum region: outside the
+ * searched half-annulus; in it but off the calibrated locus; near the locus
+ * (the peak's own flanks, never a rival); on the locus (searched). */
+enum { LOCUS_NONE = 0, LOCUS_OFF = 1, LOCUS_GUARD = 2, LOCUS_BAND = 3 };
+/* setup_{f32,q31}.c: fills ctx->locus from the calibration's p(θ). */
+void DHPSF_K(dhpsf_locus_setup)(dhpsf_ctx *ctx);
+#define dhpsf_locus_setup DHPSF_K(dhpsf_locus_setup)
+
+/* cepstrum_{f32,q31}.c: estimate θ, p, conf from the spectrum in ctx->s.spec;
+ * locus = 1: the peak on the calibrated locus, scored against its rivals;
+ * 0: anywhere in the annulus (calibration, where θ is not known yet). */
+void DHPSF_K(dhpsf_cepstrum_estimate)(dhpsf_ctx *ctx, dhpsf_est *out, int locus);
 #define dhpsf_cepstrum_estimate DHPSF_K(dhpsf_cepstrum_estimate)
 
 /* wiener_{f32,q31}.c: ctx->s.spec -> ctx->s.spec2 filtered for lobe pair (theta, p). */

@@ -19,7 +19,7 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
     }
     ctx->conf_min = c->conf_min;
     ctx->cog_radius = c->smooth_px > 1.5f ? c->smooth_px : 1.5f;
-    ctx->inv_snr = 1.0f / c->wiener_snr;
+    ctx->inv_snr = c->wiener_snr > 0.0f ? 1.0f / c->wiener_snr : 0.0f;   /* 0: measured per tile */
     dhpsf_hann_f32(ctx->win_m, ctx->m);
     dhpsf_hann_f32(ctx->win_n, ctx->n);
     {
@@ -39,6 +39,18 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
         int big = ctx->m > ctx->n ? ctx->m : ctx->n, j;
         dhpsf_gauss_freq_f32(ctx->g_m, ctx->m, ctx->m, big, c->wiener_sigma, 1);
         dhpsf_gauss_freq_f32(ctx->g_n, ctx->n, ctx->nh, big, c->wiener_sigma, 0);
+        dhpsf_rings_setup(ctx);
+        for (i = 0; i < DHPSF_RINGS; i++) {
+            double f = (i + 0.5) / 90.0 * big;   /* the ring centre in frequency indices */
+            ctx->ring_g2[i] = (float)exp(-(f * f) / ((double)c->wiener_sigma * c->wiener_sigma));
+        }
+        {
+            int nn = 0;
+            for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) nn += ctx->ring_count[i];
+            for (i = 0; i < DHPSF_RINGS; i++)
+                ctx->ring_thr[i] = ctx->ring_count[i] > 0 && nn > 0
+                    ? (float)(DHPSF_LOGSD3 * sqrt(1.0 / ctx->ring_count[i] + 1.0 / nn)) : 0.0f;
+        }
         for (x = 0; x < c->width; x++) ctx->wx[x] = 0.0f;
         for (j = a->kr0; j <= a->kr1; j++) {
             int x0 = j * a->step;
@@ -46,6 +58,7 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
         }
         for (x = 0; x < c->width; x++) ctx->wx[x] = 1.0f / ctx->wx[x];
     }
+    dhpsf_locus_setup_f32(ctx);
     for (x = 0; x < c->width; x++) {
         float pos = (float)(x - a->tile / 2) / (float)a->step;
         int j0 = (int)floorf(pos);
@@ -55,6 +68,33 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
         ctx->col_j0[x] = j0;
         ctx->col_f[x] = f;
     }
+}
+
+/* Lag classes (internal.h). The band: lags within 1 + s of the calibrated
+ * radius 2·p(θ) at their own angle — one lag for the integer grid plus the
+ * smoothing width s, within which the smoothed peak's maximum can be pulled.
+ * The guard: within a further 2s (the smoothed peak's flanks, below e^-2
+ * beyond it). Outside the calibrated θ range no lag is on the locus. */
+void dhpsf_locus_setup_f32(dhpsf_ctx *ctx)
+{
+    const int r = ctx->r, w = 2 * r + 1;
+    const float s = ctx->cfg.smooth_px, tol = 1.0f + s, guard = tol + 2.0f * s;
+    const float g = 2.0f * s + 2.0f;
+    int u, v;
+    ctx->locus_guard2 = (int)(g * g);
+    for (v = -r; v <= r; v++)
+        for (u = -r; u <= r; u++) {
+            const float rr = (float)(u * u + v * v);
+            unsigned char *mk = &ctx->locus[(v + r) * w + (u + r)];
+            float th, z, pc, d;
+            if (rr < ctx->ann_lo2 || rr > ctx->ann_hi2 || v < 0 || (v == 0 && u <= 0)) { *mk = LOCUS_NONE; continue; }
+            th = atan2f((float)v, (float)u) * 57.29577951f;
+            if (th >= 180.0f) th -= 180.0f;
+            *mk = LOCUS_OFF;
+            if (!dhpsf_lookup_z_f32(ctx, th, &z, &pc)) continue;
+            d = fabsf(sqrtf(rr) - 2.0f * pc);
+            *mk = d <= tol ? LOCUS_BAND : (d <= guard ? LOCUS_GUARD : LOCUS_OFF);
+        }
 }
 
 int dhpsf_lookup_z_f32(const dhpsf_ctx *ctx, float theta, float *z, float *p)

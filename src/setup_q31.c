@@ -84,7 +84,8 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
     }
     ctx->conf_min = qf(c->conf_min, 16);
     ctx->cog_radius = qf(c->smooth_px, 16) > 98304 ? qf(c->smooth_px, 16) : 98304;
-    ctx->inv_snr = (int32_t)(((int64_t)1 << 38) / (qf(c->wiener_snr, 8) > 0 ? qf(c->wiener_snr, 8) : 1));
+    /* 0: measured per tile (wiener_q31.c) */
+    ctx->inv_snr = qf(c->wiener_snr, 8) > 0 ? (int32_t)(((int64_t)1 << 38) / qf(c->wiener_snr, 8)) : 0;
     hann_q30(ctx->win_m, ctx->m);
     hann_q30(ctx->win_n, ctx->n);
     {
@@ -121,6 +122,24 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
         int32_t sig = qf(c->wiener_sigma, 16);
         gauss_q30(ctx->g_m, ctx->m, ctx->m, big, sig, 1);
         gauss_q30(ctx->g_n, ctx->n, ctx->nh, big, sig, 0);
+        dhpsf_rings_setup(ctx);
+        {
+            /* Ĥ0² = 2^-(f²·log2 e/σ̂²) at ring centres f = (i + ½)·big/90 */
+            const int64_t sig2 = ((int64_t)sig * sig) >> 16;   /* σ̂², Q16 */
+            int nn = 0;
+            for (i = 0; i < DHPSF_RINGS; i++) {
+                int64_t f2 = ((int64_t)(2 * i + 1) * big) * ((int64_t)(2 * i + 1) * big);  /* (180 f)² */
+                int64_t f2q = (f2 << 16) / 32400, t = sig2 > 0 ? ((f2q / 64) * 94548) / (sig2 / 64 > 0 ? sig2 / 64 : 1) : 0;
+                ctx->ring_g2[i] = dhpsf_exp2_neg_q30(t > 0xffffffffLL ? 0xffffffffu : (uint32_t)t);
+            }
+            for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) nn += ctx->ring_count[i];
+            /* 3·π/√6 / ln 2 = 5.5509 (Q16 363783) times √(1/cnt + 1/nn), Q24 */
+            for (i = 0; i < DHPSF_RINGS; i++) {
+                int64_t cnt = ctx->ring_count[i];
+                uint64_t x = cnt > 0 && nn > 0 ? (uint64_t)(((cnt + nn) << 40) / (cnt * nn)) : 0;
+                ctx->ring_thr[i] = (int32_t)((((int64_t)dhpsf_isqrt64(x) << 4) * 363783) >> 16);
+            }
+        }
         for (x = 0; x < c->width; x++) {
             int64_t sum = 0;
             for (j = a->kr0; j <= a->kr1; j++) {
@@ -130,6 +149,7 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
             ctx->wx[x] = (int32_t)(((int64_t)1 << 59) / (sum > 0 ? sum : 1));
         }
     }
+    dhpsf_locus_setup_q31(ctx);
     for (x = 0; x < c->width; x++) {
         int d = x - a->tile / 2, j0;
         int32_t f;
@@ -139,6 +159,30 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
         ctx->col_j0[x] = j0;
         ctx->col_f[x] = f;
     }
+}
+
+/* Lag classes: the float build's rule (setup_f32.c) in Q16 lags. */
+void dhpsf_locus_setup_q31(dhpsf_ctx *ctx)
+{
+    const int r = ctx->r, w = 2 * r + 1;
+    const int64_t s = qf(ctx->cfg.smooth_px, 16), tol = 65536 + s, guard = tol + 2 * s, g = 2 * s + 131072;
+    int u, v;
+    ctx->locus_guard2 = (int)((g * g) >> 32);
+    for (v = -r; v <= r; v++)
+        for (u = -r; u <= r; u++) {
+            const int32_t rr = u * u + v * v;
+            unsigned char *mk = &ctx->locus[(v + r) * w + (u + r)];
+            int64_t th, d;
+            int32_t z, pc;
+            if (rr < ctx->ann_lo2 || rr > ctx->ann_hi2 || v < 0 || (v == 0 && u <= 0)) { *mk = LOCUS_NONE; continue; }
+            th = (int64_t)(((uint64_t)dhpsf_atan2_bam(v << 16, u << 16) * 360u) >> 16);
+            while (th >= DEG180_Q16) th -= DEG180_Q16;
+            *mk = LOCUS_OFF;
+            if (!dhpsf_lookup_z_q31(ctx, (int32_t)th, &z, &pc)) continue;
+            d = (int64_t)dhpsf_isqrt64((uint64_t)rr << 32) - 2 * (int64_t)pc;
+            if (d < 0) d = -d;
+            *mk = d <= tol ? LOCUS_BAND : (d <= guard ? LOCUS_GUARD : LOCUS_OFF);
+        }
 }
 
 /* Index lo with table[lo] <= v <= table[lo+1] along direction dir. */

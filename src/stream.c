@@ -120,7 +120,7 @@ static void process_depth_row(dhpsf_ctx *ctx, int k)
         int usable;
         mu = dhpsf_tile_extract(ctx, ctx->depth_plane, y0, x0);
         dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-        dhpsf_cepstrum_estimate(ctx, &t);
+        dhpsf_cepstrum_estimate(ctx, &t, 1);
         /* A tile below the confidence threshold gets no depth, but its own
          * lobe pair (θ inside the calibrated range) still restores it better
          * than a neighbour's, and a restoration that never switches at a
@@ -366,7 +366,7 @@ dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, 
     if (ctx->in_frame) return DHPSF_ERR_STATE;
     dhpsf_tile_load(ctx, tile, stride);
     dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-    dhpsf_cepstrum_estimate(ctx, &e);
+    dhpsf_cepstrum_estimate(ctx, &e, 0);
     e.z = 0;
     e.valid = e.valid ? 1 : 0;
     dhpsf_est_public(&e, out);

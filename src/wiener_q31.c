@@ -15,6 +15,33 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
     int32_t ct, st;
     uint32_t da, db, bam;
     uint64_t peak = 0;
+    if (ctx->inv_snr == 0) {
+        /* the float build's per-ring 1/SNR (wiener_f32.c) on log2 powers, Q24 */
+        const unsigned char *ring = ctx->ring_of;
+        int64_t sl[DHPSF_RINGS], nl = 0;
+        int i, nn = 0, closed = 0;
+        for (i = 0; i < DHPSF_RINGS; i++) sl[i] = 0;
+        for (i = 0; i < nh * m; i++) {
+            const dhpsf_cpx z = s->spec[i];
+            uint64_t pw = (uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i);
+            sl[ring[i]] += dhpsf_log2_q24(pw);
+        }
+        for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) { nl += sl[i]; nn += ctx->ring_count[i]; }
+        nl = nn > 0 ? nl / nn : 0;
+        for (i = 0; i < DHPSF_RINGS; i++) {
+            const int cnt = ctx->ring_count[i];
+            int64_t d = cnt > 0 ? sl[i] / cnt - nl - ctx->ring_thr[i] : 0;   /* log2(P/N) − 3 se, Q24 */
+            int64_t r, isr;
+            if (closed || cnt == 0 || d <= 0) {
+                ctx->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
+                closed = closed || (i > 0 && cnt > 0);
+                continue;
+            }
+            r = dhpsf_exp2_neg_q30(d >= ((int64_t)1 << 32) ? 0xffffffffu : (uint32_t)(d >> 8));   /* N/P, Q30 */
+            isr = (((((int64_t)ctx->ring_g2[i] * r) >> 30) << 20) / (2 * (((int64_t)1 << 30) - r))) + DHPSF_MODEL_FLOOR_Q20;
+            ctx->ring_isnr[i] = (int32_t)(isr < ((int64_t)DHPSF_ISNR_MAX_Q20) ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
+        }
+    }
     while ((1 << lm) < m) lm++;
     while ((1 << ln) < ctx->n) ln++;
     if (theta_q16 < 0) theta_q16 += 180 << 16;
@@ -35,7 +62,8 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
         for (k = 0; k < m; k++) {
             int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
             int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
-            int64_t den = ((h * h) >> 30) + ctx->inv_snr;
+            int64_t den = ((h * h) >> 30) +
+                          (ctx->inv_snr ? ctx->inv_snr : (int64_t)ctx->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
             int64_t g = (h * ((int64_t)1 << 22)) / den, pr, pi;
             uint64_t a;
             f[k] = dhpsf_sat32(g);

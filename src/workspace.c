@@ -65,11 +65,14 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
     FIELD(s.cep, dhpsf_s, reg);
     FIELD(s.cep_tmp, dhpsf_s, reg);
     FIELD(s.sel, dhpsf_s, reg);
+    FIELD(locus, unsigned char, reg);
     if (!cfg->depth_only) {
         FIELD(s.cos_a, dhpsf_s, m); FIELD(s.sin_a, dhpsf_s, m);
         FIELD(s.cos_b, dhpsf_s, nh); FIELD(s.sin_b, dhpsf_s, nh);
         FIELD(s.wf, dhpsf_s, m);
         FIELD(g_m, dhpsf_s, m); FIELD(g_n, dhpsf_s, nh);
+        FIELD(ring_of, unsigned char, nh * m);
+        FIELD(ring_isnr, dhpsf_s, DHPSF_RINGS);
         FIELD(acc, dhpsf_s, (size_t)cfg->planes * m * cfg->width);
         FIELD(wx, dhpsf_s, cfg->width);
         FIELD(row_out, float, cfg->width);

@@ -906,8 +906,8 @@ static int build_and_write(const stack *st, int nch, meas *const *m, const char 
     cal.annulus_lo_px = 0.85f * cal.p_min_px;
     cal.annulus_hi_px = 1.15f * cal.p_max_px;
     cal.smooth_px = fmaxf(0.5f, 0.75f * cal.sigma_px);
-    cal.wiener_snr = 80.0f;   /* measured best on the simulator at SNR ~30 (make eval) */
-    cal.conf_min = 6.0f;
+    cal.wiener_snr = 0.0f;    /* none: the processing measures the noise per tile */
+    cal.conf_min = 0.0f;      /* none: the library's default (docs/accuracy.md) */
     cal.channels = nch == 3 ? 3 : 1;
     if (nch == 3)
         for (c = 0; c < 3; c++) {

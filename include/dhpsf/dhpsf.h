@@ -162,8 +162,9 @@ typedef struct {
     float smooth_px;      /* Gaussian smoothing s of the cepstrum (sd, px), [0.25, 16];
                              0 → calib or max(0.5, 0.75·σ_lobe) */
     float wiener_sigma;   /* σ̂ of Ĥ0 in frequency-index units of max(M,N), [0.5, 1e4];
-                             0 → 0.75·max(M,N)/(2πσ) (measured best on the simulator) */
-    float wiener_snr;     /* SNR of the Wiener filter, [1, 1e6]; 0 → calib or 33 */
+                             0 → max(M,N)/(2πσ), the calibrated lobe's own spectral width */
+    float wiener_snr;     /* SNR of the Wiener filter, [1, 1e6]; 0 → the calibration's, else
+                             measured per tile and frequency ring from the frame's noise */
     int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 */
     float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 6;
                              negative → 0 (every tile with a peak is valid) */
