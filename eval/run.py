@@ -382,6 +382,11 @@ def run_case(case, cals, tex, out, logf, sets):
     if not os.path.exists(os.path.join(sc, "truth_depth.pfm")):
         run(cmd, logf)
     res = {}
+    # what scripts/agree.sh runs through both builds: input, table, options
+    with open(os.path.join(out, "agree.txt"), "a") as f:
+        f.write("%s %s %s %s\n" % (case["id"], os.path.join(sc, "coded.ppm" if case["colour"] == "rgb" else "coded.pgm"),
+                                   cal["grey"] if case["colour"] == "grey" else cal["rgb"],
+                                   "--bayer RGGB" if case["colour"] == "bayer" else ""))
     for s in sets:
         calf = cal["grey"] if case["colour"] == "grey" else (cal["green"] if s.startswith("paper") else cal["rgb"])
         inp = os.path.join(sc, "coded.ppm" if case["colour"] == "rgb" else "coded.pgm")
@@ -515,6 +520,7 @@ def main():
     os.makedirs(out, exist_ok=True)
     logf = os.path.join(out, "log")
     open(logf, "w").close()
+    open(os.path.join(out, "agree.txt"), "w").close()
     t0 = time.time()
     cases = [c for c in read_cases() if only is None or c["id"] in only]
     tex = textures()

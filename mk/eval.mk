@@ -10,5 +10,7 @@ deps-eval:
 	@sh scripts/deps.sh $(EVAL_PKGS)
 eval: deps-build deps-eval all
 	@$(MAKE) --no-print-directory FIXED=1 B=build/fixed build/fixed/dhpsf >/dev/null
+	@rm -rf out/eval
 	@B=$(B) $(EVAL_PY) eval/run.py --out out/eval
 	@B=$(B) sh scripts/agree.sh
+EXTRA_CHECK_DEPS += deps-eval

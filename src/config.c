@@ -8,6 +8,11 @@ static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
 
 #define G real_get
 
+/* The confidence threshold: the peak's margin over its strongest rival in
+ * robust-spread units (cepstrum_*.c). Chosen on the development cases of
+ * make eval (docs/accuracy.md: the confidence curve), never the held-out. */
+#define DHPSF_CONF_MIN_DEFAULT 3
+
 dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
 {
     dhpsf_err e;
@@ -44,7 +49,7 @@ dhpsf_err dhpsf_config_resolve(dhpsf_config *c, const dhpsf_calib *cal)
     snr = G(c->wiener_snr);
     if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : 0;
     conf = G(c->conf_min);
-    if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(6);
+    if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(DHPSF_CONF_MIN_DEFAULT);
     else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;

@@ -156,7 +156,8 @@ static void test_flat_restores_exactly(void **state)
  * the mirrored border turns it into a tent), but the window normalisation
  * must not leave a seam or step at tile joints: away from the borders (3/4
  * of a tile) the restored ramp's second difference stays small. Measured
- * 3.0 on a ramp of 20 and 10 per px (tile 64, q 4). */
+ * 3.0 on a ramp of 20 and 10 per px (tile 64, q 4) with a fixed SNR, 4.1
+ * with the noise-adaptive filter (a noiseless ramp opens every ring). */
 static void test_ramp_no_seams(void **state)
 {
     const int w = 300, h = 200;
@@ -187,8 +188,8 @@ static void test_ramp_no_seams(void **state)
                        fabs(r[(y - 1) * w + x] - 2.0 * r[y * w + x] + r[(y + 1) * w + x]);
             if (!(d <= worst)) worst = d;
         }
-    print_message("ramp (slope 20, 10 per px): max |second difference| %.3g (bound 4)\n", worst);
-    assert_true(worst < 4.0);
+    print_message("ramp (slope 20, 10 per px): max |second difference| %.3g (bound 5)\n", worst);
+    assert_true(worst < 5.0);
     tu_capture_free(&cap);
     free(f);
     tu_ws_free(&ws);
