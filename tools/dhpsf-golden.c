@@ -240,17 +240,17 @@ static void check_margin(const char *name, int idx, const dhpsf_tile *t, const d
 }
 
 /* The confidence threshold of a vector: the middle of the widest gap between
- * the tiles' confidences inside [3, 7] (around the library's default of 6),
+ * the tiles' confidences inside [1.5, 5] (around the library's default of 3),
  * so that no tile sits near it. */
 static float pick_conf_min(const float *conf, int n)
 {
     float *v = (float *)xmalloc(sizeof(float) * (size_t)(n + 2));
-    float best_lo = 3.0f, best_hi = 3.0f;
+    float best_lo = 1.5f, best_hi = 1.5f;
     int i, j, k = 0;
-    v[k++] = 3.0f;
-    v[k++] = 7.0f;
+    v[k++] = 1.5f;
+    v[k++] = 5.0f;
     for (i = 0; i < n; i++)
-        if (conf[i] > 3.0f && conf[i] < 7.0f) v[k++] = conf[i];
+        if (conf[i] > 1.5f && conf[i] < 5.0f) v[k++] = conf[i];
     for (i = 1; i < k; i++)   /* insertion sort: a few dozen values */
         for (j = i; j > 0 && v[j - 1] > v[j]; j--) { float t = v[j]; v[j] = v[j - 1]; v[j - 1] = t; }
     for (i = 1; i < k; i++)
