@@ -1,7 +1,7 @@
 # make eval: depth and restoration on real photographs through three phase
 # elements, scored per pixel, held-out third reported apart (eval/run.py,
 # docs/accuracy.md); then the fixed build against the float one on the same
-# frames (scripts/agree.sh). tests/eval_test.sh runs a subset with bounds in
+# frames (scripts/agree.sh). tests/cli/test_eval.sh runs a subset with bounds in
 # make check. Python is Debian's (the benchmark only, never the library).
 EVAL_PY ?= /usr/bin/python3
 EVAL_PKGS := python3-numpy python3-scipy python3-pil python3-skimage opencv-doc
