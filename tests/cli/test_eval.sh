@@ -26,7 +26,7 @@ if ! (cd "$here" && B="$B" "$PY" eval/run.py --cases c16,c28,c13 --sets ours256,
     echo "eval_test: eval/run.py failed"
     exit 1
 fi
-grep '^| c' "$OUT/table.md"
+grep '^| c[0-9]' "$OUT/table.md"
 "$PY" "$here/eval/check.py" "$OUT/results.json" $(cat "$here/eval/check-bounds.txt" | grep -v '^#') ||
     fails=$((fails + 1))
 
