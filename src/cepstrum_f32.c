@@ -139,5 +139,5 @@ void dhpsf_cepstrum_estimate_f32(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
         out->p = 0.5f * sqrtf(su * su + sv * sv);
         out->has_peak = 1;
     }
-    out->valid = out->conf >= ctx->conf_min;
+    out->valid = out->conf >= (locus ? ctx->conf_min : ctx->conf_min_annulus);
 }

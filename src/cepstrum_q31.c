@@ -149,5 +149,5 @@ void dhpsf_cepstrum_estimate_q31(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
         out->p = (int32_t)(dhpsf_isqrt64((uint64_t)((int64_t)su_q16 * su_q16 + (int64_t)sv_q16 * sv_q16)) / 2);
         out->has_peak = 1;
     }
-    out->valid = out->conf >= ctx->conf_min;
+    out->valid = out->conf >= (locus ? ctx->conf_min : ctx->conf_min_annulus);
 }

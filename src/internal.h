@@ -14,6 +14,10 @@
 /* Noise-adaptive Wiener (wiener_*.c): radial frequency rings 1/90 cycles/px
  * wide (rings.c); the rings from DHPSF_NOISE_RING up (ρ ≥ 0.456 cycles/px)
  * carry only noise. */
+/* dhpsf_estimate_tile has no locus to compare with: its confidence is the
+ * peak's height over the annulus median in robust-spread units, valid from
+ * 6 (a point source scores 10 and more; white noise stays below 6). */
+#define DHPSF_CONF_MIN_ANNULUS 6
 #define DHPSF_RINGS 64
 #define DHPSF_NOISE_RING 41
 #define DHPSF_ISNR_MAX 1024.0f   /* a ring of noise: the filter gain ≤ 1/1024 */
@@ -80,6 +84,8 @@ struct dhpsf_ctx {
     dhpsf_s ann_lo2, ann_hi2;  /* squared annulus radii in cepstrum lags (2p) */
     dhpsf_s theta_fallback, p_fallback, z_fallback;
     dhpsf_s conf_min;          /* fixed: Q16 */
+    dhpsf_s conf_min_annulus;  /* without the locus (dhpsf_estimate_tile): conf is the peak over the
+                                  annulus median, valid from DHPSF_CONF_MIN_ANNULUS (fixed: Q16) */
     dhpsf_s cog_radius;        /* max(1.5, s): centre-of-gravity radius (fixed: Q16) */
     unsigned char *locus;      /* (2r+1)²: LOCUS_* class of each lag */
     int locus_guard2;          /* squared lag distance within which a lag belongs to the peak */

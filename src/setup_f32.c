@@ -18,6 +18,7 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
         for (i = 0; i < 2 * ctx->ks + 1; i++) ctx->gauss[i] /= sum;
     }
     ctx->conf_min = c->conf_min;
+    ctx->conf_min_annulus = (float)DHPSF_CONF_MIN_ANNULUS;
     ctx->cog_radius = c->smooth_px > 1.5f ? c->smooth_px : 1.5f;
     ctx->inv_snr = c->wiener_snr > 0.0f ? 1.0f / c->wiener_snr : 0.0f;   /* 0: measured per tile */
     dhpsf_hann_f32(ctx->win_m, ctx->m);

@@ -83,6 +83,7 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
         ctx->gauss[ctx->ks] += 32768 - sum;
     }
     ctx->conf_min = qf(c->conf_min, 16);
+    ctx->conf_min_annulus = DHPSF_CONF_MIN_ANNULUS << 16;
     ctx->cog_radius = qf(c->smooth_px, 16) > 98304 ? qf(c->smooth_px, 16) : 98304;
     /* 0: measured per tile (wiener_q31.c) */
     ctx->inv_snr = qf(c->wiener_snr, 8) > 0 ? (int32_t)(((int64_t)1 << 38) / qf(c->wiener_snr, 8)) : 0;

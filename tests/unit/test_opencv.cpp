@@ -208,6 +208,7 @@ bool make_ctx(CtxBox &b, const dhpsf_config &cfg, const dhpsf_calib *cal)
 struct Est {
     double theta = NAN, p = NAN, conf = 0;
     bool has_peak = false;
+    bool tie = false;   // another searched lag within 1e-5 of the peak: either may win in float
     cv::Mat cep;   // smoothed, masked cepstrum, fftshifted (lag 0 at (m/2, n/2))
 };
 
@@ -222,7 +223,12 @@ double median_of(std::vector<float> v)
 }
 
 // The estimator of ALGORITHM.md §2 with the library's conventions, in OpenCV.
-Est opencv_estimate(const cv::Mat &tile, const dhpsf_config &rc)
+// cal != nullptr: the frame processing's search — the peak only on the
+// calibrated locus (lags within 1 + s of 2·p(θ)), confidence = its margin over
+// the strongest rival (off the locus, or on it beyond 2s + 2 lags) in robust
+// spread units; nullptr: dhpsf_estimate_tile's, anywhere in the annulus,
+// confidence = height over the median.
+Est opencv_estimate(const cv::Mat &tile, const dhpsf_config &rc, const dhpsf_calib *cal = nullptr)
 {
     const int m = tile.rows, n = tile.cols;
     Est out;
@@ -261,30 +267,63 @@ Est opencv_estimate(const cv::Mat &tile, const dhpsf_config &rc)
     float best = -INFINITY;
     int bu = 0, bv = 0;
     const int r = (int)std::ceil(hi) + ks + 1;
+    const float tol = 1.0f + rc.smooth_px, guard = tol + 2.0f * rc.smooth_px, g = 2.0f * rc.smooth_px + 2.0f;
+    // 0 none, 1 off the locus, 2 its flanks, 3 on it
+    auto lag_class = [&](int u, int v) {
+        float rr = (float)(u * u + v * v);
+        if (rr < lo2 || rr > hi2 || (v == 0 && u <= 0)) return 0;
+        if (!cal) return 3;
+        float th = std::atan2((float)v, (float)u) * 57.29577951f, pc;
+        if (th >= 180.0f) th -= 180.0f;
+        float z = dhpsf_calib_z(cal, th, &pc);
+        if (!(z == z)) return 1;
+        float d = std::fabs(std::sqrt(rr) - 2.0f * pc);
+        return d <= tol ? 3 : (d <= guard ? 2 : 1);
+    };
     for (int v = 0; v <= r; v++)
         for (int u = -r; u <= r; u++) {
-            float rr = (float)(u * u + v * v);
-            if (rr < lo2 || rr > hi2 || (v == 0 && u <= 0)) continue;
+            int k = lag_class(u, v);
+            if (k == 0) continue;
             float val = out.cep.at<float>(v + m / 2, u + n / 2);
             sel.push_back(val);
-            if (val > best) { best = val; bu = u; bv = v; }
+            if (k == 3 && val > best) { best = val; bu = u; bv = v; }
         }
-    if (sel.size() < 8) return out;
+    if (sel.size() < 8 || best == -INFINITY) return out;
+    for (int v = 0; v <= r; v++)
+        for (int u = -r; u <= r; u++)
+            if (lag_class(u, v) == 3 && (u != bu || v != bv) &&
+                out.cep.at<float>(v + m / 2, u + n / 2) > best - 1e-5f * std::fabs(best))
+                out.tie = true;
     double med = median_of(sel);
     std::vector<float> dev(sel.size());
     for (size_t i = 0; i < sel.size(); i++) dev[i] = (float)std::fabs(sel[i] - med);
     double spread = 1.4826 * median_of(dev);
     if (!(best > med) || !(spread > 0)) return out;
-    out.conf = (best - med) / spread;
+    double rival = med;
+    if (cal) {
+        const int g2 = (int)(g * g);
+        for (int v = 0; v <= r; v++)
+            for (int u = -r; u <= r; u++) {
+                int k = lag_class(u, v);
+                if (k == 0 || k == 2) continue;
+                float val = out.cep.at<float>(v + m / 2, u + n / 2);
+                if (!(val > rival)) continue;
+                int d1 = (u - bu) * (u - bu) + (v - bv) * (v - bv), d2 = (u + bu) * (u + bu) + (v + bv) * (v + bv);
+                if (k == 3 && (d1 <= g2 || d2 <= g2)) continue;
+                rival = val;
+            }
+    }
+    out.conf = (best - rival) / spread;
     // Gaussian (log-parabola) fit through the peak and its 4-neighbours, per axis
     auto at = [&](int u, int v) { return (double)out.cep.at<float>(v + m / 2, u + n / 2) - med; };
     double su = bu, sv = bv, f0 = at(bu, bv);
     double fl = at(bu - 1, bv), fr = at(bu + 1, bv), fu = at(bu, bv - 1), fd = at(bu, bv + 1);
-    if (f0 > 0 && fl > 0 && fr > 0) {
+    // only through a true local maximum, as the library (the locus peak need not be one)
+    if (f0 > 0 && fl > 0 && fr > 0 && f0 >= fl && f0 >= fr) {
         double a = std::log(fl), b = std::log(f0), c = std::log(fr), den = a - 2 * b + c;
         if (den < 0) su += 0.5 * (a - c) / den;
     }
-    if (f0 > 0 && fu > 0 && fd > 0) {
+    if (f0 > 0 && fu > 0 && fd > 0 && f0 >= fu && f0 >= fd) {
         double a = std::log(fu), b = std::log(f0), c = std::log(fd), den = a - 2 * b + c;
         if (den < 0) sv += 0.5 * (a - c) / den;
     }
@@ -344,7 +383,7 @@ std::vector<float> sec_f32(const gf_file &g, const char *name)
 }
 
 struct Agree {
-    int n = 0, compared = 0, peak_mismatch = 0;
+    int n = 0, compared = 0, peak_mismatch = 0, ties = 0;
     double th = 0, p = 0, conf = 0;
     void add(const Est &e, double th_ref, double p_ref, double conf_ref)
     {
@@ -352,6 +391,7 @@ struct Agree {
         bool ref_peak = th_ref == th_ref;
         if (ref_peak != e.has_peak) { peak_mismatch++; return; }
         if (!ref_peak) return;
+        if (e.tie) { ties++; return; }
         compared++;
         th = std::max(th, angle_diff(e.theta, th_ref));
         p = std::max(p, std::fabs(e.p - p_ref));
@@ -362,8 +402,9 @@ struct Agree {
 
 void report_agree(const char *name, const char *what, const Agree &a)
 {
-    report(a.ok(), name, "%s: %d tiles, %d with a peak compared, peak found differently %d; worst dθ %.2e°, "
-           "dp %.2e px, conf rel %.2e", what, a.n, a.compared, a.peak_mismatch, a.th, a.p, a.conf);
+    report(a.ok() && a.ties * 10 <= a.n, name, "%s: %d tiles, %d with a peak compared (%d ties skipped), peak found "
+           "differently %d; worst dθ %.2e°, dp %.2e px, conf rel %.2e", what, a.n, a.compared, a.ties,
+           a.peak_mismatch, a.th, a.p, a.conf);
 }
 
 // The golden tile vectors: OpenCV estimator vs the committed outputs, vs
@@ -462,7 +503,7 @@ void check_frame_vector(const char *name)
                 for (int x = 0; x < n; x++)
                     tile.at<float>(y, x) = img[((size_t)(kr * sy + y) * W + (kc * sx + x)) * planes + dp];
             size_t i = (size_t)kr * grid[0] + kc;
-            a.add(opencv_estimate(tile, rc), th[i], p[i], conf[i]);
+            a.add(opencv_estimate(tile, rc, &v.cal.cal), th[i], p[i], conf[i]);
         }
     char what[96];
     std::snprintf(what, sizeof what, "%s vs golden", name);
