@@ -325,8 +325,9 @@ def score(sc, run_dir, set_name, case, step):
 
 
 def tile_errors(csv_path, truth, m, step):
-    """(conf, |error| mm, valid) per depth tile, against the Hann-weighted
-    mean truth under its window (for the confidence curve)."""
+    """(conf, |error| mm, valid, window crosses a depth jump) per depth tile,
+    against the Hann-weighted mean truth under its window (the confidence
+    curve)."""
     w = np.hanning(m + 2)[1:-1] if False else 0.5 * (1 - np.cos(2 * np.pi * np.arange(m) / (m - 1)))
     win = np.outer(w, w)
     out = []
@@ -340,9 +341,9 @@ def tile_errors(csv_path, truth, m, step):
                 continue
             ref = float((t * win).sum() / win.sum())
             zf = float(z) if z not in ("", "nan") else float("nan")
+            jump = bool((np.abs(np.diff(t, axis=0)) > 2).any() or (np.abs(np.diff(t, axis=1)) > 2).any())
             out.append((float(conf) if conf not in ("", "nan") else 0.0,
-                        abs(zf - ref) if math.isfinite(zf) else float("nan"), int(valid),
-                        float(t.max() - t.min())))
+                        abs(zf - ref) if math.isfinite(zf) else float("nan"), int(valid), jump))
     return out
 
 
@@ -474,18 +475,18 @@ def summary(cases, results, label):
 def confidence_curve(cases, results, s="ours256"):
     if s not in results[cases[0]["id"]]:
         return
-    """Share of tiles (one depth under the window, within 2 mm span) off by
-    > 2 mm, per confidence bin: what the confidence means."""
+    """Share of tiles off by > 2 mm per confidence bin (tiles whose window
+    crosses no depth jump): what the confidence means."""
     rows = []
     for c in cases:
-        for conf, err, valid, span in results[c["id"]][s]["tiles"]:
-            if span <= 2.0:
+        for conf, err, valid, jump in results[c["id"]][s]["tiles"]:
+            if not jump:
                 rows.append((conf, err))
     if not rows:
         return
-    edges = [0, 2, 3, 4, 5, 6, 8, 10, 15, 1e9]
-    print("\n**Confidence against error (%s, dev cases, tiles whose window spans <= 2 mm; error of the "
-          "tile's own estimate with the 3x3 median, invalid tiles included):**\n" % s)
+    edges = [-1e9, 0, 1, 2, 3, 4, 5, 6, 8, 10, 1e9]
+    print("\n**Confidence against error (%s, dev cases, tiles whose window crosses no depth jump; "
+          "error of the tile's depth after the 3x3 median against the Hann-weighted truth):**\n" % s)
     print("| conf | tiles | with a peak in range % | off by > 2 mm % (of those) |")
     print("|---|---|---|---|")
     for a, b in zip(edges[:-1], edges[1:]):
@@ -494,7 +495,7 @@ def confidence_curve(cases, results, s="ours256"):
             continue
         fin = [e for e in sel if math.isfinite(e)]
         bad = sum(1 for e in fin if e > 2.0)
-        print("| %g..%s | %d | %s | %s |" % (a, "inf" if b > 1e8 else "%g" % b, len(sel),
+        print("| %s..%s | %d | %s | %s |" % ("-inf" if a < -1e8 else "%g" % a, "inf" if b > 1e8 else "%g" % b, len(sel),
               pct(len(fin) / len(sel)), pct(bad / len(fin)) if fin else "-"))
 
 
