@@ -6,7 +6,7 @@
 set -eu
 B=${B:-build}
 E=${E:-out/eval}
-F=build/fixed
+F=${F:-build/fixed}
 [ -s "$E/agree.txt" ] || { echo "agree: run eval/run.py first (no $E/agree.txt)" >&2; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

@@ -38,6 +38,10 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
                 continue;
             }
             r = dhpsf_exp2_neg_q30(d >= ((int64_t)1 << 32) ? 0xffffffffu : (uint32_t)(d >> 8));   /* N/P, Q30 */
+            if (r >= ((int64_t)1 << 30)) {   /* excess below one Q16 step: 1/SNR beyond the cap, as in float */
+                ctx->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
+                continue;
+            }
             isr = (((((int64_t)ctx->ring_g2[i] * r) >> 30) << 20) / (2 * (((int64_t)1 << 30) - r))) + DHPSF_MODEL_FLOOR_Q20;
             ctx->ring_isnr[i] = (int32_t)(isr < ((int64_t)DHPSF_ISNR_MAX_Q20) ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
         }
