@@ -577,12 +577,6 @@ static int measure(probe *pr, const stack *st, const sample *s, int which, meas 
     return rc;
 }
 
-static int cmp_float(const void *a, const void *b)
-{
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x > y) - (x < y);
-}
-
 /* The median over the stack of the RMS radius of each PSF's bright part
  * (>= 0.1 of its peak) around its centre, px; NaN if none. Two lobes at ±p
  * of width σ give sqrt(p² + σ²) ≥ p, so half of it is a lower bound for p
@@ -624,7 +618,7 @@ static float stack_extent(const stack *st, int m)
         img_free(&img);
     }
     if (nr > 0) {
-        qsort(r, (size_t)nr, sizeof *r, cmp_float);
+        qsort(r, (size_t)nr, sizeof *r, tool_cmp_float);
         med = r[nr / 2];
     }
     free(r);
