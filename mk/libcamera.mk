@@ -99,6 +99,7 @@ $(B)/ports/capture.o: $(LC_STAMP)
 
 .PHONY: deps-libcamera clean-libcamera
 
+DEPS_TARGETS += deps-libcamera
 deps-libcamera:
 	@sh scripts/deps.sh libcamera-dev pkg-config g++
 
@@ -120,7 +121,7 @@ $(LC_LIB): $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
 LC_HANDLE_OBJ := $(B)/ports/capture_handle.o
 # Own rule (an explicit rule: the generic one for tests/unit/ does not apply).
 $(LC_UNIT): tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) \
-		tests/support/testutil.h | deps-test
+		tests/support/testutil.h
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests/support -o $@ \
 		tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) -lcmocka -lm
