@@ -44,10 +44,20 @@ typedef struct {
     dhpsf_s *cos_a, *sin_a; /* m: per-tile Wiener phase tables */
     dhpsf_s *cos_b, *sin_b; /* nh */
     dhpsf_s *wf;          /* m: one column of the real Wiener filter */
+    dhpsf_s *ring_isnr;   /* DHPSF_RINGS: the tile's 1/SNR per frequency ring (fixed: Q20) */
     int in_shift;         /* fixed: the tile was scaled by 2^in_shift before the FFT */
     int wiener_exp;       /* fixed: spec2 = gain · spec · 2^wiener_exp */
     int flat;             /* fixed: no texture above the rounding of the mean */
 } dhpsf_scratch;
+
+/* A depth tile's forward spectrum, kept from its estimate to its
+ * restoration (a later batch, maybe another worker), with the tile's mean
+ * and what the fixed build's inverse needs to undo its scaling. */
+typedef struct {
+    dhpsf_cpx *spec;      /* nh*m */
+    dhpsf_s mu;
+    int in_shift, flat;
+} dhpsf_slot;
 
 /* Geometry of one axis of the tile grid for one frame. */
 typedef struct {
@@ -101,7 +111,6 @@ struct dhpsf_ctx {
     dhpsf_s ring_g2[DHPSF_RINGS]; /* Ĥ0² at each ring's centre (fixed: Q30) */
     dhpsf_s ring_thr[DHPSF_RINGS]; /* three standard errors of ring mean minus noise mean, log power
                                       (float: natural log; fixed: log2, Q24) */
-    dhpsf_s *ring_isnr;        /* DHPSF_RINGS: the tile's 1/SNR per ring (fixed: Q20) */
     double inv_wsum;           /* float: 1 / Σ w over the 2-D window */
     int64_t wsum_q16;          /* fixed: Σ w over the 2-D window, Q16 */
     dhpsf_s *gauss;            /* smoothing kernel, 2*ks+1 (fixed: Q15, sums to 2^15) */
@@ -117,6 +126,18 @@ struct dhpsf_ctx {
     dhpsf_s *zsel;             /* median scratch (median^2) */
     dhpsf_s *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
     float *row_depth, *row_conf, *row_out; /* width: rows handed to the sink */
+    /* Parallel batches (stream.c). A job on worker w runs the kernels on
+     * views[w]: a copy of this context, refreshed before every batch, whose
+     * s is wscratch[w] (wscratch[0] = s) and fft wfft[w]: KissFFT's real
+     * transforms keep a work buffer inside the plan. So kernels may write
+     * only through ctx->s (their own scratch) and into the acc columns of
+     * their tile. */
+    dhpsf_scratch *wscratch;   /* cfg.workers */
+    dhpsf_fft2 *wfft;          /* cfg.workers; [0] = fft */
+    dhpsf_ctx *views;          /* cfg.workers */
+    dhpsf_slot *slots;         /* cols_cap: the depth row's spectra (not with depth_only) */
+    dhpsf_runner_fn runner;
+    void *runner_opaque;
     /* integer outputs (sink_int.c): the caller's sink, and its rows */
     dhpsf_sink_int isink;
     uint16_t *irow_depth, *irow_conf;  /* width */

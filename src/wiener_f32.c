@@ -34,7 +34,7 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
     const double b = 6.283185307179586 * (double)p_px * cos(th) / (double)ctx->n; /* per column index */
     const float inv_snr = ctx->inv_snr;
     const unsigned char *ring = ctx->ring_of;
-    float *isr = ctx->ring_isnr;
+    float *isr = s->ring_isnr;
     int k, c;
     if (inv_snr == 0.0f) {
         /* per-ring mean log power, then 1/SNR per ring */

@@ -1,7 +1,8 @@
 /* Wiener restoration filter, fixed build (method: wiener_f32.c).
  * θ Q16 degrees, p Q16 px. Phases are binary angles, so the per-index
  * increments of the lobe-pair transfer wrap for free; cos/sin by CORDIC,
- * Q30. Ĥ0 factors Q30, 1/SNR Q30, the real gain Q22 (kept in s.logp,
+ * Q30. The gain divides by a Newton reciprocal (fixmath.c), not by a 64-bit
+ * division per sample. Ĥ0 factors Q30, 1/SNR Q30, the real gain Q22 (kept in s.logp,
  * free at this point), the filtered spectrum block-scaled so its peak is
  * just below 2^30: spec2 = gain · spec · 2^wiener_exp. */
 #include "internal.h"
@@ -33,17 +34,17 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
             int64_t d = cnt > 0 ? sl[i] / cnt - nl - ctx->ring_thr[i] : 0;   /* log2(P/N) − 3 se, Q24 */
             int64_t r, isr;
             if (closed || cnt == 0 || d <= 0) {
-                ctx->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
+                s->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
                 closed = closed || (i > 0 && cnt > 0);
                 continue;
             }
             r = dhpsf_exp2_neg_q30(d >= ((int64_t)1 << 32) ? 0xffffffffu : (uint32_t)(d >> 8));   /* N/P, Q30 */
             if (r >= ((int64_t)1 << 30)) {   /* excess below one Q16 step: 1/SNR beyond the cap, as in float */
-                ctx->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
+                s->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
                 continue;
             }
             isr = (((((int64_t)ctx->ring_g2[i] * r) >> 30) << 20) / (2 * (((int64_t)1 << 30) - r))) + DHPSF_MODEL_FLOOR_Q20;
-            ctx->ring_isnr[i] = (int32_t)(isr < ((int64_t)DHPSF_ISNR_MAX_Q20) ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
+            s->ring_isnr[i] = (int32_t)(isr < ((int64_t)DHPSF_ISNR_MAX_Q20) ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
         }
     }
     while ((1 << lm) < m) lm++;
@@ -67,8 +68,20 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
             int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
             int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
             int64_t den = ((h * h) >> 30) +
-                          (ctx->inv_snr ? ctx->inv_snr : (int64_t)ctx->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
-            int64_t g = (h * ((int64_t)1 << 22)) / den, pr, pi;
+                          (ctx->inv_snr ? ctx->inv_snr : (int64_t)s->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
+            int64_t g, pr, pi;
+            int dsh = 0;
+            /* g = h·2^22 / den, by the reciprocal (den <= 2^31: h² <= 2^60,
+             * 1/SNR <= 2^30); truncated towards zero like the division */
+            int kr;
+            uint64_t y, ah = (uint64_t)(h < 0 ? -h : h);
+            /* a closed ring's 1/SNR (up to 2^40) exceeds the reciprocal's
+             * range: scale den and h down together */
+            while (den > 0x7fffffffLL) { den >>= 1; dsh++; }
+            ah >>= dsh;
+            y = dhpsf_recip_q30((uint32_t)den, &kr);
+            g = (int64_t)((ah * y) >> (40 - kr));
+            if (h < 0) g = -g;
             uint64_t a;
             f[k] = dhpsf_sat32(g);
             pr = (int64_t)in[k].r * f[k];
