@@ -8,6 +8,11 @@ static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
 
 #define G real_get
 
+/* The confidence threshold: the peak's margin over its strongest rival in
+ * robust-spread units (cepstrum_*.c). Chosen on the development cases of
+ * make eval (docs/accuracy.md: the confidence curve), never the held-out. */
+#define DHPSF_CONF_MIN_DEFAULT 3
+
 /* Reports the rejected member; `given` is the caller's value (0 = defaulted). */
 static dhpsf_err reject(dhpsf_problem *why, dhpsf_err code, const char *field, int given, const char *rule)
 {
@@ -51,15 +56,16 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
         sm = G(cal->smooth_px) > 0 ? G(cal->smooth_px) : RMUL(REAL(0.75), G(cal->sigma_px));
         if (sm < REAL(0.5)) sm = REAL(0.5);
     }
-    /* σ̂ = 0.75·max(M,N)/(2πσ): somewhat below the lobe's own spectral width,
-     * i.e. more deblurring than the ringing-safe 1/(2πσ); it restores closest
-     * to the all-in-focus image on the simulator (make eval, docs/accuracy.md). */
+    /* σ̂ = max(M,N)/(2πσ): the spectral width of the calibrated lobe, a
+     * Gaussian of σ px (for the paper's σ ≈ 2.4 px at M = 256: 17, its 18). */
     sig = G(c->wiener_sigma);
-    if (real_is_zero(c->wiener_sigma)) sig = RDIV(RINT(big) * 3 / 4, RMUL(REAL(6.2831853), G(cal->sigma_px)));
+    if (real_is_zero(c->wiener_sigma)) sig = RDIV(RINT(big), RMUL(REAL(6.2831853), G(cal->sigma_px)));
+    /* SNR 0: measured per tile from the frame's own noise (wiener_*.c); a
+     * calibration may still fix one */
     snr = G(c->wiener_snr);
-    if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : REAL(33);
+    if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : 0;
     conf = G(c->conf_min);
-    if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(6);
+    if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(DHPSF_CONF_MIN_DEFAULT);
     else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
@@ -91,8 +97,8 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
         BAD(DHPSF_ERR_ARG, "smooth_px", !real_is_zero(u.smooth_px), "in [0.25, 16] px");
     if (!(sig >= REAL(0.5) && sig <= REAL(1e4)))
         BAD(DHPSF_ERR_ARG, "wiener_sigma", !real_is_zero(u.wiener_sigma), "in [0.5, 1e4]");
-    if (!(snr >= REAL(1) && snr <= REAL(1e6)))
-        BAD(DHPSF_ERR_ARG, "wiener_snr", !real_is_zero(u.wiener_snr), "in [1, 1e6]");
+    if (!(snr == 0 || (snr >= REAL(1) && snr <= REAL(1e6))))
+        BAD(DHPSF_ERR_ARG, "wiener_snr", !real_is_zero(u.wiener_snr), "0 (measured per tile) or in [1, 1e6]");
     if (c->median != 1 && c->median != 3 && c->median != 5) BAD(DHPSF_ERR_ARG, "median", u.median, "1, 3 or 5");
     if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG)
         BAD(DHPSF_ERR_ARG, "peak", u.peak, "DHPSF_PEAK_FIT or DHPSF_PEAK_COG");

@@ -119,7 +119,7 @@ static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
     if (sl) v->s.spec = sl->spec;
     mu = dhpsf_tile_extract(v, ctx->depth_plane, k * ctx->ay.step, j * ctx->ax.step);
     dhpsf_fft2_forward(&v->fft, v->s.tile, v->s.rowspec, v->s.spec);
-    dhpsf_cepstrum_estimate(v, &raw[j]);
+    dhpsf_cepstrum_estimate(v, &raw[j], 1);
     if (sl) { sl->mu = mu; sl->in_shift = v->s.in_shift; sl->flat = v->s.flat; }
 }
 
@@ -477,7 +477,7 @@ dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, 
     if (ctx->in_frame) return DHPSF_ERR_STATE;
     dhpsf_tile_load(ctx, tile, stride);
     dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);
-    dhpsf_cepstrum_estimate(ctx, &e);
+    dhpsf_cepstrum_estimate(ctx, &e, 0);
     e.z = 0;
     e.valid = e.valid ? 1 : 0;
     dhpsf_est_public(&e, out);

@@ -16,6 +16,37 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
     int32_t ct, st;
     uint32_t da, db, bam;
     uint64_t peak = 0;
+    if (ctx->inv_snr == 0) {
+        /* the float build's per-ring 1/SNR (wiener_f32.c) on log2 powers, Q24 */
+        const unsigned char *ring = ctx->ring_of;
+        int64_t sl[DHPSF_RINGS], nl = 0;
+        int i, nn = 0, closed = 0;
+        for (i = 0; i < DHPSF_RINGS; i++) sl[i] = 0;
+        for (i = 0; i < nh * m; i++) {
+            const dhpsf_cpx z = s->spec[i];
+            uint64_t pw = (uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i);
+            sl[ring[i]] += dhpsf_log2_q24(pw);
+        }
+        for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) { nl += sl[i]; nn += ctx->ring_count[i]; }
+        nl = nn > 0 ? nl / nn : 0;
+        for (i = 0; i < DHPSF_RINGS; i++) {
+            const int cnt = ctx->ring_count[i];
+            int64_t d = cnt > 0 ? sl[i] / cnt - nl - ctx->ring_thr[i] : 0;   /* log2(P/N) − 3 se, Q24 */
+            int64_t r, isr;
+            if (closed || cnt == 0 || d <= 0) {
+                s->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
+                closed = closed || (i > 0 && cnt > 0);
+                continue;
+            }
+            r = dhpsf_exp2_neg_q30(d >= ((int64_t)1 << 32) ? 0xffffffffu : (uint32_t)(d >> 8));   /* N/P, Q30 */
+            if (r >= ((int64_t)1 << 30)) {   /* excess below one Q16 step: 1/SNR beyond the cap, as in float */
+                s->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
+                continue;
+            }
+            isr = (((((int64_t)ctx->ring_g2[i] * r) >> 30) << 20) / (2 * (((int64_t)1 << 30) - r))) + DHPSF_MODEL_FLOOR_Q20;
+            s->ring_isnr[i] = (int32_t)(isr < ((int64_t)DHPSF_ISNR_MAX_Q20) ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
+        }
+    }
     while ((1 << lm) < m) lm++;
     while ((1 << ln) < ctx->n) ln++;
     if (theta_q16 < 0) theta_q16 += 180 << 16;
@@ -36,12 +67,19 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
         for (k = 0; k < m; k++) {
             int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
             int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
-            int64_t den = ((h * h) >> 30) + ctx->inv_snr, g, pr, pi;
+            int64_t den = ((h * h) >> 30) +
+                          (ctx->inv_snr ? ctx->inv_snr : (int64_t)s->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
+            int64_t g, pr, pi;
+            int dsh = 0;
             /* g = h·2^22 / den, by the reciprocal (den <= 2^31: h² <= 2^60,
              * 1/SNR <= 2^30); truncated towards zero like the division */
             int kr;
-            const uint64_t y = dhpsf_recip_q30((uint32_t)den, &kr);
-            const uint64_t ah = (uint64_t)(h < 0 ? -h : h);
+            uint64_t y, ah = (uint64_t)(h < 0 ? -h : h);
+            /* a closed ring's 1/SNR (up to 2^40) exceeds the reciprocal's
+             * range: scale den and h down together */
+            while (den > 0x7fffffffLL) { den >>= 1; dsh++; }
+            ah >>= dsh;
+            y = dhpsf_recip_q30((uint32_t)den, &kr);
             g = (int64_t)((ah * y) >> (40 - kr));
             if (h < 0) g = -g;
             uint64_t a;

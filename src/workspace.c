@@ -46,6 +46,7 @@ static void scratch(carver *k, dhpsf_scratch *s, int m, int nh, int n, int w, in
         SFIELD(cos_a, dhpsf_s, m); SFIELD(sin_a, dhpsf_s, m);
         SFIELD(cos_b, dhpsf_s, nh); SFIELD(sin_b, dhpsf_s, nh);
         SFIELD(wf, dhpsf_s, m);
+        SFIELD(ring_isnr, dhpsf_s, DHPSF_RINGS);
     }
 #undef SFIELD
 }
@@ -79,8 +80,10 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
     }
 #define FIELD(dst, T, count) do { T *p_ = CARVE(&k, T, count); if (c) c->dst = p_; } while (0)
     scratch(&k, c ? &c->s : NULL, m, nh, n, w, cfg->depth_only);
+    FIELD(locus, unsigned char, w * w);
     if (!cfg->depth_only) {
         FIELD(g_m, dhpsf_s, m); FIELD(g_n, dhpsf_s, nh);
+        FIELD(ring_of, unsigned char, nh * m);
         FIELD(acc, dhpsf_s, (size_t)cfg->planes * m * cfg->width);
         FIELD(wx, dhpsf_s, cfg->width);
         FIELD(row_out, float, cfg->width);
