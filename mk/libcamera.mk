@@ -146,7 +146,10 @@ clean-libcamera:
 # camera test, in $(B)/libcamera-VERSION. A missing archive is skipped with a
 # message. LC_ARCHIVE_VERSIONS= skips them all (the Debian build is tested
 # either way); DHPSF_LC_CACHE and DHPSF_LC_JOBS as in the script.
-LC_ARCHIVE_DIR ?= ../shared/third-party
+# A git worktree of the project looks beside its main checkout as well.
+LC_ARCHIVE_DIR ?= $(firstword $(wildcard ../shared/third-party \
+	$(dir $(abspath $(shell git rev-parse --git-common-dir 2>/dev/null)))../shared/third-party) \
+	../shared/third-party)
 LC_ARCHIVE_VERSIONS ?= 0.7.2 0.5.2
 LC_CHECK_TESTS := $(LC_UNIT) tests/ports/test_libcamera_nocamera.sh tests/ports/test_libcamera_virtual.sh \
 	tests/ports/test_layers.sh
