@@ -9,6 +9,7 @@
 #include "gstdhpsfdepth.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -407,8 +408,10 @@ static void write_image(GstDhpsfDepth *self, GstVideoFrame *f)
         guint8 *row = (guint8 *)GST_VIDEO_FRAME_PLANE_DATA(f, 0) + (gsize)y * GST_VIDEO_FRAME_PLANE_STRIDE(f, 0);
         for (x = 0; x < w; x++)
             for (c = 0; c < planes; c++) {
-                float v = self->restored[(gsize)c * npix + (gsize)y * (gsize)w + (gsize)x] + 0.5f;
-                unsigned q = !(v > 0.0f) ? 0u : v >= maxv ? (unsigned)maxv : (unsigned)v;
+                /* rounded as dhpsf --restored rounds (lrintf: halves to even),
+                 * so the image pad and the CLI's PGM agree sample for sample */
+                float v = self->restored[(gsize)c * npix + (gsize)y * (gsize)w + (gsize)x];
+                unsigned q = !(v > 0.0f) ? 0u : v >= maxv ? (unsigned)maxv : (unsigned)lrintf(v);
                 if (maxv > 255.0f) {
                     row[2 * x] = (guint8)(q & 255u);
                     row[2 * x + 1] = (guint8)(q >> 8);

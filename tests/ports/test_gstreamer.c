@@ -308,8 +308,8 @@ static void test_gray16_image_and_conf(void **state)
     out = gst_harness_pull(hi);
     assert_true(gst_buffer_map(out, &m, GST_MAP_READ));
     for (i = 0; i < W * H; i++) {
-        float r = want.restored[0][i] + 0.5f;
-        unsigned q = !(r > 0.0f) ? 0u : r >= 65535.0f ? 65535u : (unsigned)r;
+        float r = want.restored[0][i];
+        unsigned q = !(r > 0.0f) ? 0u : r >= 65535.0f ? 65535u : (unsigned)lrintf(r);
         if ((unsigned)(m.data[2 * i] | (m.data[2 * i + 1] << 8)) != q) diff++;
     }
     gst_buffer_unmap(out, &m);
@@ -435,8 +435,8 @@ static void test_threads(void **state)
         out = gst_harness_pull(hi);
         assert_true(gst_buffer_map(out, &m, GST_MAP_READ));
         for (i = 0; i < W * H; i++) {
-            float r = want.restored[0][i] + 0.5f;
-            unsigned q = !(r > 0.0f) ? 0u : r >= 255.0f ? 255u : (unsigned)r;
+            float r = want.restored[0][i];
+            unsigned q = !(r > 0.0f) ? 0u : r >= 255.0f ? 255u : (unsigned)lrintf(r);
             diff += m.data[i] != q;
         }
         gst_buffer_unmap(out, &m);
