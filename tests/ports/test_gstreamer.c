@@ -30,7 +30,7 @@
 
 /* ---------------------------------------------------------------- scene */
 
-/* tests/testutil.c's camera, made here to keep the test free of the CMocka
+/* tests/support/testutil.c's camera, made here to keep the test free of the CMocka
  * helpers' float paths: z 950..1050 mm, θ 5..175°, p 6.5..7.5 px. */
 static float cal_z[21], cal_th[21], cal_p[21];
 static dhpsf_calib cal;
