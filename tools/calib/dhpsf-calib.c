@@ -103,6 +103,26 @@ static char *trim(char *s)
     return s;
 }
 
+/* The CSV readers' line loop: the next line at *cur that is neither blank
+ * nor a '#' comment, trimmed and NUL-terminated; *lineno counts every line;
+ * NULL at the end. A UTF-8 byte order mark (spreadsheet exports) before the
+ * first line is harmless and skipped. */
+static char *csv_next(char **cur, int *lineno)
+{
+    while (*cur != NULL) {
+        char *line = *cur, *next = strchr(line, '\n');
+        if (next != NULL)
+            *next++ = '\0';
+        *cur = next;
+        if (++*lineno == 1 && strncmp(line, "\xef\xbb\xbf", 3) == 0)
+            line += 3;
+        line = trim(line);
+        if (*line != '\0' && *line != '#')
+            return line;
+    }
+    return NULL;
+}
+
 static int cmp_z(const void *a, const void *b)
 {
     const sample *x = a, *y = b;
@@ -115,7 +135,7 @@ static int cmp_z(const void *a, const void *b)
 static int read_stack(const char *csv, sample **out, int *count)
 {
     char err[ERRLEN];
-    char *text, *line, *next;
+    char *text, *line, *cur;
     size_t len;
     sample *s;
     int n = 0, lineno = 0, have_header = 0, i;
@@ -135,20 +155,10 @@ static int read_stack(const char *csv, sample **out, int *count)
         free(text);
         return -1;
     }
-    line = text;
-    /* A UTF-8 byte order mark from spreadsheet exports is harmless. */
-    if (len >= 3 && memcmp(line, "\xef\xbb\xbf", 3) == 0)
-        line += 3;
-    for (; line != NULL; line = next) {
+    cur = text;
+    while ((line = csv_next(&cur, &lineno)) != NULL) {
         char *comma, *file, *zs;
         double z;
-        next = strchr(line, '\n');
-        if (next != NULL)
-            *next++ = '\0';
-        lineno++;
-        line = trim(line);
-        if (*line == '\0' || *line == '#')
-            continue;
         comma = strrchr(line, ',');
         if (comma == NULL) {
             if (!have_header)
@@ -955,7 +965,7 @@ out:
  * go to paths[0..2] in R, G, B order: 1. Not an index: 0. Error: -1. */
 static int read_index(const char *csv, char paths[3][PATHLEN])
 {
-    char err[ERRLEN], dir[PATHLEN], *text, *line, *next;
+    char err[ERRLEN], dir[PATHLEN], *text, *line, *cur;
     size_t len;
     int lineno = 0, have_header = 0, col_ch = -1, col_st = -1, got[3] = {0, 0, 0}, c;
     if (tool_read_file(csv, CSV_MAX_BYTES, &text, &len, err, sizeof err) != 0) {
@@ -963,19 +973,10 @@ static int read_index(const char *csv, char paths[3][PATHLEN])
         return -1;
     }
     tool_dirname(dir, sizeof dir, csv);
-    line = text;
-    if (len >= 3 && memcmp(line, "\xef\xbb\xbf", 3) == 0)
-        line += 3;
-    for (; line != NULL; line = next) {
+    cur = text;
+    while ((line = csv_next(&cur, &lineno)) != NULL) {
         char *f[8], *q;
         int nf = 0;
-        next = strchr(line, '\n');
-        if (next != NULL)
-            *next++ = '\0';
-        lineno++;
-        line = trim(line);
-        if (*line == '\0' || *line == '#')
-            continue;
         for (q = line; nf < 8;) {
             char *comma = strchr(q, ',');
             if (comma)
@@ -1020,6 +1021,10 @@ static int read_index(const char *csv, char paths[3][PATHLEN])
             goto bad;
         }
         got[c] = 1;
+    }
+    if (!have_header) {
+        free(text);
+        return 0; /* no line at all: the stack reader says the file is empty */
     }
     if (!got[0] || !got[1] || !got[2]) {
         fail("%s: a colour index needs the rows R, G and B", csv);
