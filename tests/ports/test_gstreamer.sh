@@ -7,6 +7,8 @@
 #    depth byte for byte equal to dhpsf-stream --z16 on the same frame (served
 #    by the fake V4L2 device), with and without the image and conf pads linked;
 #    the image pad's restored frame equals the dhpsf CLI's --restored;
+#  - the documented 16-bit PNG branch (depth-unit=1mm, GRAY16_BE, pngenc):
+#    each PNG holds the depth pad's samples, --z16 / 10 within a rounding;
 #  - v4l2src on the fake V4L2 device (grey, 16-bit, Bayer): depth equal to
 #    dhpsf-stream --z16 on the same device;
 #  - videotestsrc in GRAY8, GRAY16_LE and RGB at an odd width (padded
@@ -118,6 +120,35 @@ then
     ok "depth + image + conf pads: depth unchanged, image = dhpsf --restored, conf > 0 under valid depth"
 else
     bad "depth + image + conf pads"
+fi
+
+# ------------------------------------- 16-bit PNGs in mm (README, docs)
+# the documented pngenc branch: depth-unit=1mm, videoconvert to GRAY16_BE
+# (pngenc's only 16-bit grey); each PNG is 16-bit grey and holds the depth
+# pad's samples, which are the 0.1 mm reference's within a rounding
+rm -f "$tmp"/mm_*.png
+if launch filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$CAL" depth-unit=1mm \
+    name=d d.depth ! tee name=t ! queue ! filesink location="$tmp/mm.z16" t. ! queue ! videoconvert ! \
+    video/x-raw,format=GRAY16_BE ! pngenc ! multifilesink location="$tmp/mm_%05d.png" &&
+    "$PY" - "$tmp" $W $H >>"$tmp/err" 2>&1 <<'EOF'
+import sys
+import numpy as np
+from PIL import Image
+t, w, h = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+im = Image.open(t + "/mm_00000.png")
+assert im.mode in ("I", "I;16", "I;16B"), im.mode
+png = np.asarray(im).astype(np.int64)
+raw = np.fromfile(t + "/mm.z16", "<u2").astype(np.int64)
+ref = np.fromfile(t + "/ref.z16", "<u2").astype(np.int64)
+assert png.shape == (h, w) and raw.size == w * h, (png.shape, raw.size)
+assert (png.reshape(-1) == raw).all(), "PNG differs from the depth pad"
+assert ((raw > 0) == (ref > 0)).all(), "valid pixels differ from the 0.1 mm output"
+assert np.abs(raw - (ref + 5) // 10).max() <= 1, np.abs(raw - (ref + 5) // 10).max()
+EOF
+then
+    ok "depth-unit=1mm ! videoconvert ! GRAY16_BE ! pngenc: 16-bit PNG = the depth pad = --z16 / 10"
+else
+    bad "depth-unit=1mm ! pngenc (the documented PNG branch)"
 fi
 
 # --------------------------------------------- v4l2src on the fake device
