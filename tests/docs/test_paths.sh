@@ -1,8 +1,8 @@
 #!/bin/sh
 # The README and docs/*.md name files of the tree that exist: every path
-# they give under one of the project's folders (in backquotes or as a link
-# target) is checked, relative to the project root or, for a link, to the
-# page. Patterns (*, %, NAME, VERSION, ...), build outputs (build/...) and
+# they give under one of the project's folders (in backquotes, as a link
+# target or in the text) is checked, relative to the project root or, for
+# a link, to the page. Patterns (*, %, NAME, VERSION, ...), build outputs (build/...) and
 # URLs are not paths of the tree and are passed over.
 #   sh tests/docs/test_paths.sh
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -17,6 +17,9 @@ for page in README.md docs/*.md tools/README.md tests/README.md examples/*/READM
     {
         grep -o '`[^`]*`' "$page" | tr -d '`' | tr ' ' '\n' | sed 's/^/A /'
         grep -o '](\([^)#]*\)' "$page" | sed 's/^](/B /'
+        # and in the text: a path with a pattern character stays whole, to be passed over
+        grep -oE "(^|[^A-Za-z0-9_./-])($dirs)/[A-Za-z0-9_./*%<>+-]*[A-Za-z0-9_*%>]" "$page" |
+            sed -E 's/^[^a-z]//; s/^/A /'
     } | while read -r kind p; do
         p=${p%%[,;:)]}
         case $p in
