@@ -140,13 +140,16 @@ clean-libcamera:
 
 # ------------------------------------------- other libcamera releases
 # make check also builds and tests the port against libcamera releases built
-# from the source archives in LC_ARCHIVE_DIR (../shared/third-party/ from the
-# project root), each built once into a cache by scripts/libcamera-build.sh:
+# from the source archives in LC_ARCHIVE_DIR (the nearest shared/third-party/
+# above the project root: ../shared/third-party/ for a checkout beside it,
+# ../../shared/third-party/ for a git worktree one folder deeper, as in
+# wt/NAME/), each built once into a cache by scripts/libcamera-build.sh:
 # per release, the port, its unit test, the no-camera test and the virtual
 # camera test, in $(B)/libcamera-VERSION. A missing archive is skipped with a
 # message. LC_ARCHIVE_VERSIONS= skips them all (the Debian build is tested
 # either way); DHPSF_LC_CACHE and DHPSF_LC_JOBS as in the script.
-LC_ARCHIVE_DIR ?= ../shared/third-party
+LC_ARCHIVE_DIR ?= $(firstword $(wildcard ../shared/third-party ../../shared/third-party ../../../shared/third-party) \
+	../shared/third-party)
 LC_ARCHIVE_VERSIONS ?= 0.7.2 0.5.2
 LC_CHECK_TESTS := $(LC_UNIT) tests/ports/test_libcamera_nocamera.sh tests/ports/test_libcamera_virtual.sh \
 	tests/ports/test_layers.sh

@@ -20,8 +20,9 @@ summary=
 for v in "$@"; do
   archive=$dir/libcamera-$v.tar.gz
   if [ ! -f "$archive" ]; then
-    echo "libcamera $v: skipped: no $archive (the source archives are in ../shared/third-party/" \
-      "on the project's machines; the Debian build is tested either way)"
+    echo "libcamera $v: skipped: no $archive (the project's machines keep the source archives in" \
+      "shared/third-party/ above the checkout; make LC_ARCHIVE_DIR=DIR names another folder;" \
+      "the Debian build is tested either way)"
     summary="$summary
 libcamera $v: skipped (no archive)"
     continue
