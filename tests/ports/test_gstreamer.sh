@@ -191,14 +191,16 @@ for f in GRAY8 GRAY16_LE RGB; do
 done
 
 # ----------------------------------------------------------------- errors
-# expect NAME TEXT PIPELINE...: the pipeline fails, stderr holds TEXT
+# expect NAME TEXT PIPELINE...: the pipeline fails with an element error
+# posted by dhpsfdepth itself, whose message holds TEXT
 expect_error() {
     name=$1
     text=$2
     shift 2
     if launch "$@"; then bad "$name: the pipeline succeeded"
-    elif grep -q "$text" "$tmp/err"; then ok "$name: exit != 0, '$text'"
-    else bad "$name: no '$text' in the error"; fi
+    elif grep -q "^ERROR: from element .*GstDhpsfDepth:[^:]*: .*$text" "$tmp/err"; then
+        ok "$name: exit != 0, element error '$text'"
+    else bad "$name: no element error from dhpsfdepth with '$text'"; fi
 }
 echo "dhpsf-calibration 1
 sigma_px nonsense" >"$tmp/bad.txt"
