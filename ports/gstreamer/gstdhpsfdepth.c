@@ -8,8 +8,8 @@
  * dhpsf-stream --z16 writes. */
 #include "gstdhpsfdepth.h"
 
-#include <math.h>
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -408,8 +408,8 @@ static void write_image(GstDhpsfDepth *self, GstVideoFrame *f)
         guint8 *row = (guint8 *)GST_VIDEO_FRAME_PLANE_DATA(f, 0) + (gsize)y * GST_VIDEO_FRAME_PLANE_STRIDE(f, 0);
         for (x = 0; x < w; x++)
             for (c = 0; c < planes; c++) {
-                /* lrintf, as the CLI's image writer: v + 0.5f can itself round up
-                   (200.49999f + 0.5f == 201.0f), and the two must give the same samples */
+                /* rounded as dhpsf --restored rounds (lrintf: halves to even),
+                 * so the image pad and the CLI's PGM agree sample for sample */
                 float v = self->restored[(gsize)c * npix + (gsize)y * (gsize)w + (gsize)x];
                 unsigned q = !(v > 0.0f) ? 0u : v >= maxv ? (unsigned)maxv : (unsigned)lrintf(v);
                 if (maxv > 255.0f) {

@@ -30,7 +30,7 @@
 
 /* ---------------------------------------------------------------- scene */
 
-/* tests/testutil.c's camera, made here to keep the test free of the CMocka
+/* tests/support/testutil.c's camera, made here to keep the test free of the CMocka
  * helpers' float paths: z 950..1050 mm, θ 5..175°, p 6.5..7.5 px. */
 static float cal_z[21], cal_th[21], cal_p[21];
 static dhpsf_calib cal;
@@ -435,8 +435,8 @@ static void test_threads(void **state)
         out = gst_harness_pull(hi);
         assert_true(gst_buffer_map(out, &m, GST_MAP_READ));
         for (i = 0; i < W * H; i++) {
-            float r = want.restored[0][i] + 0.5f;
-            unsigned q = !(r > 0.0f) ? 0u : r >= 255.0f ? 255u : (unsigned)r;
+            float r = want.restored[0][i];
+            unsigned q = !(r > 0.0f) ? 0u : r >= 255.0f ? 255u : (unsigned)lrintf(r);
             diff += m.data[i] != q;
         }
         gst_buffer_unmap(out, &m);
