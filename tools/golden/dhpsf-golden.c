@@ -309,7 +309,7 @@ static void vec_begin(vec *v, const char *kind, const char *name, const dhpsf_co
     v->fixed = strcmp(dhpsf_arithmetic(), "fixed") == 0;
     snprintf(v->prov, sizeof v->prov,
              "vector: %s (%s)\n"
-             "generator: tools/dhpsf-golden.c version %d, format %u\n"
+             "generator: tools/golden/dhpsf-golden.c version %d, format %u\n"
              "seed: 0x%016llx, per-vector seeds FNV-1a(name, seed) ^ k*golden-ratio\n"
              "library: dhpsf %d.%d.%d, arithmetic %s, commit %s\n"
              "generator built with: %s\n",
@@ -651,7 +651,7 @@ int main(int argc, char **argv)
         char err[4200];
         if (outfile_open(&manifest_out, path, 0, err, sizeof err) != 0) die(err);
         manifest = manifest_out.f;
-        fprintf(manifest, "# golden vectors (docs/golden.md): tools/dhpsf-golden.c version %d, format %u, seed 0x%016llx\n"
+        fprintf(manifest, "# golden vectors (docs/golden.md): tools/golden/dhpsf-golden.c version %d, format %u, seed 0x%016llx\n"
                           "# library dhpsf %d.%d.%d, arithmetic %s, commit %s; FNV-1a 64 digests\n",
                 GEN_VERSION, GF_VERSION, (unsigned long long)MASTER_SEED, DHPSF_VERSION_MAJOR, DHPSF_VERSION_MINOR,
                 DHPSF_VERSION_PATCH, dhpsf_arithmetic(), commit);
