@@ -25,6 +25,16 @@
 #define DHPSF_MODEL_FLOOR 0.01f  /* 1/SNR of the lobe-pair model's own error (make eval, dev cases) */
 #define DHPSF_MODEL_FLOOR_Q20 10486 /* the same, Q20 */
 #define DHPSF_ISNR_MAX_Q20 (1 << 30) /* DHPSF_ISNR_MAX, Q20 */
+/* The noise band must be white for its level to stand for the noise at the
+ * signal's frequencies: its lower and upper halves (rings 41..51, 52..63)
+ * may differ by a factor 2 (plus three standard errors) — an N off by 2
+ * costs a Wiener filter at most 12.5% in MSE (0.5 dB) in any bin. A
+ * demosaiced plane fails it by 10 to 30 dB (the interpolation shapes the
+ * noise: R and B fall as cos⁴(πf) to zero at 0.5 cycles/px). Then the
+ * tile's 1/SNR is at least the prior 1/DHPSF_SNR_PRIOR. */
+#define DHPSF_BAND_MID 52
+#define DHPSF_SNR_PRIOR 33.0f    /* the paper's SNR (Berlich et al. 2016), not chosen here */
+#define DHPSF_ISNR_PRIOR_Q20 31775 /* 2^20/33 */
 /* rings.c: ring_of, ring_count, ring_noise */
 void dhpsf_rings_setup(dhpsf_ctx *ctx);
 
@@ -111,6 +121,7 @@ struct dhpsf_ctx {
     dhpsf_s ring_g2[DHPSF_RINGS]; /* Ĥ0² at each ring's centre (fixed: Q30) */
     dhpsf_s ring_thr[DHPSF_RINGS]; /* three standard errors of ring mean minus noise mean, log power
                                       (float: natural log; fixed: log2, Q24) */
+    dhpsf_s band_thr;          /* the noise band's halves may differ by this, log power (as ring_thr) */
     double inv_wsum;           /* float: 1 / Σ w over the 2-D window */
     int64_t wsum_q16;          /* fixed: Σ w over the 2-D window, Q16 */
     dhpsf_s *gauss;            /* smoothing kernel, 2*ks+1 (fixed: Q15, sums to 2^15) */

@@ -51,6 +51,12 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
             for (i = 0; i < DHPSF_RINGS; i++)
                 ctx->ring_thr[i] = ctx->ring_count[i] > 0 && nn > 0
                     ? (float)(DHPSF_LOGSD3 * sqrt(1.0 / ctx->ring_count[i] + 1.0 / nn)) : 0.0f;
+            {
+                int nlo = 0, nhi = 0;
+                for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) *(i < DHPSF_BAND_MID ? &nlo : &nhi) += ctx->ring_count[i];
+                ctx->band_thr = nlo > 0 && nhi > 0
+                    ? (float)(0.6931471805599453 + DHPSF_LOGSD3 * sqrt(1.0 / nlo + 1.0 / nhi)) : 1e30f;
+            }
         }
         for (x = 0; x < c->width; x++) ctx->wx[x] = 0.0f;
         for (j = a->kr0; j <= a->kr1; j++) {

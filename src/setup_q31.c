@@ -140,6 +140,18 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
                 uint64_t x = cnt > 0 && nn > 0 ? (uint64_t)(((cnt + nn) << 40) / (cnt * nn)) : 0;
                 ctx->ring_thr[i] = (int32_t)((((int64_t)dhpsf_isqrt64(x) << 4) * 363783) >> 16);
             }
+            {
+                /* the band's halves: a factor 2 (1.0 in log2, Q24) plus three
+                 * standard errors, as in float (setup_f32.c) */
+                int64_t nlo = 0, nhi = 0;
+                for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) *(i < DHPSF_BAND_MID ? &nlo : &nhi) += ctx->ring_count[i];
+                if (nlo > 0 && nhi > 0) {
+                    uint64_t x = (uint64_t)(((nlo + nhi) << 40) / (nlo * nhi));
+                    ctx->band_thr = (int32_t)(((int64_t)1 << 24) + ((((int64_t)dhpsf_isqrt64(x) << 4) * 363783) >> 16));
+                } else {
+                    ctx->band_thr = INT32_MAX;
+                }
+            }
         }
         for (x = 0; x < c->width; x++) {
             int64_t sum = 0;

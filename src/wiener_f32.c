@@ -21,7 +21,12 @@
  * r. The lobe-pair model itself is not exact (the PSF's rings and halo, a
  * depth that varies inside the tile): that error grows with the signal, so
  * a floor DHPSF_MODEL_FLOOR is added to 1/SNR; its value was chosen on the
- * development cases of make eval (docs/accuracy.md), never the held-out. */
+ * development cases of make eval (docs/accuracy.md), never the held-out.
+ * The band stands for the noise elsewhere only if the noise is white: a
+ * band whose halves differ (DHPSF_BAND_MID, internal.h) marks coloured noise
+ * — a demosaiced Bayer plane, whose interpolation takes the noise in the
+ * band down by 10–30 dB against mid frequencies — and the tile's 1/SNR is
+ * then never below the paper's prior 1/33. */
 #include <math.h>
 #include "internal.h"
 
@@ -39,7 +44,7 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
     if (inv_snr == 0.0f) {
         /* per-ring mean log power, then 1/SNR per ring */
         double sl[DHPSF_RINGS], nl = 0.0;
-        int i, nn = 0, closed = 0;
+        int i, nn = 0, closed = 0, coloured;
         for (i = 0; i < DHPSF_RINGS; i++) sl[i] = 0.0;
         for (i = 0; i < nh * m; i++) {
             const dhpsf_cpx z = s->spec[i];
@@ -47,6 +52,15 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
         }
         for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) { nl += sl[i]; nn += ctx->ring_count[i]; }
         nl = nn > 0 ? nl / nn : 0.0;
+        {
+            double lo = 0.0, hi = 0.0;
+            int nlo = 0, nhi = 0;
+            for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) {
+                if (i < DHPSF_BAND_MID) { lo += sl[i]; nlo += ctx->ring_count[i]; }
+                else { hi += sl[i]; nhi += ctx->ring_count[i]; }
+            }
+            coloured = nlo > 0 && nhi > 0 && fabs(lo / nlo - hi / nhi) > ctx->band_thr;
+        }
         for (i = 0; i < DHPSF_RINGS; i++) {
             const int cnt = ctx->ring_count[i];
             /* r = N/P, raised by three standard errors of the two log means
@@ -57,6 +71,12 @@ void dhpsf_wiener_apply_f32(dhpsf_ctx *ctx, float theta_deg, float p_px)
             isr[i] = (float)(ctx->ring_g2[i] * r / (2.0 * (1.0 - r))) + DHPSF_MODEL_FLOOR;
             if (!(isr[i] < DHPSF_ISNR_MAX)) isr[i] = DHPSF_ISNR_MAX;
         }
+        /* coloured noise (a demosaiced plane): the band's level is not the
+         * noise at the signal's frequencies, so no ring trusts it further
+         * than the prior; rings closed above the cut-off stay closed */
+        if (coloured)
+            for (i = 0; i < DHPSF_RINGS; i++)
+                if (isr[i] < 1.0f / DHPSF_SNR_PRIOR) isr[i] = 1.0f / DHPSF_SNR_PRIOR;
     }
     for (k = 0; k < m; k++) {
         int ks = k < m / 2 ? k : k - m;

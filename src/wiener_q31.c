@@ -20,7 +20,7 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
         /* the float build's per-ring 1/SNR (wiener_f32.c) on log2 powers, Q24 */
         const unsigned char *ring = ctx->ring_of;
         int64_t sl[DHPSF_RINGS], nl = 0;
-        int i, nn = 0, closed = 0;
+        int i, nn = 0, closed = 0, coloured;
         for (i = 0; i < DHPSF_RINGS; i++) sl[i] = 0;
         for (i = 0; i < nh * m; i++) {
             const dhpsf_cpx z = s->spec[i];
@@ -29,6 +29,16 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
         }
         for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) { nl += sl[i]; nn += ctx->ring_count[i]; }
         nl = nn > 0 ? nl / nn : 0;
+        {
+            /* coloured noise in the band (wiener_f32.c): 1/SNR at least the prior */
+            int64_t lo = 0, hi = 0, nlo = 0, nhi = 0, dl;
+            for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) {
+                if (i < DHPSF_BAND_MID) { lo += sl[i]; nlo += ctx->ring_count[i]; }
+                else { hi += sl[i]; nhi += ctx->ring_count[i]; }
+            }
+            dl = nlo > 0 && nhi > 0 ? lo / nlo - hi / nhi : 0;
+            coloured = (dl < 0 ? -dl : dl) > ctx->band_thr;
+        }
         for (i = 0; i < DHPSF_RINGS; i++) {
             const int cnt = ctx->ring_count[i];
             int64_t d = cnt > 0 ? sl[i] / cnt - nl - ctx->ring_thr[i] : 0;   /* log2(P/N) − 3 se, Q24 */
@@ -46,6 +56,9 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
             isr = (((((int64_t)ctx->ring_g2[i] * r) >> 30) << 20) / (2 * (((int64_t)1 << 30) - r))) + DHPSF_MODEL_FLOOR_Q20;
             s->ring_isnr[i] = (int32_t)(isr < ((int64_t)DHPSF_ISNR_MAX_Q20) ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
         }
+        if (coloured)
+            for (i = 0; i < DHPSF_RINGS; i++)
+                if (s->ring_isnr[i] < DHPSF_ISNR_PRIOR_Q20) s->ring_isnr[i] = DHPSF_ISNR_PRIOR_Q20;
     }
     while ((1 << lm) < m) lm++;
     while ((1 << ln) < ctx->n) ln++;
