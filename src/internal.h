@@ -22,8 +22,9 @@
 #define DHPSF_NOISE_RING 41
 #define DHPSF_ISNR_MAX 1024.0f   /* a ring of noise: the filter gain ≤ 1/1024 */
 #define DHPSF_LOGSD3 3.8476      /* three sd of the log of an exponential variable, 3·π/√6 */
-#define DHPSF_MODEL_FLOOR 0.01f  /* 1/SNR of the lobe-pair model's own error (make eval, dev cases) */
-#define DHPSF_MODEL_FLOOR_Q20 10486 /* the same, Q20 */
+#define DHPSF_MODEL_FLOOR 0.02f  /* 1/SNR of the lobe-pair model's own error: of 0.01, 0.015, 0.02, 0.03 the one whose worst
+                                    development case against the paper's filter is best (docs/accuracy.md) */
+#define DHPSF_MODEL_FLOOR_Q20 20972 /* the same, Q20 */
 #define DHPSF_ISNR_MAX_Q20 (1 << 30) /* DHPSF_ISNR_MAX, Q20 */
 /* The noise band must be white for its level to stand for the noise at the
  * signal's frequencies: its lower and upper halves (rings 41..51, 52..63)
