@@ -77,7 +77,7 @@ static void run_scene(int tile, double z, int texture, uint64_t seed, wiener_res
 
 /* Bounds: restored RMS error at most 55% of the coded one away from the
  * borders (measured 0.33..0.51 with the noise-adaptive filter, whose model
- * floor 1/SNR 0.01 is set for real optics, not this exact two-lobe model),
+ * floor 1/SNR 0.02 is set for real optics, not this exact two-lobe model),
  * at most 60% over the whole frame including the mirrored borders
  * (measured 0.40..0.57). */
 static void test_restoration_gain(void **state)
@@ -306,6 +306,78 @@ static void test_noise_gain_bounded(void **state)
     tu_ws_free(&ws);
 }
 
+/* Flat grey plus the noise of a demosaiced Bayer plane: white noise kept at
+ * one pixel in four (R of RGGB) and bilinearly interpolated, as the --bayer
+ * converter does. The interpolation takes the noise above 0.456 cycles/px
+ * down by 30 dB and more, so that band no longer stands for the noise at mid
+ * frequencies; the filter must see the band's shape (wiener_f32.c) and be at
+ * least as cautious as the paper's SNR 33: its restored noise no larger than
+ * that filter's (2% for the different closing of rings), and below ½·√33
+ * times the input. Float build without the rule: 1.23× the input, 16% above
+ * SNR 33's. The fixed build takes this frame rounded to integers: the
+ * rounding's white floor fills the band, the rule does not fire, and the
+ * band's level (noise plus floor) keeps the filter within 1% of SNR 33's
+ * anyway (measured 12.73 against 12.63). A white floor that hides the shape
+ * while the band still underestimates the mid-frequency noise is the case
+ * this test cannot catch (docs/accuracy.md). */
+static double demosaic_noise_rms(float wiener_snr, double *in_rms)
+{
+    tu_calib tc;
+    dhpsf_config cfg = lobe_config(W, 64);
+    tu_ws ws;
+    dhpsf_ctx *ctx;
+    dhpsf_grid g;
+    tu_capture cap;
+    dhpsf_sink sink;
+    float *n = tu_image(W, H), *f = tu_image(W, H), *flat = tu_image(W, H);
+    double out_rms;
+    int x, y;
+    cfg.wiener_snr = wiener_snr;
+    tu_calib_default(&tc);
+    ctx = tu_ctx_new(&ws, &cfg, &tc.cal, NULL);
+    assert_non_null(ctx);
+    assert_int_equal(dhpsf_grid_for(ctx, H, &g), DHPSF_OK);
+    tu_fill(n, W, H, 0.0f);
+    tu_add_noise(n, W, H, 16.0f, 101);
+    tu_fill(flat, W, H, 1000.0f);
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            /* the R samples sit at even (x, y); W and H are even */
+            const int x0 = x & ~1, y0 = y & ~1, x1 = x0 + 2 < W ? x0 + 2 : x0, y1 = y0 + 2 < H ? y0 + 2 : y0;
+            const float a = n[y0 * W + x0], b = n[y0 * W + x1], c = n[y1 * W + x0], d = n[y1 * W + x1];
+            float v;
+            if (!(x & 1) && !(y & 1)) v = a;
+            else if (!(y & 1)) v = 0.5f * (a + b);
+            else if (!(x & 1)) v = 0.5f * (a + c);
+            else v = 0.25f * (a + b + c + d);
+            f[y * W + x] = 1000.0f + v;
+        }
+    tu_capture_init(&cap, W, H, 1, g.cols, g.rows);
+    tu_capture_sink(&cap, &sink);
+    assert_int_equal(tu_process_float(ctx, f, W, H, W, &sink), DHPSF_OK);
+    *in_rms = tu_rms_diff(f, flat, W, H, MARGIN);
+    out_rms = tu_rms_diff(cap.restored[0], flat, W, H, MARGIN);
+    tu_capture_free(&cap);
+    free(n);
+    free(f);
+    free(flat);
+    tu_ws_free(&ws);
+    return out_rms;
+}
+
+static void test_noise_gain_bounded_demosaic(void **state)
+{
+    double in_rms, adaptive, snr33;
+    const double bound = 0.5 * sqrt(33.0);
+    (void)state;
+    adaptive = demosaic_noise_rms(0.0f, &in_rms);
+    snr33 = demosaic_noise_rms(33.0f, &in_rms);
+    print_message("demosaiced noise: in %.3f, out adaptive %.3f (ratio %.2f, bound %.2f), SNR 33 %.3f\n", in_rms,
+                  adaptive, adaptive / in_rms, bound, snr33);
+    assert_true(adaptive < bound * in_rms);
+    assert_true(adaptive <= 1.02 * snr33);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -313,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_restoration_rgb),
         cmocka_unit_test(test_restoration_per_colour),
         cmocka_unit_test(test_noise_gain_bounded),
+        cmocka_unit_test(test_noise_gain_bounded_demosaic),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
