@@ -200,7 +200,7 @@ typedef struct {
     float wiener_snr;     /* SNR of the Wiener filter, [1, 1e6]; 0 → the calibration's, else
                              measured per tile and frequency ring from the frame's noise */
     int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 */
-    float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 6;
+    float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 3;
                              negative → 0 (every tile with a peak is valid) */
     int peak;             /* sub-pixel peak: DHPSF_PEAK_FIT (ours, default) or DHPSF_PEAK_COG
                              (the paper: centre of gravity of the s-neighbourhood); 0 → FIT */

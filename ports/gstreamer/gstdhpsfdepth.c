@@ -753,7 +753,7 @@ static void gst_dhpsf_depth_class_init(GstDhpsfDepthClass *klass)
         oc, PROP_CONF_MIN,
         g_param_spec_float("conf-min", "Confidence threshold",
                            "Tiles with a lower confidence are invalid (depth 0); 0 = the calibration's suggestion "
-                           "or 6; negative = keep every tile with a peak",
+                           "or 3; negative = keep every tile with a peak",
                            -1.0f, 1e6f, 0.0f, rw));
     g_object_class_install_property(
         oc, PROP_TILE,
@@ -780,13 +780,13 @@ static void gst_dhpsf_depth_class_init(GstDhpsfDepthClass *klass)
         oc, PROP_WIENER_SNR,
         g_param_spec_float("wiener-snr", "Wiener SNR",
                            "Signal-to-noise ratio of the restoration's Wiener filter, 1..1e6; 0 = the "
-                           "calibration's suggestion or 33",
+                           "calibration's suggestion, else measured per tile and frequency ring",
                            0.0f, 1e6f, 0.0f, rw));
     g_object_class_install_property(
         oc, PROP_WIENER_SIGMA,
         g_param_spec_float("wiener-sigma", "Wiener sigma",
                            "Width of the lobe spectrum H0, frequency indices of the tile, 0.5..1e4; 0 = "
-                           "0.75*tile/(2*pi*sigma_lobe)",
+                           "tile/(2*pi*sigma_lobe)",
                            0.0f, 1e4f, 0.0f, rw));
     g_object_class_install_property(
         oc, PROP_MEDIAN,
