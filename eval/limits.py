@@ -3,10 +3,11 @@
 after make eval, split the textured pixels of each split into the inner
 region (at least M/2 px from every frame edge, where a pixel lies between
 tile centres) and the border band (where the core holds the outermost
-tile's depth), and score beside ours and the paper's method an oracle: every
-tile's depth exact (the Hann-weighted mean truth under its window),
-interpolated to pixels as the core does (bilinear between tile centres,
-held constant beyond the outermost ones).
+tile's depth until border tiles were estimated), and score beside ours and
+the paper's method an oracle: every tile's depth exact (the Hann-weighted
+mean truth under its window's part inside the frame), on the core's grid
+(border tiles centred to within M/4 of the edges), interpolated to pixels as
+the core does (bilinear between tile centres, held beyond the outermost).
 
     /usr/bin/python3 eval/limits.py [out/eval]
 """
@@ -22,14 +23,31 @@ M, STEP = 256, 64
 
 
 def oracle(truth):
+    """Exact tile depths on the core's grid: inner tiles and border tiles
+    centred to within M/4 of the edges (their window's part inside the
+    frame, Hann-weighted), bilinear between centres, held beyond."""
     h, w = truth.shape
-    kr, kc = (h - M) // STEP + 1, (w - M) // STEP + 1
+    e = -(-(M // 4) // STEP)
     win1 = 0.5 * (1 - np.cos(2 * np.pi * np.arange(M) / M))
-    win = np.outer(win1, win1)
-    t = np.array([[(truth[r * STEP:r * STEP + M, q * STEP:q * STEP + M] * win).sum() / win.sum()
-                   for q in range(kc)] for r in range(kr)])
-    yp = np.clip((np.arange(h) - M / 2) / STEP, 0, kr - 1)
-    xp = np.clip((np.arange(w) - M / 2) / STEP, 0, kc - 1)
+
+    def origins(n):
+        k1 = (n - M) // STEP
+        while M // 2 + k1 * STEP < n - 1 - M // 4:  # src/stream.c, dhpsf_axis_setup
+            k1 += 1
+        return [k * STEP for k in range(-e, k1 + 1)]
+
+    oy, ox = origins(h), origins(w)
+
+    def exact(y0, x0):
+        ys, xs = slice(max(0, y0), min(h, y0 + M)), slice(max(0, x0), min(w, x0 + M))
+        wy, wx = win1[ys.start - y0:ys.stop - y0], win1[xs.start - x0:xs.stop - x0]
+        ww = np.outer(wy, wx)
+        return (truth[ys, xs] * ww).sum() / ww.sum()
+
+    t = np.array([[exact(y0, x0) for x0 in ox] for y0 in oy])
+    kr, kc = len(oy), len(ox)
+    yp = np.clip((np.arange(h) - M / 2 - oy[0]) / STEP, 0, kr - 1)
+    xp = np.clip((np.arange(w) - M / 2 - ox[0]) / STEP, 0, kc - 1)
     y0 = np.minimum(np.floor(yp).astype(int), kr - 2)
     x0 = np.minimum(np.floor(xp).astype(int), kc - 2)
     fy, fx = (yp - y0)[:, None], (xp - x0)[None, :]

@@ -330,12 +330,15 @@ def tile_errors(csv_path, truth, m, step):
     curve)."""
     w = np.hanning(m + 2)[1:-1] if False else 0.5 * (1 - np.cos(2 * np.pi * np.arange(m) / (m - 1)))
     win = np.outer(w, w)
+    e = -(-(m // 4) // step)  # the grid's border tiles before column/row 0 of the frame (docs/api.md)
     out = []
     with open(csv_path) as f:
         next(f)
         for line in f:
             row, col, th, p, conf, z, valid = line.strip().split(",")
-            y0, x0 = int(row) * step, int(col) * step
+            y0, x0 = (int(row) - e) * step, (int(col) - e) * step
+            if y0 < 0 or x0 < 0:
+                continue  # border tiles: the curve is over tiles inside the frame
             t = truth[y0:y0 + m, x0:x0 + m]
             if t.shape != (m, m):
                 continue

@@ -75,9 +75,17 @@ typedef struct {
     int len;      /* frame length along the axis */
     int tile;     /* tile length */
     int step;
-    int kd;       /* depth tiles 0..kd (window inside the frame) */
-    int kr0, kr1; /* restoration tiles kr0..kr1 (kr0 <= 0, kr1 >= kd) */
+    int kd;       /* inner tiles 0..kd (window inside the frame) */
+    int kr0, kr1; /* tiles kr0..kr1 (kr0 <= 0, kr1 >= kd), centres to within M/4
+                   * of the edges: the restoration grid and the depth grid */
 } dhpsf_axis;
+
+/* The tile grid of one axis (stream.c). */
+void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step);
+
+/* Final depth rows kept (ring): a border row's stand-ins come from the
+ * nearest inner row, at most 3 rows away (q <= 8). */
+#define DHPSF_FIN_ROWS 4
 
 /* A tile estimate in the build's arithmetic. Float: degrees, px, ratio, mm.
  * Fixed: θ Q16 degrees, p Q16 px, conf Q16, z Q8 mm. has_peak = 0 means
@@ -133,7 +141,7 @@ struct dhpsf_ctx {
     dhpsf_s *wx;               /* width: 1 / overlap-added window weight per column (fixed: Q29) */
     int *col_j0; dhpsf_s *col_f; /* width: depth-map interpolation per column (fixed: Q16) */
     dhpsf_est *raw;            /* raw_rows × cols_cap depth tiles (ring) */
-    dhpsf_est *fin;            /* 2 × cols_cap final depth rows (ring) */
+    dhpsf_est *fin;            /* DHPSF_FIN_ROWS × cols_cap final depth rows (ring) */
     dhpsf_tile *tiles_out;     /* cols_cap: a final row in the public form */
     dhpsf_s *zsel;             /* median scratch (median^2) */
     dhpsf_s *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
@@ -147,7 +155,7 @@ struct dhpsf_ctx {
     dhpsf_scratch *wscratch;   /* cfg.workers */
     dhpsf_fft2 *wfft;          /* cfg.workers; [0] = fft */
     dhpsf_ctx *views;          /* cfg.workers */
-    dhpsf_slot *slots;         /* cols_cap: the depth row's spectra (not with depth_only) */
+    dhpsf_slot *slots;         /* ax.kd + 1: the inner tiles' spectra (not with depth_only) */
     dhpsf_runner_fn runner;
     void *runner_opaque;
     /* integer outputs (sink_int.c): the caller's sink, and its rows */
@@ -211,9 +219,13 @@ void DHPSF_K(dhpsf_wiener_apply)(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
 #define dhpsf_wiener_apply DHPSF_K(dhpsf_wiener_apply)
 
 /* tile_{f32,q31}.c: the per-pixel work. */
-/* Windowed, mean-removed tile of plane `plane` at origin (y0, x0) (mirrored
- * at the frame borders) into ctx->s.tile; returns the mean μ (ring units). */
-dhpsf_s DHPSF_K(dhpsf_tile_extract)(dhpsf_ctx *ctx, int plane, int y0, int x0);
+/* Windowed, mean-removed tile of plane `plane` at origin (y0, x0) into
+ * ctx->s.tile; returns the mean μ (ring units). Outside the frame the image
+ * is mirrored (fill 0: restoration), or (fill 1: depth) replaced by the
+ * window-weighted mean of the tile's part inside the frame, which is zero
+ * after the mean's removal: a mirror would hold the lobe pair mirrored, at
+ * the opposite angle. */
+dhpsf_s DHPSF_K(dhpsf_tile_extract)(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill);
 #define dhpsf_tile_extract DHPSF_K(dhpsf_tile_extract)
 /* The caller's float tile (estimate_tile) into ctx->s.tile, windowed, mean removed. */
 void DHPSF_K(dhpsf_tile_load)(dhpsf_ctx *ctx, const float *tile, size_t stride);

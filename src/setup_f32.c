@@ -67,11 +67,11 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
     }
     dhpsf_locus_setup_f32(ctx);
     for (x = 0; x < c->width; x++) {
-        float pos = (float)(x - a->tile / 2) / (float)a->step;
+        float pos = (float)(x - a->tile / 2 - a->kr0 * a->step) / (float)a->step;
         int j0 = (int)floorf(pos);
         float f = pos - (float)j0;
         if (pos <= 0.0f) { j0 = 0; f = 0.0f; }
-        if (j0 >= a->kd) { j0 = a->kd; f = 0.0f; }
+        if (j0 >= a->kr1 - a->kr0) { j0 = a->kr1 - a->kr0; f = 0.0f; }
         ctx->col_j0[x] = j0;
         ctx->col_f[x] = f;
     }

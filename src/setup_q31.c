@@ -164,11 +164,11 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
     }
     dhpsf_locus_setup_q31(ctx);
     for (x = 0; x < c->width; x++) {
-        int d = x - a->tile / 2, j0;
+        int d = x - a->tile / 2 - a->kr0 * a->step, j0;
         int32_t f;
         if (d <= 0) { j0 = 0; f = 0; }
         else { j0 = d / a->step; f = (int32_t)((((int64_t)(d - j0 * a->step)) << 16) / a->step); }
-        if (j0 >= a->kd) { j0 = a->kd; f = 0; }
+        if (j0 >= a->kr1 - a->kr0) { j0 = a->kr1 - a->kr0; f = 0; }
         ctx->col_j0[x] = j0;
         ctx->col_f[x] = f;
     }

@@ -1,12 +1,17 @@
 /* Context set-up and band-by-band frame processing.
  *
- * Two tile grids share one step (M/q, N/q):
- *  - the depth grid: tiles whose window lies inside the frame, tile (k, j)
- *    at origin (k·Sy, j·Sx); each gets θ, p, confidence, z;
- *  - the restoration grid: the depth grid plus border tiles reaching past the
- *    frame edge (content mirrored) until the outermost centre is within M/4
- *    (N/4) of the edge, so that every pixel has at least half a window's
- *    weight. Border tiles restore with the parameters of the nearest depth tile.
+ * One tile grid, step (M/q, N/q), tile (k, j) at origin (k·Sy, j·Sx):
+ *  - inner tiles 0..kd, whose window lies inside the frame;
+ *  - border tiles reaching past the frame edge until the outermost centre is
+ *    within M/4 (N/4) of the edge, so that every pixel has at least half a
+ *    window's weight.
+ * Every tile gets θ, p, confidence and z; a border tile's window is filled
+ * outside the frame with the mean of its part inside (no lobe pair there),
+ * so its depth is measured on what the frame holds and its confidence drops
+ * with the samples it lacks. Where a border tile is invalid, the depth map
+ * holds the nearest inner tile instead (its stand-in, as if the border tile
+ * did not exist). For the restoration, border tiles mirror the frame and use
+ * the lobe pair of the nearest inner tile.
  * Inner tiles compute their forward FFT once, for cepstrum and Wiener alike.
  * The tiles of a row are jobs of batches that a caller's runner may spread
  * over workers (see "batches" below); the bookkeeping stays serial.
@@ -18,7 +23,7 @@
 #include <string.h>
 #include "internal.h"
 
-static void axis_setup(dhpsf_axis *a, int len, int tile, int step)
+void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step)
 {
     int e;
     a->len = len; a->tile = tile; a->step = step;
@@ -45,7 +50,7 @@ dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf
     if (size < need) return DHPSF_ERR_SIZE;
     dhpsf_layout((dhpsf_ctx *)ws, (char *)ws, &c, cal);
     ctx = (dhpsf_ctx *)ws;
-    axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
+    dhpsf_axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
     dhpsf_setup(ctx);
     *out = ctx;
     return DHPSF_OK;
@@ -58,10 +63,10 @@ dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
     dhpsf_axis ay;
     if (!ctx || !g) return DHPSF_ERR_ARG;
     if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
-    axis_setup(&ay, height, ctx->m, ctx->m / ctx->cfg.q);
-    g->cols = ctx->ax.kd + 1; g->rows = ay.kd + 1;
+    dhpsf_axis_setup(&ay, height, ctx->m, ctx->m / ctx->cfg.q);
+    g->cols = ctx->ax.kr1 - ctx->ax.kr0 + 1; g->rows = ay.kr1 - ay.kr0 + 1;
     g->step_x = ctx->ax.step; g->step_y = ay.step;
-    g->x0 = ctx->n / 2; g->y0 = ctx->m / 2;
+    g->x0 = ctx->n / 2 + ctx->ax.kr0 * ctx->ax.step; g->y0 = ctx->m / 2 + ay.kr0 * ay.step;
     g->restore_cols = ctx->cfg.depth_only ? 0 : ctx->ax.kr1 - ctx->ax.kr0 + 1;
     g->restore_rows = ctx->cfg.depth_only ? 0 : ay.kr1 - ay.kr0 + 1;
     return DHPSF_OK;
@@ -109,15 +114,22 @@ static void params_for(const dhpsf_ctx *ctx, int pl, int jd, dhpsf_s *theta, dhp
         dhpsf_lookup_channel(ctx, pl, ctx->res_z[jd], theta, p);
 }
 
-/* Depth tile j of row k: its estimate into the raw ring; its spectrum, mean
- * and scaling kept in slot j for the restoration. */
+/* Raw estimates of grid row k (k from ay.kr0), columns from ax.kr0. */
+static dhpsf_est *raw_row(dhpsf_ctx *ctx, int k)
+{
+    return ctx->raw + (size_t)((k - ctx->ay.kr0) % ctx->raw_rows) * ctx->cols_cap - ctx->ax.kr0;
+}
+
+/* Depth tile j of row k: its estimate into the raw ring; an inner tile's
+ * spectrum, mean and scaling kept in slot j for the restoration. */
 static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
 {
-    dhpsf_slot *sl = ctx->cfg.depth_only ? NULL : &ctx->slots[j];
-    dhpsf_est *raw = ctx->raw + (size_t)(k % ctx->raw_rows) * ctx->cols_cap;
+    const int inner = k >= 0 && k <= ctx->ay.kd && j >= 0 && j <= ctx->ax.kd;
+    dhpsf_slot *sl = ctx->cfg.depth_only || !inner ? NULL : &ctx->slots[j];
+    dhpsf_est *raw = raw_row(ctx, k);
     dhpsf_s mu;
     if (sl) v->s.spec = sl->spec;
-    mu = dhpsf_tile_extract(v, ctx->depth_plane, k * ctx->ay.step, j * ctx->ax.step);
+    mu = dhpsf_tile_extract(v, ctx->depth_plane, k * ctx->ay.step, j * ctx->ax.step, 1);
     dhpsf_fft2_forward(&v->fft, v->s.tile, v->s.rowspec, v->s.spec);
     dhpsf_cepstrum_estimate(v, &raw[j], 1);
     if (sl) { sl->mu = mu; sl->in_shift = v->s.in_shift; sl->flat = v->s.flat; }
@@ -138,7 +150,7 @@ static void restore_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j, int pl)
         v->s.flat = sl->flat;
         mu = sl->mu;
     } else {
-        mu = dhpsf_tile_extract(v, pl, y0, x0);
+        mu = dhpsf_tile_extract(v, pl, y0, x0, 0);
         dhpsf_fft2_forward(&v->fft, v->s.tile, v->s.rowspec, v->s.spec);
     }
     params_for(ctx, pl, jd, &th, &p);
@@ -152,7 +164,7 @@ static void batch_job(void *opaque, int i, int worker)
     dhpsf_ctx *ctx = bt->ctx, *v = &ctx->views[worker];
     v->s.spec = ctx->wscratch[worker].spec;
     if (bt->kind == BATCH_DEPTH) {
-        depth_job(ctx, v, bt->k, i);
+        depth_job(ctx, v, bt->k, ctx->ax.kr0 + i);
     } else {
         const int planes = ctx->cfg.planes;
         restore_job(ctx, v, bt->k, ctx->ax.kr0 + bt->pass + (i / planes) * bt->passes, i % planes);
@@ -187,18 +199,20 @@ static dhpsf_err restore_row(dhpsf_ctx *ctx, int k)
     return DHPSF_OK;
 }
 
-/* Inner tile row k: estimate every depth tile, pick the lobe pairs the row
- * restores with (its own, or a neighbour's when unusable), then restore. */
+/* Tile row k: estimate every depth tile; an inner row then picks the lobe
+ * pairs it restores with (its own, or a neighbour's when unusable) and
+ * restores. */
 static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
 {
-    dhpsf_est *raw = ctx->raw + (size_t)(k % ctx->raw_rows) * ctx->cols_cap;
+    dhpsf_est *raw = raw_row(ctx, k);
+    const int inner_row = k >= 0 && k <= ctx->ay.kd;
     dhpsf_batch bt;
     dhpsf_err e;
     int j;
     bt.ctx = ctx; bt.kind = BATCH_DEPTH; bt.k = k; bt.pass = 0; bt.passes = 1;
-    e = run_batch(ctx, &bt, ctx->ax.kd + 1);
+    e = run_batch(ctx, &bt, ctx->ax.kr1 - ctx->ax.kr0 + 1);
     if (e) return e;
-    for (j = 0; j <= ctx->ax.kd; j++) {
+    for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) {
         dhpsf_est *t = &raw[j];
         dhpsf_s pc = 0;
         /* A tile below the confidence threshold gets no depth, but its own
@@ -207,6 +221,7 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
          * threshold keeps the fixed and float builds in step. */
         int usable = t->has_peak && dhpsf_lookup_z(ctx, t->theta, &t->z, &pc);
         if (!usable) t->valid = 0;
+        if (!inner_row || j < 0 || j > ctx->ax.kd) continue;
         if (usable) {
             /* the table's p at this θ is steadier than the tile's own p */
             ctx->res_theta[j] = t->theta;
@@ -218,7 +233,7 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
             ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
     }
-    return ctx->cfg.depth_only ? DHPSF_OK : restore_row(ctx, k);
+    return ctx->cfg.depth_only || !inner_row ? DHPSF_OK : restore_row(ctx, k);
 }
 
 dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque)
@@ -232,23 +247,49 @@ dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_
 
 /* -------------------------------------------------------- depth output */
 
+/* Final row r of the grid (0 = tile row ay.kr0), columns from 0 (= ax.kr0). */
+static dhpsf_est *fin_row(dhpsf_ctx *ctx, int r)
+{
+    return ctx->fin + (size_t)(r % DHPSF_FIN_ROWS) * ctx->cols_cap;
+}
+
+/* An invalid border tile's stand-in in the depth map: the nearest inner
+ * tile, the one the map held there before border tiles were estimated.
+ * Columns j0..j1 of row src are inner; all = 0 patches only the columns
+ * outside them (dst an inner row), 1 every column (dst a border row). */
+static void stand_in(dhpsf_est *dst, const dhpsf_est *src, int j0, int j1, int cols, int all)
+{
+    int j;
+    for (j = 0; j < cols; j++) {
+        if (!all && j >= j0 && j <= j1) continue;
+        if (!dst[j].valid) dst[j] = src[j < j0 ? j0 : (j > j1 ? j1 : j)];
+    }
+}
+
 static void finalize_depth_row(dhpsf_ctx *ctx, int r)
 {
-    const int h = ctx->cfg.median / 2, cols = ctx->ax.kd + 1, last = ctx->depth_rows_est - 1;
+    const int h = ctx->cfg.median / 2, cols = ctx->ax.kr1 - ctx->ax.kr0 + 1, last = ctx->depth_rows_est - 1;
     const dhpsf_est *src = ctx->raw + (size_t)(r % ctx->raw_rows) * ctx->cols_cap;
-    dhpsf_est *dst = ctx->fin + (size_t)(r % 2) * ctx->cols_cap;
+    dhpsf_est *dst = fin_row(ctx, r);
+    /* inner rows and columns of the grid */
+    const int j0 = -ctx->ax.kr0, j1 = ctx->ax.kd - ctx->ax.kr0, i0 = -ctx->ay.kr0, i1 = ctx->ay.kd - ctx->ay.kr0;
     int j, rr, jj;
     for (j = 0; j < cols; j++) {
+        /* an inner tile's median is over inner tiles only: a border tile
+         * measures less of the frame and must not move a tile that sees
+         * all of its window */
+        const int inner = r >= i0 && r <= i1 && j >= j0 && j <= j1;
         dst[j] = src[j];
         if (!src[j].valid) continue;
         {
             int cnt = 0;
             for (rr = r - h; rr <= r + h; rr++) {
                 const dhpsf_est *row;
-                if (rr < 0 || rr > last) continue;
+                if (rr < 0 || rr > last || (inner && (rr < i0 || rr > i1))) continue;
                 row = ctx->raw + (size_t)(rr % ctx->raw_rows) * ctx->cols_cap;
                 for (jj = j - h; jj <= j + h; jj++)
-                    if (jj >= 0 && jj < cols && row[jj].valid) ctx->zsel[cnt++] = row[jj].z;
+                    if (jj >= 0 && jj < cols && row[jj].valid && (!inner || (jj >= j0 && jj <= j1)))
+                        ctx->zsel[cnt++] = row[jj].z;
             }
             /* With an even count the two middle values may belong to two
              * surfaces; their mean would be a depth no surface has, so keep
@@ -264,30 +305,40 @@ static void finalize_depth_row(dhpsf_ctx *ctx, int r)
         for (j = 0; j < cols; j++) dhpsf_est_public(&dst[j], &ctx->tiles_out[j]);
         ctx->sink.tiles(ctx->sink.user, r, ctx->tiles_out, cols);
     }
+    /* the tiles left with their own estimates; the depth map takes stand-ins.
+     * Top border rows wait for the first inner row (depth_row_needed). */
+    if (r >= i0 && r <= i1) {
+        stand_in(dst, dst, j0, j1, cols, 0);
+        if (r == i0)
+            for (rr = 0; rr < i0; rr++) stand_in(fin_row(ctx, rr), dst, j0, j1, cols, 1);
+    } else if (r > i1) {
+        stand_in(dst, fin_row(ctx, i1), j0, j1, cols, 1);
+    }
 }
 
-/* Grid row whose final values pixel row y needs last. */
+/* Grid row (0 = tile row ay.kr0) whose final values pixel row y needs
+ * last: at least the first inner row, which holds the top rows' stand-ins. */
 static int depth_row_needed(const dhpsf_ctx *ctx, int y)
 {
     const dhpsf_axis *a = &ctx->ay;
-    int k;
-    if (y <= a->tile / 2) return 0;
-    k = (y - a->tile / 2 + a->step - 1) / a->step;
-    return k > a->kd ? a->kd : k;
+    const int c0 = a->tile / 2 + a->kr0 * a->step, last = a->kr1 - a->kr0;
+    int k = y <= c0 ? 0 : (y - c0 + a->step - 1) / a->step;
+    if (k > last) k = last;
+    return k < -a->kr0 ? -a->kr0 : k;
 }
 
 static void emit_depth_row(dhpsf_ctx *ctx, int y)
 {
     const dhpsf_axis *a = &ctx->ay;
+    const int c0 = a->tile / 2 + a->kr0 * a->step, last = a->kr1 - a->kr0;
     int r0, r1, on_centre;
-    if (y <= a->tile / 2) r0 = 0;
-    else r0 = (y - a->tile / 2) / a->step;
-    if (r0 > a->kd) r0 = a->kd;
+    r0 = y <= c0 ? 0 : (y - c0) / a->step;
+    if (r0 > last) r0 = last;
     /* a row on (or outside) a centre row needs only that row: the next one
      * may not be final yet, and even a zero weight must not read it */
-    on_centre = y <= a->tile / 2 || (y - a->tile / 2) % a->step == 0;
-    r1 = (r0 < a->kd && !on_centre) ? r0 + 1 : r0;
-    dhpsf_row_depth(ctx, ctx->fin + (size_t)(r0 % 2) * ctx->cols_cap, ctx->fin + (size_t)(r1 % 2) * ctx->cols_cap, y);
+    on_centre = y <= c0 || (y - c0) % a->step == 0;
+    r1 = (r0 < last && !on_centre) ? r0 + 1 : r0;
+    dhpsf_row_depth(ctx, fin_row(ctx, r0), fin_row(ctx, r1), y);
     if (ctx->sink.row) {
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_DEPTH, 0, y, ctx->row_depth, ctx->cfg.width);
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_CONF, 0, y, ctx->row_conf, ctx->cfg.width);
@@ -323,10 +374,10 @@ dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink)
 {
     if (!ctx) return DHPSF_ERR_ARG;
     if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
-    axis_setup(&ctx->ay, height, ctx->m, ctx->m / ctx->cfg.q);
+    dhpsf_axis_setup(&ctx->ay, height, ctx->m, ctx->m / ctx->cfg.q);
     if (sink) ctx->sink = *sink; else memset(&ctx->sink, 0, sizeof ctx->sink);
     ctx->rows_in = 0;
-    ctx->next_rrow = 0;
+    ctx->next_rrow = ctx->ay.kr0;
     ctx->depth_rows_est = ctx->depth_rows_fin = 0;
     ctx->emitted_restored = ctx->emitted_depth = 0;
     if (!ctx->cfg.depth_only)
@@ -344,22 +395,27 @@ static void store_row(dhpsf_ctx *ctx, const dhpsf_band *b, int i, int y)
                         (const char *)b->plane[pl] + (size_t)i * b->row_stride, b->type, b->pixel_stride);
 }
 
+/* Tile rows whose rows (those inside the frame) have all arrived: border
+ * rows above the frame before inner row 0, those below at the frame's end. */
 static dhpsf_err process_ready(dhpsf_ctx *ctx)
 {
     const dhpsf_axis *a = &ctx->ay;
     dhpsf_err e;
-    while (ctx->next_rrow <= a->kd && ctx->next_rrow * a->step + ctx->m <= ctx->rows_in) {
+    while (ctx->next_rrow <= a->kr1 &&
+           (ctx->next_rrow * a->step + ctx->m < a->len ? ctx->next_rrow * a->step + ctx->m : a->len) <= ctx->rows_in) {
         int k = ctx->next_rrow;
         e = process_depth_row(ctx, k);
         if (e) return e;
-        ctx->depth_rows_est = k + 1;
+        ctx->depth_rows_est = k - a->kr0 + 1;
         if (k == 0 && !ctx->cfg.depth_only) {
             int kk;
             for (kk = a->kr0; kk < 0; kk++)
                 if ((e = restore_row(ctx, kk)) != DHPSF_OK) return e;
         }
         ctx->next_rrow++;
-        emit_restored_until(ctx, ctx->next_rrow * a->step < a->len ? ctx->next_rrow * a->step : a->len);
+        /* restored rows above the next inner tile row are final */
+        if (k >= 0 && k <= a->kd)
+            emit_restored_until(ctx, (k + 1) * a->step < a->len ? (k + 1) * a->step : a->len);
         advance_depth(ctx, 0);
     }
     return DHPSF_OK;

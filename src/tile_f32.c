@@ -2,8 +2,10 @@
  * and out of the library.
  *
  * Outside the frame the image is mirrored (without repeating the edge
- * sample), which continues a flat region flatly and keeps the border tiles'
- * restoration well conditioned. The tile's window-weighted mean μ is
+ * sample) for the restoration, which continues a flat region flatly and keeps
+ * the border tiles' restoration well conditioned; for depth it is filled with
+ * the mean of the tile's part inside (a mirror would hold the lobe pair at
+ * the opposite angle). The tile's window-weighted mean μ is
  * removed: (I − μ)·w is transformed, and μ·w is added back after
  * restoration. The spectrum then carries no DC or window leakage (the
  * cepstrum does not need them, and the Wiener filter must not touch them: a
@@ -33,19 +35,60 @@ static float remove_mean(dhpsf_ctx *ctx, double sum)
     return mu;
 }
 
-float dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0)
+/* The window-weighted mean of the tile's part inside the frame (a depth
+ * tile reaching past the edge is filled with it). */
+static float inside_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0)
+{
+    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
+    const int r0 = y0 < 0 ? -y0 : 0, r1 = y0 + m > h ? h - y0 : m;
+    const int c0 = x0 < 0 ? -x0 : 0, c1 = x0 + n > w ? w - x0 : n;
+    double s = 0.0, wr = 0.0, wc = 0.0;
+    int r, c;
+    for (c = c0; c < c1; c++) wc += ctx->win_n[c];
+    for (r = r0; r < r1; r++) {
+        const float *row = ctx->ring + ((size_t)plane * m + (size_t)((y0 + r) % m)) * w + x0;
+        double rs = 0.0;
+        for (c = c0; c < c1; c++) rs += (double)row[c] * ctx->win_n[c];
+        s += rs * ctx->win_m[r];
+        wr += ctx->win_m[r];
+    }
+    return wr * wc > 0.0 ? (float)(s / (wr * wc)) : 0.0f;
+}
+
+float dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const float *wn = ctx->win_n;
+    const int inside = y0 >= 0 && x0 >= 0 && y0 + m <= h && x0 + n <= w;
+    const float f = fill && !inside ? inside_mean(ctx, plane, y0, x0) : 0.0f;
     double e = 0.0;
     int r, c;
+    fill = fill && !inside;
     for (r = 0; r < m; r++) {
         int y = reflect(y0 + r, h);
         const float *row = ctx->ring + ((size_t)plane * m + (size_t)(y % m)) * w;
         const float wm = ctx->win_m[r];
         float *o = ctx->s.tile + (size_t)r * n;
         float re = 0.0f;
-        if (x0 >= 0 && x0 + n <= w) {
+        if (fill && (y0 + r < 0 || y0 + r >= h)) {
+            for (c = 0; c < n; c++) { float v = f * wm * wn[c]; o[c] = v; re += v; }
+        } else if (fill) {
+            /* inside, within M/4 (N/4) of the frame edge, the sample is
+             * blended into the fill by a half Hann: the frame edge is then no
+             * step (a ramp cut off by the edge would be a straight edge, a
+             * cepstral line), and the taper reaches the border tile's centre
+             * (M/4 from the edge at q = 4). M/4 rather than M/8 on the
+             * development cases (docs/accuracy.md) and the textureless ramp
+             * of tests/unit/test_cepstrum.c (3 false tiles at M/8). */
+            const int dy = y0 + r < h - 1 - (y0 + r) ? y0 + r : h - 1 - (y0 + r);
+            const float ty = dy < m / 4 ? ctx->win_m[2 * dy] : 1.0f;
+            for (c = 0; c < n; c++) {
+                const int x = x0 + c, dx = x < w - 1 - x ? x : w - 1 - x;
+                const float tx = dx < n / 4 ? ctx->win_n[2 * dx] : 1.0f;
+                float v = (x < 0 || x >= w ? f : f + (row[x] - f) * ty * tx) * wm * wn[c];
+                o[c] = v; re += v;
+            }
+        } else if (x0 >= 0 && x0 + n <= w) {
             const float *src = row + x0;
             for (c = 0; c < n; c++) { float v = src[c] * wm * wn[c]; o[c] = v; re += v; }
         } else {
@@ -135,10 +178,11 @@ void dhpsf_row_restored_f32(dhpsf_ctx *ctx, int y, float inv_wy)
 void dhpsf_row_depth_f32(dhpsf_ctx *ctx, const dhpsf_est *t0, const dhpsf_est *t1, int y)
 {
     const dhpsf_axis *a = &ctx->ay;
-    float pos = (float)(y - a->tile / 2) / (float)a->step, fy;
+    const int last = a->kr1 - a->kr0;
+    float pos = (float)(y - a->tile / 2 - a->kr0 * a->step) / (float)a->step, fy;
     int r0 = (int)floorf(pos), x;
     if (pos <= 0.0f) { r0 = 0; pos = 0.0f; }
-    if (r0 >= a->kd) { r0 = a->kd; pos = (float)r0; }
+    if (r0 >= last) { r0 = last; pos = (float)r0; }
     fy = pos - (float)r0;
     for (x = 0; x < ctx->cfg.width; x++) {
         const int j0 = ctx->col_j0[x], j1 = j0 + (ctx->col_f[x] > 0.0f ? 1 : 0);

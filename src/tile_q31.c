@@ -63,18 +63,52 @@ static int32_t finish_tile(dhpsf_ctx *ctx, int64_t sum)
     return mu;
 }
 
-int32_t dhpsf_tile_extract_q31(dhpsf_ctx *ctx, int plane, int y0, int x0)
+/* The window-weighted mean of the tile's part inside the frame (ring
+ * units), the float build's inside_mean: Σ I·w over Σ w in Q16. */
+static int32_t inside_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0)
+{
+    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
+    const int r0 = y0 < 0 ? -y0 : 0, r1 = y0 + m > h ? h - y0 : m;
+    const int c0 = x0 < 0 ? -x0 : 0, c1 = x0 + n > w ? w - x0 : n;
+    int64_t s = 0, wr = 0, wc = 0, wq16;
+    int r, c;
+    for (c = c0; c < c1; c++) wc += ctx->win_n[c];
+    for (r = r0; r < r1; r++) {
+        const int32_t *row = ctx->ring + ((size_t)plane * m + (size_t)((y0 + r) % m)) * w + x0;
+        for (c = c0; c < c1; c++) s += wmul(row[c], ctx->win_m[r], ctx->win_n[c]);
+        wr += ctx->win_m[r];
+    }
+    /* Σw_m, Σw_n < 2^41 (Q30); >> 14 each, product Q32, >> 16: Q16 */
+    wq16 = ((wr >> 14) * (wc >> 14)) >> 16;
+    return wq16 > 0 ? (int32_t)((s * 65536) / wq16) : 0;
+}
+
+int32_t dhpsf_tile_extract_q31(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const int32_t *wn = ctx->win_n;
+    const int inside = y0 >= 0 && x0 >= 0 && y0 + m <= h && x0 + n <= w;
+    const int32_t f = fill && !inside ? inside_mean(ctx, plane, y0, x0) : 0;
     int64_t sum = 0;
     int r, c;
+    fill = fill && !inside;
     for (r = 0; r < m; r++) {
         int y = reflect(y0 + r, h);
         const int32_t *row = ctx->ring + ((size_t)plane * m + (size_t)(y % m)) * w;
         const int32_t wm = ctx->win_m[r];
         int32_t *o = ctx->s.tile + (size_t)r * n;
-        if (x0 >= 0 && x0 + n <= w) {
+        if (fill && (y0 + r < 0 || y0 + r >= h)) {
+            for (c = 0; c < n; c++) { o[c] = wmul(f, wm, wn[c]); sum += o[c]; }
+        } else if (fill) {
+            const int dy = y0 + r < h - 1 - (y0 + r) ? y0 + r : h - 1 - (y0 + r);
+            const int32_t ty = dy < m / 4 ? ctx->win_m[2 * dy] : (int32_t)1 << 30;
+            for (c = 0; c < n; c++) {
+                const int x = x0 + c, dx = x < w - 1 - x ? x : w - 1 - x;
+                const int32_t tx = dx < n / 4 ? ctx->win_n[2 * dx] : (int32_t)1 << 30;
+                const int32_t v = x < 0 || x >= w ? f : f + wmul(row[x] - f, ty, tx);
+                o[c] = wmul(v, wm, wn[c]); sum += o[c];
+            }
+        } else if (x0 >= 0 && x0 + n <= w) {
             const int32_t *src = row + x0;
             for (c = 0; c < n; c++) { o[c] = wmul(src[c], wm, wn[c]); sum += o[c]; }
         } else {
@@ -182,11 +216,11 @@ void dhpsf_row_depth_q31(dhpsf_ctx *ctx, const dhpsf_est *t0, const dhpsf_est *t
 {
     const dhpsf_axis *a = &ctx->ay;
     const uint32_t nan = 0x7fc00000u;
-    int d = y - a->tile / 2, r0, x;
+    int d = y - a->tile / 2 - a->kr0 * a->step, r0, x;
     int32_t fy;
     if (d <= 0) { r0 = 0; fy = 0; }
     else { r0 = d / a->step; fy = (int32_t)((((int64_t)(d - r0 * a->step)) << 16) / a->step); }
-    if (r0 >= a->kd) fy = 0;
+    if (r0 >= a->kr1 - a->kr0) fy = 0;
     for (x = 0; x < ctx->cfg.width; x++) {
         const int j0 = ctx->col_j0[x], j1 = j0 + (ctx->col_f[x] > 0 ? 1 : 0);
         const int64_t fx = ctx->col_f[x], gx = 65536 - fx, gy = 65536 - fy;

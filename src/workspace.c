@@ -54,7 +54,7 @@ static void scratch(carver *k, dhpsf_scratch *s, int m, int nh, int n, int w, in
 size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const dhpsf_calib *cal)
 {
     carver k;
-    int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, med, i;
+    int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, slots, med, i;
     size_t plan = dhpsf_fft2_plan_bytes(m, n);
     void *plan_mem;
     dhpsf_ctx *c;
@@ -62,7 +62,12 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
     derive(cfg, &r, &ks);
     w = 2 * r + 1;
     med = cfg->median;
-    cols_cap = (cfg->width - n) / (n / cfg->q > 0 ? n / cfg->q : 1) + 1;
+    {
+        dhpsf_axis ax;
+        dhpsf_axis_setup(&ax, cfg->width, n, n / cfg->q > 0 ? n / cfg->q : 1);
+        cols_cap = ax.kr1 - ax.kr0 + 1;     /* the depth grid, border tiles included */
+        slots = ax.kd + 1;                  /* inner tiles keep their spectra */
+    }
     k.base = base; k.used = 0;
     c = CARVE(&k, dhpsf_ctx, 1);
     plan_mem = carve(&k, plan);
@@ -98,8 +103,8 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
         if (c) dhpsf_fft2_init(&c->wfft[i], m, n, pm, plan);
     }
     if (!cfg->depth_only) {
-        FIELD(slots, dhpsf_slot, cols_cap);
-        for (i = 0; i < cols_cap; i++) {
+        FIELD(slots, dhpsf_slot, slots);
+        for (i = 0; i < slots; i++) {
             dhpsf_cpx *p_ = CARVE(&k, dhpsf_cpx, (size_t)nh * m);
             if (c) c->slots[i].spec = p_;
         }
@@ -111,7 +116,7 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
     FIELD(col_j0, int, cfg->width);
     FIELD(col_f, dhpsf_s, cfg->width);
     FIELD(raw, dhpsf_est, med * cols_cap);
-    FIELD(fin, dhpsf_est, 2 * cols_cap);
+    FIELD(fin, dhpsf_est, DHPSF_FIN_ROWS * cols_cap);
     FIELD(tiles_out, dhpsf_tile, cols_cap);
     FIELD(zsel, dhpsf_s, med * med);
     FIELD(res_theta, dhpsf_s, cols_cap);

@@ -482,13 +482,15 @@ static void test_grid_geometry(void **state)
     assert_int_equal(dhpsf_grid_for(ctx, H, &g), DHPSF_OK);
     assert_int_equal(g.step_x, T / Q);
     assert_int_equal(g.step_y, T / Q);
-    assert_int_equal(g.x0, T / 2);
-    assert_int_equal(g.y0, T / 2);
-    assert_int_equal(g.cols, (W - T) / (T / Q) + 1);
-    assert_int_equal(g.rows, (H - T) / (T / Q) + 1);
-    /* last depth tile inside the frame, one more would not be */
-    assert_true((g.cols - 1) * g.step_x + T <= W && g.cols * g.step_x + T > W);
-    assert_true(g.restore_cols > g.cols && g.restore_rows > g.rows);
+    /* border tiles: the first centre within M/4 of the edge, one step
+     * further in would not be; the last within M/4 of the far edge */
+    assert_true(g.x0 <= T / 4 && g.x0 + g.step_x > T / 4 && g.x0 < T / 2);
+    assert_true(g.y0 <= T / 4 && g.y0 + g.step_y > T / 4 && g.y0 < T / 2);
+    assert_true(g.x0 + (g.cols - 1) * g.step_x >= W - 1 - T / 4 && g.x0 + (g.cols - 2) * g.step_x < W - 1 - T / 4);
+    assert_true(g.y0 + (g.rows - 1) * g.step_y >= H - 1 - T / 4 && g.y0 + (g.rows - 2) * g.step_y < H - 1 - T / 4);
+    /* the inner tiles among them: windows inside the frame */
+    assert_true(g.cols > (W - T) / (T / Q) + 1 && g.rows > (H - T) / (T / Q) + 1);
+    assert_true(g.restore_cols == g.cols && g.restore_rows == g.rows);
     tu_ws_free(&w);
 }
 
