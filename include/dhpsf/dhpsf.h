@@ -304,10 +304,12 @@ typedef struct {
 
 /* Geometry of the depth grid for a frame height (the width is the context's). */
 typedef struct {
-    int cols, rows;          /* depth tiles: those whose M×N window lies inside the frame */
+    int cols, rows;          /* depth tiles: the inner ones (M×N window inside the frame) and the
+                              * border ones past each edge, the outermost centred within N/4
+                              * (M/4) of the edge */
     int step_x, step_y;      /* N/q, M/q */
-    int x0, y0;              /* centre of tile (0,0): (N/2, M/2) */
-    int restore_cols, restore_rows;  /* tiles of the restoration grid (depth grid + border) */
+    int x0, y0;              /* centre of grid tile (0,0), a border tile: within (N/4, M/4) */
+    int restore_cols, restore_rows;  /* tiles of the restoration grid: the same grid (0 with depth_only) */
 } dhpsf_grid;
 
 DHPSF_API dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);

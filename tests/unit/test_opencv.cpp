@@ -14,11 +14,11 @@
 //   pipeline   a small OpenCV implementation of the whole tile estimator (window → dft →
 //              log power → idft → annulus → GaussianBlur → peak → 3×3 Gaussian fit →
 //              θ, p, confidence) as an independent reference for the golden float
-//              vectors (tests/golden/*.bin: tiles, and every tile of the frames)
+//              vectors (tests/golden/*.bin: tiles, and every inner tile of the frames)
 //   median     the depth grid's median filter (3, 5) vs cv::medianBlur on the raw
 //              per-tile z of a frame with outlier patches. The library's median skips
 //              invalid tiles and shrinks at the grid border, cv::medianBlur replicates
-//              the border: compared on interior tiles of an all-valid grid
+//              the border: compared on interior inner tiles of an all-valid grid
 // Prints one line per check and ends with "N passed, N failed"; exit status 1
 // on any failure, 77 (skipped) in the fixed build.
 #include <opencv2/core.hpp>
@@ -496,12 +496,16 @@ void check_frame_vector(const char *name)
     }
     std::vector<float> th = sec_f32(v.g, "tile_theta"), p = sec_f32(v.g, "tile_p"), conf = sec_f32(v.g, "tile_conf");
     Agree a;
+    // grid tile (0, 0) is a border tile: ey rows and ex columns precede the inner tiles
+    const int ey = (m / 4 + sy - 1) / sy, ex = (n / 4 + sx - 1) / sx;
     for (int kr = 0; kr < grid[1]; kr++)
         for (int kc = 0; kc < grid[0]; kc++) {
+            const int y0 = (kr - ey) * sy, x0 = (kc - ex) * sx;
+            if (y0 < 0 || x0 < 0 || y0 + m > H || x0 + n > W) continue;  // border tiles: the library's own fill
             cv::Mat tile(m, n, CV_32F);
             for (int y = 0; y < m; y++)
                 for (int x = 0; x < n; x++)
-                    tile.at<float>(y, x) = img[((size_t)(kr * sy + y) * W + (kc * sx + x)) * planes + dp];
+                    tile.at<float>(y, x) = img[((size_t)(y0 + y) * W + (x0 + x)) * planes + dp];
             size_t i = (size_t)kr * grid[0] + kc;
             a.add(opencv_estimate(tile, rc, &v.cal.cal), th[i], p[i], conf[i]);
         }
@@ -605,8 +609,11 @@ void check_median()
         cv::medianBlur(rawz, ref, k);
         int compared = 0, differ = 0, changed = 0;
         double maxd = 0;
-        for (int r = h; r < rows - h; r++)
-            for (int c = h; c < cols - h; c++) {
+        // an inner tile's median is over inner tiles only (docs/algorithm.md §2.7):
+        // compared where the whole neighbourhood is inner
+        const int e = (64 / 4 + 15) / 16, ri1 = e + (H - 64) / 16, ci1 = e + (W - 64) / 16;
+        for (int r = e + h; r <= ri1 - h; r++)
+            for (int c = e + h; c <= ci1 - h; c++) {
                 bool all_valid = true;
                 for (int rr = r - h; rr <= r + h; rr++)
                     for (int cc = c - h; cc <= c + h; cc++) all_valid = all_valid && tiles[0][rr * cols + cc].valid;
