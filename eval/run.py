@@ -7,7 +7,8 @@ elements, scored per pixel as a user sees it (docs/accuracy.md).
 Cases come from eval/cases.txt (committed, held-out third fixed before any
 tuning); textures from eval/textures.txt (Debian data packages). For every
 case: simulate the scene with dhpsf-sim, run dhpsf with our defaults at
-M = 256 and 128 and with the paper's method at M = 256, and score.
+M = 256 and 128 and with the paper's method at M = 256 (its depth map from
+the inner tiles alone, held to the edges: paper_border), and score.
 
 Scoring, per pixel of the full frame (depth to the frame edges counts):
   textured   pixels outside the flat rectangles (grown by 16 px) and outside
@@ -402,8 +403,44 @@ def run_case(case, cals, tex, out, logf, sets):
             c += ["--bayer", "RGGB"]
         run(c, logf)
         step = int(OPTIONS[s][OPTIONS[s].index("--tile") + 1]) // 4
+        if s.startswith("paper"):
+            paper_border(d, s, step * 4, step)
         res[s] = score(sc, d, s, case, step)
     return res
+
+
+def paper_border(d, set_name, m, step):
+    """The paper's method has depth tiles only inside the frame: its depth map
+    is rebuilt from the inner tiles of the run's tile grid (their median is
+    over inner tiles only, as it always was), bilinear between their centres,
+    held beyond the outermost ones, a pixel valid with half its weight from
+    valid tiles — the core's interpolation before it had border tiles."""
+    zp = os.path.join(d, set_name + ".depth.pfm")
+    z0 = read_pfm(zp)
+    h, w = z0.shape
+    e = -(-(m // 4) // step)
+    kr, kc = (h - m) // step + 1, (w - m) // step + 1
+    zt = np.zeros((kr, kc)); vt = np.zeros((kr, kc))
+    with open(os.path.join(d, set_name + ".tiles.csv")) as f:
+        next(f)
+        for line in f:
+            row, col, th, p, conf, z, valid = line.strip().split(",")
+            r, c = int(row) - e, int(col) - e
+            if 0 <= r < kr and 0 <= c < kc and int(valid):
+                zt[r, c], vt[r, c] = float(z), 1.0
+    yp = np.clip((np.arange(h) - m / 2) / step, 0, kr - 1)
+    xp = np.clip((np.arange(w) - m / 2) / step, 0, kc - 1)
+    y0 = np.floor(yp).astype(int); x0 = np.floor(xp).astype(int)
+    y1 = np.minimum(y0 + 1, kr - 1); x1 = np.minimum(x0 + 1, kc - 1)
+    fy, fx = (yp - y0)[:, None], (xp - x0)[None, :]
+    zs = np.zeros((h, w)); ws = np.zeros((h, w))
+    for yy, xx, wt in ((y0, x0, (1 - fy) * (1 - fx)), (y0, x1, (1 - fy) * fx),
+                       (y1, x0, fy * (1 - fx)), (y1, x1, fy * fx)):
+        v = vt[yy][:, xx]
+        zs += wt * v * zt[yy][:, xx]
+        ws += wt * v
+    z = np.where(ws >= 0.5, zs / np.maximum(ws, 1e-12), np.nan)
+    write_pfm(zp, z)
 
 
 def pct(v):

@@ -80,8 +80,9 @@ static double run(dhpsf_ctx *ctx, const dhpsf_band *b)
 }
 
 /* The pipeline's own transforms for one frame: per inner tile forward +
- * partial cepstrum inverse + restoration inverse; per border tile forward +
- * inverse. */
+ * partial cepstrum inverse + restoration inverse; per border tile the same
+ * plus a second forward (its depth window is filled, its restoration window
+ * mirrored). */
 static double fft_only(dhpsf_ctx *c1, int inner, int border)
 {
     dhpsf_scratch *s = &c1->s;
@@ -94,8 +95,8 @@ static double fft_only(dhpsf_ctx *c1, int inner, int border)
         double t0 = now();
         for (i = 0; i < inner + border; i++) {
             dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec2);
-            if (i < inner)
-                dhpsf_fft2_inverse_sym_partial(&c1->fft, s->logp, c1->r, s->colbuf, s->cep_rows, s->rowout, s->cep);
+            if (i >= inner) dhpsf_fft2_forward(&c1->fft, s->tile, s->rowspec, s->spec2);
+            dhpsf_fft2_inverse_sym_partial(&c1->fft, s->logp, c1->r, s->colbuf, s->cep_rows, s->rowout, s->cep);
             dhpsf_fft2_inverse(&c1->fft, s->spec, s->rowspec, s->tile);
         }
         t0 = (now() - t0) * 1e3;
@@ -184,8 +185,9 @@ int main(int argc, char **argv)
         return 1;
     }
     dhpsf_grid_for(c1, H, &g);
-    inner = g.cols * g.rows;
-    border = g.restore_cols * g.restore_rows - inner;
+    /* inner tiles (window inside the frame) share one forward transform */
+    inner = ((W - c1->n) / g.step_x + 1) * ((H - c1->m) / g.step_y + 1);
+    border = g.cols * g.rows - inner;
 
     t_fftw = fftw_forward(inner);
     t_depth = run(cd, &b);
@@ -201,13 +203,13 @@ int main(int argc, char **argv)
     printf("arithmetic %s\n", dhpsf_arithmetic());
     printf("vector_fft %s\n", c1->fft.vec ? "yes" : "no");
     printf("threads %d count\n", threads);
-    printf("tiles %d count\n", inner);
-    printf("restore_tiles %d count\n", inner + border);
+    printf("tiles %d count\n", inner + border);
+    printf("restore_tiles %d count\n", g.restore_cols * g.restore_rows);
     printf("fftw_forward_ms %.2f ms\n", t_fftw);
     printf("fft_only_ms %.2f ms\n", t_fft);
     printf("fft_only_scalar_fft_ms %.2f ms\n", t_fft_s);
     printf("depth_ms %.2f ms\n", t_depth);
-    printf("depth_ms_per_tile %.3f ms\n", t_depth / inner);
+    printf("depth_ms_per_tile %.3f ms\n", t_depth / (inner + border));
     printf("depth_restore_ms %.2f ms\n", t_dr);
     printf("depth_restore_scalar_fft_ms %.2f ms\n", t_dr_s);
     printf("depth_restore_mt_ms %.2f ms\n", t_mt);
