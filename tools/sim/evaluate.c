@@ -33,11 +33,24 @@ static int pick(char *out, size_t cap, const char *dir, const char *a, const cha
     return file_exists(out);
 }
 
+/* Tiles of one axis of the core's grid (src/stream.c, dhpsf_axis_setup):
+ * `*before` border tiles ahead of the inner ones, the outermost centres
+ * within tile/4 of the edges. */
+static int grid_axis(int len, int tile, int step, int *before)
+{
+    int k1 = (len - tile) / step;
+    while (tile / 2 + k1 * step < len - 1 - tile / 4)
+        k1++;
+    *before = (tile / 4 + step - 1) / step;
+    return k1 + *before + 1;
+}
+
 /*
- * Per depth tile of `dhpsf --grid`: tile (k, j) is the M×N window at rows
- * k·M/q.., columns j·N/q.. (dhpsf_grid). Its reference depth is the truth
- * under the window, Hann-weighted as the estimator weights it; a window "at
- * one depth" spans at most --span-tol mm of truth. A flat tile's window,
+ * Per depth tile of `dhpsf --grid`: grid tile (k, j) is the M×N window at
+ * rows (k − ey)·M/q.., columns (j − ex)·N/q.. (dhpsf_grid: ey, ex border
+ * tiles precede the inner ones). Its reference depth is the truth under the
+ * window's part inside the frame, Hann-weighted as the estimator weights
+ * it; a window "at one depth" spans at most --span-tol mm of truth. A flat tile's window,
  * grown by --flat-margin px (the PSF's reach), lies wholly in flat.pgm.
  */
 int cmd_evaluate(int argc, char **argv)
@@ -73,7 +86,7 @@ int cmd_evaluate(int argc, char **argv)
     int N = (int)tile[0], M = (int)tile[1], sx = N / (int)q, sy = M / (int)q;
     if (sx < 1 || sy < 1 || N > w || M > h)
         die("evaluate: tile %dx%d, q %ld does not fit a %dx%d scene", N, M, q, w, h);
-    int cols = (w - N) / sx + 1, rows = (h - M) / sy + 1;
+    int ex, ey, cols = grid_axis(w, N, sx, &ex), rows = grid_axis(h, M, sy, &ey);
     if (cols != gw || rows != gh)
         die("evaluate: %s is %dx%d tiles, but a %dx%d scene with %dx%d tiles and q %ld has %dx%d (pass the tile "
             "and q dhpsf used)",
@@ -116,10 +129,10 @@ int cmd_evaluate(int argc, char **argv)
     double se = 0.0, sum = 0.0, worst = 0.0, zmin = INFINITY, zmax = -INFINITY;
     for (int k = 0; k < rows; k++)
         for (int j = 0; j < cols; j++) {
-            int x0 = j * sx, y0 = k * sy;
+            int x0 = (j - ex) * sx, y0 = (k - ey) * sy;
             double lo = INFINITY, hi = -INFINITY, sw = 0.0, sz = 0.0;
-            for (int y = 0; y < M; y++)
-                for (int x = 0; x < N; x++) {
+            for (int y = y0 < 0 ? -y0 : 0; y < M && y0 + y < h; y++)
+                for (int x = x0 < 0 ? -x0 : 0; x < N && x0 + x < w; x++) {
                     double v = T[(size_t)(y0 + y) * w + x0 + x], wt = hy[y] * hx[x];
                     lo = v < lo ? v : lo;
                     hi = v > hi ? v : hi;
