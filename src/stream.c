@@ -125,9 +125,17 @@ static dhpsf_est *raw_row(dhpsf_ctx *ctx, int k)
 static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
 {
     const int inner = k >= 0 && k <= ctx->ay.kd && j >= 0 && j <= ctx->ax.kd;
+    const int cy = k * ctx->ay.step + ctx->m / 2, cx = j * ctx->ax.step + ctx->n / 2;
     dhpsf_slot *sl = ctx->cfg.depth_only || !inner ? NULL : &ctx->slots[j];
     dhpsf_est *raw = raw_row(ctx, k);
     dhpsf_s mu;
+    /* A border tile centred on or beyond the edge (q <= 2) would see half
+     * its window or less: no depth, its stand-in holds (at q >= 3 every
+     * border centre lies inside, at M/4 from the edge for q = 4 and 8). */
+    if (!inner && (cy <= 0 || cy >= ctx->ay.len - 1 || cx <= 0 || cx >= ctx->ax.len - 1)) {
+        memset(&raw[j], 0, sizeof raw[j]);
+        return;
+    }
     if (sl) v->s.spec = sl->spec;
     mu = dhpsf_tile_extract(v, ctx->depth_plane, k * ctx->ay.step, j * ctx->ax.step, 1);
     dhpsf_fft2_forward(&v->fft, v->s.tile, v->s.rowspec, v->s.spec);
