@@ -34,6 +34,40 @@ void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step)
     while (tile / 2 + a->kr1 * step < len - 1 - tile / 4) a->kr1++;
 }
 
+/* The part of a border depth tile's window that holds data: the part inside
+ * the frame, cut on the other axis to the same extent, so that the data
+ * region (and the taper at its cut edges) has one shape both ways. A region
+ * narrow along x alone smears the spectrum along u alone: of an object
+ * lattice's two equal cepstral peaks (a checkerboard's (0, 2P) and (2P, 0))
+ * one would lose height, the other pass for the lobe pair with a confident
+ * margin (issue #9, tests/cli/test_periodic.sh). With one shape both ways
+ * the two stay as equal as in an inner tile. The extra cut is taken on the
+ * side nearer the frame edge. */
+void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[4])
+{
+    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
+    int ly, lx, l;
+    R[0] = y0 < 0 ? 0 : y0;
+    R[1] = y0 + m > h ? h : y0 + m;
+    R[2] = x0 < 0 ? 0 : x0;
+    R[3] = x0 + n > w ? w : x0 + n;
+    ly = R[1] - R[0];
+    lx = R[3] - R[2];
+    l = ly < lx ? ly : lx;
+    if (ly > l) {
+        if (y0 < 0) R[0] += ly - l;                 /* extend the cut it has */
+        else if (y0 + m > h) R[1] -= ly - l;
+        else if (2 * y0 + m < h) R[0] += ly - l;    /* upper half: cut the top */
+        else R[1] -= ly - l;
+    }
+    if (lx > l) {
+        if (x0 < 0) R[2] += lx - l;
+        else if (x0 + n > w) R[3] -= lx - l;
+        else if (2 * x0 + n < w) R[2] += lx - l;
+        else R[3] -= lx - l;
+    }
+}
+
 dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_ctx **out)
 {
     dhpsf_config c;

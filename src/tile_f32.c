@@ -35,13 +35,13 @@ static float remove_mean(dhpsf_ctx *ctx, double sum)
     return mu;
 }
 
-/* The window-weighted mean of the tile's part inside the frame (a depth
- * tile reaching past the edge is filled with it). */
-static float inside_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0)
+/* The window-weighted mean of the tile's data region R (frame coordinates,
+ * dhpsf_tile_data_region): a depth tile reaching past the edge is filled
+ * with it. */
+static float inside_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0, const int R[4])
 {
-    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
-    const int r0 = y0 < 0 ? -y0 : 0, r1 = y0 + m > h ? h - y0 : m;
-    const int c0 = x0 < 0 ? -x0 : 0, c1 = x0 + n > w ? w - x0 : n;
+    const int m = ctx->m, w = ctx->cfg.width;
+    const int r0 = R[0] - y0, r1 = R[1] - y0, c0 = R[2] - x0, c1 = R[3] - x0;
     double s = 0.0, wr = 0.0, wc = 0.0;
     int r, c;
     for (c = c0; c < c1; c++) wc += ctx->win_n[c];
@@ -60,32 +60,39 @@ float dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const float *wn = ctx->win_n;
     const int inside = y0 >= 0 && x0 >= 0 && y0 + m <= h && x0 + n <= w;
-    const float f = fill && !inside ? inside_mean(ctx, plane, y0, x0) : 0.0f;
+    int d[4] = { 0, 0, 0, 0 };
+    float f = 0.0f;
     double e = 0.0;
     int r, c;
     fill = fill && !inside;
+    if (fill) {
+        dhpsf_tile_data_region(ctx, y0, x0, d);
+        f = inside_mean(ctx, plane, y0, x0, d);
+    }
     for (r = 0; r < m; r++) {
         int y = reflect(y0 + r, h);
         const float *row = ctx->ring + ((size_t)plane * m + (size_t)(y % m)) * w;
         const float wm = ctx->win_m[r];
         float *o = ctx->s.tile + (size_t)r * n;
         float re = 0.0f;
-        if (fill && (y0 + r < 0 || y0 + r >= h)) {
+        if (fill && (y0 + r < d[0] || y0 + r >= d[1])) {
             for (c = 0; c < n; c++) { float v = f * wm * wn[c]; o[c] = v; re += v; }
         } else if (fill) {
-            /* inside, within M/4 (N/4) of the frame edge, the sample is
-             * blended into the fill by a half Hann: the frame edge is then no
-             * step (a ramp cut off by the edge would be a straight edge, a
-             * cepstral line), and the taper reaches the border tile's centre
-             * (M/4 from the edge at q = 4). M/4 rather than M/8 on the
-             * development cases (docs/accuracy.md) and the textureless ramp
-             * of tests/unit/test_cepstrum.c (3 false tiles at M/8). */
-            const int dy = y0 + r < h - 1 - (y0 + r) ? y0 + r : h - 1 - (y0 + r);
+            /* inside the data region (the frame's part, cut to one shape
+             * both ways), within M/4 (N/4) of its edge, the
+             * sample is blended into the fill by a half Hann: the edge is
+             * then no step (a ramp cut off by the edge would be a straight
+             * edge, a cepstral line), and the taper reaches the border
+             * tile's centre (M/4 from the edge at q = 4). M/4 rather than
+             * M/8 on the development cases (docs/accuracy.md) and the
+             * textureless ramp of tests/unit/test_cepstrum.c (3 false tiles
+             * at M/8). */
+            const int yy = y0 + r, dy = yy - d[0] < d[1] - 1 - yy ? yy - d[0] : d[1] - 1 - yy;
             const float ty = dy < m / 4 ? ctx->win_m[2 * dy] : 1.0f;
             for (c = 0; c < n; c++) {
-                const int x = x0 + c, dx = x < w - 1 - x ? x : w - 1 - x;
+                const int x = x0 + c, dx = x - d[2] < d[3] - 1 - x ? x - d[2] : d[3] - 1 - x;
                 const float tx = dx < n / 4 ? ctx->win_n[2 * dx] : 1.0f;
-                float v = (x < 0 || x >= w ? f : f + (row[x] - f) * ty * tx) * wm * wn[c];
+                float v = (dx < 0 ? f : f + (row[x] - f) * ty * tx) * wm * wn[c];
                 o[c] = v; re += v;
             }
         } else if (x0 >= 0 && x0 + n <= w) {
