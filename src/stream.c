@@ -35,14 +35,18 @@ void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step)
 }
 
 /* The part of a border depth tile's window that holds data: the part inside
- * the frame, cut on the other axis to the same extent, so that the data
- * region (and the taper at its cut edges) has one shape both ways. A region
+ * the frame, cut on the other axis to the same extent (and tapered at its
+ * cut ends like the frame edge), so that the data region is as wide as it is
+ * tall. A region
  * narrow along x alone smears the spectrum along u alone: of an object
  * lattice's two equal cepstral peaks (a checkerboard's (0, 2P) and (2P, 0))
  * one would lose height, the other pass for the lobe pair with a confident
- * margin (issue #9, tests/cli/test_periodic.sh). With one shape both ways
- * the two stay as equal as in an inner tile. The extra cut is taken on the
- * side nearer the frame edge. */
+ * margin (issue #9, tests/cli/test_periodic.sh). With one extent both ways
+ * the two lose alike and stay as tied as in an inner tile (margin <= 0 on
+ * the 8-px checkerboard, against 12–41 with the x-only cut). The extra cut of an axis that
+ * reaches past no edge is split between its two ends, so the region stays
+ * centred on the tile along it (on the development cases 0.3 points higher
+ * within ±2 mm than cutting one end; docs/accuracy.md). */
 void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[4])
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
@@ -57,14 +61,12 @@ void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[4])
     if (ly > l) {
         if (y0 < 0) R[0] += ly - l;                 /* extend the cut it has */
         else if (y0 + m > h) R[1] -= ly - l;
-        else if (2 * y0 + m < h) R[0] += ly - l;    /* upper half: cut the top */
-        else R[1] -= ly - l;
+        else { R[0] += (ly - l) / 2; R[1] -= ly - l - (ly - l) / 2; }
     }
     if (lx > l) {
         if (x0 < 0) R[2] += lx - l;
         else if (x0 + n > w) R[3] -= lx - l;
-        else if (2 * x0 + n < w) R[2] += lx - l;
-        else R[3] -= lx - l;
+        else { R[2] += (lx - l) / 2; R[3] -= lx - l - (lx - l) / 2; }
     }
 }
 
