@@ -63,13 +63,13 @@ static int32_t finish_tile(dhpsf_ctx *ctx, int64_t sum)
     return mu;
 }
 
-/* The window-weighted mean of the tile's part inside the frame (ring
- * units), the float build's inside_mean: Σ I·w over Σ w in Q16. */
-static int32_t inside_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0)
+/* The window-weighted mean of the tile's data region R (frame coordinates,
+ * dhpsf_tile_data_region; ring units), the float build's inside_mean:
+ * Σ I·w over Σ w in Q16. */
+static int32_t inside_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0, const int R[4])
 {
-    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
-    const int r0 = y0 < 0 ? -y0 : 0, r1 = y0 + m > h ? h - y0 : m;
-    const int c0 = x0 < 0 ? -x0 : 0, c1 = x0 + n > w ? w - x0 : n;
+    const int m = ctx->m, w = ctx->cfg.width;
+    const int r0 = R[0] - y0, r1 = R[1] - y0, c0 = R[2] - x0, c1 = R[3] - x0;
     int64_t s = 0, wr = 0, wc = 0, wq16;
     int r, c;
     for (c = c0; c < c1; c++) wc += ctx->win_n[c];
@@ -88,24 +88,29 @@ int32_t dhpsf_tile_extract_q31(dhpsf_ctx *ctx, int plane, int y0, int x0, int fi
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const int32_t *wn = ctx->win_n;
     const int inside = y0 >= 0 && x0 >= 0 && y0 + m <= h && x0 + n <= w;
-    const int32_t f = fill && !inside ? inside_mean(ctx, plane, y0, x0) : 0;
+    int d[4] = { 0, 0, 0, 0 };
+    int32_t f = 0;
     int64_t sum = 0;
     int r, c;
     fill = fill && !inside;
+    if (fill) {
+        dhpsf_tile_data_region(ctx, y0, x0, d);
+        f = inside_mean(ctx, plane, y0, x0, d);
+    }
     for (r = 0; r < m; r++) {
         int y = reflect(y0 + r, h);
         const int32_t *row = ctx->ring + ((size_t)plane * m + (size_t)(y % m)) * w;
         const int32_t wm = ctx->win_m[r];
         int32_t *o = ctx->s.tile + (size_t)r * n;
-        if (fill && (y0 + r < 0 || y0 + r >= h)) {
+        if (fill && (y0 + r < d[0] || y0 + r >= d[1])) {
             for (c = 0; c < n; c++) { o[c] = wmul(f, wm, wn[c]); sum += o[c]; }
         } else if (fill) {
-            const int dy = y0 + r < h - 1 - (y0 + r) ? y0 + r : h - 1 - (y0 + r);
+            const int yy = y0 + r, dy = yy - d[0] < d[1] - 1 - yy ? yy - d[0] : d[1] - 1 - yy;
             const int32_t ty = dy < m / 4 ? ctx->win_m[2 * dy] : (int32_t)1 << 30;
             for (c = 0; c < n; c++) {
-                const int x = x0 + c, dx = x < w - 1 - x ? x : w - 1 - x;
+                const int x = x0 + c, dx = x - d[2] < d[3] - 1 - x ? x - d[2] : d[3] - 1 - x;
                 const int32_t tx = dx < n / 4 ? ctx->win_n[2 * dx] : (int32_t)1 << 30;
-                const int32_t v = x < 0 || x >= w ? f : f + wmul(row[x] - f, ty, tx);
+                const int32_t v = dx < 0 ? f : f + wmul(row[x] - f, ty, tx);
                 o[c] = wmul(v, wm, wn[c]); sum += o[c];
             }
         } else if (x0 >= 0 && x0 + n <= w) {
