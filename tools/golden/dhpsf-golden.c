@@ -239,24 +239,35 @@ static void check_margin(const char *name, int idx, const dhpsf_tile *t, const d
 }
 
 /* The confidence threshold of a vector: the middle of the widest gap between
- * the tiles' confidences inside [1.5, 5] (around the library's default of 3),
- * so that no tile sits near it. */
-static float pick_conf_min(const float *conf, int n)
+ * the tiles' confidences inside [1.5, hi] (around the library's default of
+ * 3), so that no tile sits near it. */
+static float conf_gap(const float *conf, int n, float hi, int *clear)
 {
     float *v = (float *)xmalloc(sizeof(float) * (size_t)(n + 2));
-    float best_lo = 1.5f, best_hi = 1.5f;
+    float best_lo = 1.5f, best_hi = 1.5f, t;
     int i, j, k = 0;
     v[k++] = 1.5f;
-    v[k++] = 5.0f;
+    v[k++] = hi;
     for (i = 0; i < n; i++)
-        if (conf[i] > 1.5f && conf[i] < 5.0f) v[k++] = conf[i];
+        if (conf[i] > 1.5f && conf[i] < hi) v[k++] = conf[i];
     for (i = 1; i < k; i++)   /* insertion sort: a few dozen values */
-        for (j = i; j > 0 && v[j - 1] > v[j]; j--) { float t = v[j]; v[j] = v[j - 1]; v[j - 1] = t; }
+        for (j = i; j > 0 && v[j - 1] > v[j]; j--) { float tt = v[j]; v[j] = v[j - 1]; v[j - 1] = tt; }
     for (i = 1; i < k; i++)
         if (v[i] - v[i - 1] > best_hi - best_lo) { best_lo = v[i - 1]; best_hi = v[i]; }
     free(v);
     /* a round value: the vector states it in its config */
-    return floorf(0.5f * (best_lo + best_hi) * 100.0f + 0.5f) / 100.0f;
+    t = floorf(0.5f * (best_lo + best_hi) * 100.0f + 0.5f) / 100.0f;
+    *clear = best_lo <= 0.95f * t && best_hi >= 1.05f * t;   /* check_margin's 5% */
+    return t;
+}
+
+/* [1.5, 5] first; a frame whose grid holds many tiles (the border tiles) may
+ * leave no gap there that clears check_margin, then [1.5, 8]. */
+static float pick_conf_min(const float *conf, int n)
+{
+    int clear;
+    float t = conf_gap(conf, n, 5.0f, &clear);
+    return clear ? t : conf_gap(conf, n, 8.0f, &clear);
 }
 
 /* Fixed build: the float vector DIR/NAME.bin must exist; its confidence
