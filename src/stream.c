@@ -5,8 +5,9 @@
  *  - border tiles reaching past the frame edge until the outermost centre is
  *    within M/4 (N/4) of the edge, so that every pixel has at least half a
  *    window's weight.
- * Every tile gets θ, p, confidence and z; a border tile's window is filled
- * outside the frame with the mean of its part inside (no lobe pair there),
+ * Every tile gets θ, p, confidence and z; a border tile's window holds data
+ * in its part inside the frame, cut along the other axis to the same extent
+ * (dhpsf_tile_data_region), and the mean of that region elsewhere (no lobe pair there),
  * so its depth is measured on what the frame holds and its confidence drops
  * with the samples it lacks. Where a border tile is invalid, the depth map
  * holds the nearest inner tile instead (its stand-in, as if the border tile

@@ -4,8 +4,8 @@
  * Outside the frame the image is mirrored (without repeating the edge
  * sample) for the restoration, which continues a flat region flatly and keeps
  * the border tiles' restoration well conditioned; for depth it is filled with
- * the mean of the tile's part inside (a mirror would hold the lobe pair at
- * the opposite angle). The tile's window-weighted mean μ is
+ * the mean of the tile's data region (its part inside, cut to the same extent
+ * both ways; a mirror would hold the lobe pair at the opposite angle). The tile's window-weighted mean μ is
  * removed: (I − μ)·w is transformed, and μ·w is added back after
  * restoration. The spectrum then carries no DC or window leakage (the
  * cepstrum does not need them, and the Wiener filter must not touch them: a
