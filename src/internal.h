@@ -84,8 +84,9 @@ typedef struct {
 void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step);
 
 /* The data region of a depth tile reaching past the frame edge, frame
- * coordinates: rows R[0]..R[1]−1, columns R[2]..R[3]−1 (stream.c). */
-void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[4]);
+ * coordinates: rows R[0]..R[1]−1, columns R[2]..R[3]−1; the edges its taper
+ * counts from: rows R[4], R[5]−1, columns R[6], R[7]−1 (stream.c). */
+void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8]);
 
 /* Final depth rows kept (ring): a border row's stand-ins come from the
  * nearest inner row, at most 3 rows away (q <= 8). */

@@ -48,7 +48,7 @@ void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step)
  * reaches past no edge is split between its two ends, so the region stays
  * centred on the tile along it (on the development cases 0.3 points higher
  * within ±2 mm than cutting one end; docs/accuracy.md). */
-void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[4])
+void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8])
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     int ly, lx, l;
@@ -69,6 +69,12 @@ void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[4])
         else if (x0 + n > w) R[3] -= lx - l;
         else { R[2] += (lx - l) / 2; R[3] -= lx - l - (lx - l) / 2; }
     }
+    /* the taper's edges: the region's where it ends inside the window, the
+     * frame's where it ends with the window (the Hann window tapers there) */
+    R[4] = R[0] > y0 ? R[0] : 0;
+    R[5] = R[1] < y0 + m ? R[1] : h;
+    R[6] = R[2] > x0 ? R[2] : 0;
+    R[7] = R[3] < x0 + n ? R[3] : w;
 }
 
 dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_ctx **out)

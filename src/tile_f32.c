@@ -60,7 +60,7 @@ float dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const float *wn = ctx->win_n;
     const int inside = y0 >= 0 && x0 >= 0 && y0 + m <= h && x0 + n <= w;
-    int d[4] = { 0, 0, 0, 0 };
+    int d[8] = { 0, 0, 0, 0, 0, 0, 0, 0 };
     float f = 0.0f;
     double e = 0.0;
     int r, c;
@@ -87,12 +87,12 @@ float dhpsf_tile_extract_f32(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill
              * M/8 on the development cases (docs/accuracy.md) and the
              * textureless ramp of tests/unit/test_cepstrum.c (3 false tiles
              * at M/8). */
-            const int yy = y0 + r, dy = yy - d[0] < d[1] - 1 - yy ? yy - d[0] : d[1] - 1 - yy;
+            const int yy = y0 + r, dy = yy - d[4] < d[5] - 1 - yy ? yy - d[4] : d[5] - 1 - yy;
             const float ty = dy < m / 4 ? ctx->win_m[2 * dy] : 1.0f;
             for (c = 0; c < n; c++) {
-                const int x = x0 + c, dx = x - d[2] < d[3] - 1 - x ? x - d[2] : d[3] - 1 - x;
+                const int x = x0 + c, dx = x - d[6] < d[7] - 1 - x ? x - d[6] : d[7] - 1 - x;
                 const float tx = dx < n / 4 ? ctx->win_n[2 * dx] : 1.0f;
-                float v = (dx < 0 ? f : f + (row[x] - f) * ty * tx) * wm * wn[c];
+                float v = (x < d[2] || x >= d[3] ? f : f + (row[x] - f) * ty * tx) * wm * wn[c];
                 o[c] = v; re += v;
             }
         } else if (x0 >= 0 && x0 + n <= w) {

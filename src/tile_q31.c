@@ -88,7 +88,7 @@ int32_t dhpsf_tile_extract_q31(dhpsf_ctx *ctx, int plane, int y0, int x0, int fi
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const int32_t *wn = ctx->win_n;
     const int inside = y0 >= 0 && x0 >= 0 && y0 + m <= h && x0 + n <= w;
-    int d[4] = { 0, 0, 0, 0 };
+    int d[8] = { 0, 0, 0, 0, 0, 0, 0, 0 };
     int32_t f = 0;
     int64_t sum = 0;
     int r, c;
@@ -105,12 +105,12 @@ int32_t dhpsf_tile_extract_q31(dhpsf_ctx *ctx, int plane, int y0, int x0, int fi
         if (fill && (y0 + r < d[0] || y0 + r >= d[1])) {
             for (c = 0; c < n; c++) { o[c] = wmul(f, wm, wn[c]); sum += o[c]; }
         } else if (fill) {
-            const int yy = y0 + r, dy = yy - d[0] < d[1] - 1 - yy ? yy - d[0] : d[1] - 1 - yy;
+            const int yy = y0 + r, dy = yy - d[4] < d[5] - 1 - yy ? yy - d[4] : d[5] - 1 - yy;
             const int32_t ty = dy < m / 4 ? ctx->win_m[2 * dy] : (int32_t)1 << 30;
             for (c = 0; c < n; c++) {
-                const int x = x0 + c, dx = x - d[2] < d[3] - 1 - x ? x - d[2] : d[3] - 1 - x;
+                const int x = x0 + c, dx = x - d[6] < d[7] - 1 - x ? x - d[6] : d[7] - 1 - x;
                 const int32_t tx = dx < n / 4 ? ctx->win_n[2 * dx] : (int32_t)1 << 30;
-                const int32_t v = dx < 0 ? f : f + wmul(row[x] - f, ty, tx);
+                const int32_t v = x < d[2] || x >= d[3] ? f : f + wmul(row[x] - f, ty, tx);
                 o[c] = wmul(v, wm, wn[c]); sum += o[c];
             }
         } else if (x0 >= 0 && x0 + n <= w) {

@@ -193,7 +193,7 @@ static void process_height(dhpsf_ctx *ctx, tu_ws *w, int width, int height, uint
     tu_capture cap;
     dhpsf_sink sink;
     float *src = tu_image(width, height), *img = tu_image(width, height);
-    int i, valid = 0;
+    int i, valid = 0, inner = 0, inner_valid = 0;
     tu_texture_leaves(src, width, height, 0.0f, 250.0f, seed);
     tu_render_pair(src, img, width, height, 100.0, 7.1, 1.3);
     assert_int_equal(dhpsf_grid_for(ctx, height, &g), DHPSF_OK);
@@ -202,9 +202,22 @@ static void process_height(dhpsf_ctx *ctx, tu_ws *w, int width, int height, uint
     assert_int_equal(tu_process_float(ctx, img, width, height, (size_t)width, &sink), DHPSF_OK);
     assert_true(tu_capture_complete(&cap, dhpsf_get_config(ctx)->depth_only));
     assert_true(tu_ws_canary_ok(w));
-    for (i = 0; i < g.cols * g.rows; i++) valid += cap.tiles[i].valid;
-    assert_true(valid > g.cols * g.rows / 2);
-    print_message("height %d: grid %dx%d, %d valid\n", height, g.cols, g.rows, valid);
+    for (i = 0; i < g.cols * g.rows; i++) {
+        /* centre of tile i; its window (tile_w × tile_h) inside the frame or not */
+        const int cx = g.x0 + (i % g.cols) * g.step_x, cy = g.y0 + (i / g.cols) * g.step_y;
+        const int tw = dhpsf_get_config(ctx)->tile_w, th = dhpsf_get_config(ctx)->tile_h;
+        const int in = cx - tw / 2 >= 0 && cx + tw / 2 <= width && cy - th / 2 >= 0 && cy + th / 2 <= height;
+        valid += cap.tiles[i].valid;
+        inner += in;
+        inner_valid += in && cap.tiles[i].valid;
+    }
+    print_message("height %d: grid %dx%d, %d valid (inner tiles %d of %d)\n", height, g.cols, g.rows, valid,
+                  inner_valid, inner);
+    /* most tiles get a depth; a frame one tile tall is two thirds border
+     * tiles (three quarters of a window, cut to the same extent both ways),
+     * and its inner tiles must be mostly valid */
+    assert_true(inner_valid > inner / 2);
+    assert_true(height < 2 * dhpsf_get_config(ctx)->tile_h ? 3 * valid > g.cols * g.rows : valid > g.cols * g.rows / 2);
     tu_capture_free(&cap);
     free(src);
     free(img);
