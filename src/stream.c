@@ -46,7 +46,7 @@ void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step)
  * the two lose alike and stay as tied as in an inner tile (margin <= 0 on
  * the 8-px checkerboard, against 12–41 with the x-only cut). The extra cut of an axis that
  * reaches past no edge is split between its two ends, so the region stays
- * centred on the tile along it (on the development cases 0.3 points higher
+ * centred on the tile along it (on the development cases 0.2 points higher
  * within ±2 mm than cutting one end; docs/accuracy.md). */
 void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8])
 {
