@@ -67,6 +67,7 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     conf = G(c->conf_min);
     if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(DHPSF_CONF_MIN_DEFAULT);
     else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
+    if (c->restore_q == 0 || c->depth_only) c->restore_q = c->q;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
     if (c->workers == 0) c->workers = 1;
@@ -87,6 +88,8 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     if (c->width < c->tile_w) BAD(DHPSF_ERR_FRAME_SIZE, "width", 1, "at least tile_w");
     if (c->q < 1 || c->q > 8) BAD(DHPSF_ERR_ARG, "q", u.q, "in [1, 8]");
     if (!c->depth_only && c->q < 2) BAD(DHPSF_ERR_ARG, "q", u.q, "at least 2 unless depth_only (windows must overlap)");
+    if (!c->depth_only && (c->restore_q < 2 || c->restore_q > c->q || c->q % c->restore_q))
+        BAD(DHPSF_ERR_ARG, "restore_q", u.restore_q, "in [2, q] and dividing q");
     if (!(lo > 0)) BAD(DHPSF_ERR_ARG, "annulus_lo_px", !real_is_zero(u.annulus_lo_px), "above 0 px");
     if (!(hi > lo)) BAD(DHPSF_ERR_ARG, "annulus_hi_px", !real_is_zero(u.annulus_hi_px), "above annulus_lo_px");
     /* the annulus (radius 2p) plus smoothing must stay well inside the tile */

@@ -173,6 +173,8 @@ struct dhpsf_ctx {
     int in_frame;
     dhpsf_sink sink;
     dhpsf_axis ax, ay;
+    dhpsf_axis rx, ry;         /* the restoration grid: every rr-th depth tile (restore_q) */
+    int rr;                    /* q / restore_q */
     dhpsf_sample frame_type;   /* sample type of the frame's first band */
     int ring_shift;            /* fixed: ring samples are input << ring_shift */
     int rows_in;               /* rows received */

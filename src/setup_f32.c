@@ -59,8 +59,8 @@ void dhpsf_setup_f32(dhpsf_ctx *ctx)
             }
         }
         for (x = 0; x < c->width; x++) ctx->wx[x] = 0.0f;
-        for (j = a->kr0; j <= a->kr1; j++) {
-            int x0 = j * a->step;
+        for (j = ctx->rx.kr0; j <= ctx->rx.kr1; j++) {
+            int x0 = j * ctx->rx.step;
             for (x = x0 < 0 ? 0 : x0; x < x0 + ctx->n && x < c->width; x++) ctx->wx[x] += ctx->win_n[x - x0];
         }
         for (x = 0; x < c->width; x++) ctx->wx[x] = 1.0f / ctx->wx[x];

@@ -155,8 +155,8 @@ void dhpsf_setup_q31(dhpsf_ctx *ctx)
         }
         for (x = 0; x < c->width; x++) {
             int64_t sum = 0;
-            for (j = a->kr0; j <= a->kr1; j++) {
-                int off = x - j * a->step;
+            for (j = ctx->rx.kr0; j <= ctx->rx.kr1; j++) {
+                int off = x - j * ctx->rx.step;
                 if (off >= 0 && off < ctx->n) sum += ctx->win_n[off];
             }
             ctx->wx[x] = (int32_t)(((int64_t)1 << 59) / (sum > 0 ? sum : 1));

@@ -94,6 +94,8 @@ dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf
     dhpsf_layout((dhpsf_ctx *)ws, (char *)ws, &c, cal);
     ctx = (dhpsf_ctx *)ws;
     dhpsf_axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
+    ctx->rr = c.q / c.restore_q;
+    dhpsf_axis_setup(&ctx->rx, c.width, ctx->n, ctx->rr * (ctx->n / c.q));
     dhpsf_setup(ctx);
     *out = ctx;
     return DHPSF_OK;
@@ -103,15 +105,16 @@ const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx) { return ctx ? &ctx->
 
 dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
 {
-    dhpsf_axis ay;
+    dhpsf_axis ay, ry;
     if (!ctx || !g) return DHPSF_ERR_ARG;
     if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
     dhpsf_axis_setup(&ay, height, ctx->m, ctx->m / ctx->cfg.q);
+    dhpsf_axis_setup(&ry, height, ctx->m, ctx->rr * (ctx->m / ctx->cfg.q));
     g->cols = ctx->ax.kr1 - ctx->ax.kr0 + 1; g->rows = ay.kr1 - ay.kr0 + 1;
     g->step_x = ctx->ax.step; g->step_y = ay.step;
     g->x0 = ctx->n / 2 + ctx->ax.kr0 * ctx->ax.step; g->y0 = ctx->m / 2 + ay.kr0 * ay.step;
-    g->restore_cols = ctx->cfg.depth_only ? 0 : ctx->ax.kr1 - ctx->ax.kr0 + 1;
-    g->restore_rows = ctx->cfg.depth_only ? 0 : ay.kr1 - ay.kr0 + 1;
+    g->restore_cols = ctx->cfg.depth_only ? 0 : ctx->rx.kr1 - ctx->rx.kr0 + 1;
+    g->restore_rows = ctx->cfg.depth_only ? 0 : ry.kr1 - ry.kr0 + 1;
     return DHPSF_OK;
 }
 
@@ -186,16 +189,17 @@ static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
     if (sl) { sl->mu = mu; sl->in_shift = v->s.in_shift; sl->flat = v->s.flat; }
 }
 
-/* Restoration tile (row k, column j) of plane pl: the depth plane's inner
- * tiles reuse their slot, every other tile is transformed here. */
+/* Restoration tile (row k, column j of the restoration grid, at depth tile
+ * (k·rr, j·rr)) of plane pl: the depth plane's inner tiles reuse their slot,
+ * every other tile is transformed here. */
 static void restore_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j, int pl)
 {
-    const int inner = k >= 0 && k <= ctx->ay.kd && j >= 0 && j <= ctx->ax.kd && pl == ctx->depth_plane;
-    const int jd = j < 0 ? 0 : (j > ctx->ax.kd ? ctx->ax.kd : j);
-    const int y0 = k * ctx->ay.step, x0 = j * ctx->ax.step;
+    const int inner = k >= 0 && k <= ctx->ry.kd && j >= 0 && j <= ctx->rx.kd && pl == ctx->depth_plane;
+    const int dj = j * ctx->rr, jd = dj < 0 ? 0 : (dj > ctx->ax.kd ? ctx->ax.kd : dj);
+    const int y0 = k * ctx->ry.step, x0 = j * ctx->rx.step;
     dhpsf_s mu, th, p;
     if (inner) {
-        const dhpsf_slot *sl = &ctx->slots[j];
+        const dhpsf_slot *sl = &ctx->slots[dj];
         v->s.spec = sl->spec;
         v->s.in_shift = sl->in_shift;
         v->s.flat = sl->flat;
@@ -218,7 +222,7 @@ static void batch_job(void *opaque, int i, int worker)
         depth_job(ctx, v, bt->k, ctx->ax.kr0 + i);
     } else {
         const int planes = ctx->cfg.planes;
-        restore_job(ctx, v, bt->k, ctx->ax.kr0 + bt->pass + (i / planes) * bt->passes, i % planes);
+        restore_job(ctx, v, bt->k, ctx->rx.kr0 + bt->pass + (i / planes) * bt->passes, i % planes);
     }
 }
 
@@ -234,15 +238,15 @@ static dhpsf_err run_batch(dhpsf_ctx *ctx, dhpsf_batch *bt, int count)
     return DHPSF_OK;
 }
 
-/* Every restoration tile of row k, all planes, in passes. */
+/* Every restoration tile of restoration row k, all planes, in passes. */
 static dhpsf_err restore_row(dhpsf_ctx *ctx, int k)
 {
-    const int cols = ctx->ax.kr1 - ctx->ax.kr0 + 1;
+    const int cols = ctx->rx.kr1 - ctx->rx.kr0 + 1;
     dhpsf_batch bt;
     dhpsf_err e;
     bt.ctx = ctx; bt.kind = BATCH_RESTORE; bt.k = k;
     /* tiles `passes` columns apart do not overlap: passes·step >= N */
-    bt.passes = (ctx->n + ctx->ax.step - 1) / ctx->ax.step;
+    bt.passes = (ctx->n + ctx->rx.step - 1) / ctx->rx.step;
     for (bt.pass = 0; bt.pass < bt.passes && bt.pass < cols; bt.pass++) {
         e = run_batch(ctx, &bt, ctx->cfg.planes * ((cols - bt.pass + bt.passes - 1) / bt.passes));
         if (e) return e;
@@ -284,7 +288,8 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
             ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
     }
-    return ctx->cfg.depth_only || !inner_row ? DHPSF_OK : restore_row(ctx, k);
+    /* the restoration row on this depth row, if any, while the slots hold its spectra */
+    return ctx->cfg.depth_only || !inner_row || k % ctx->rr ? DHPSF_OK : restore_row(ctx, k / ctx->rr);
 }
 
 dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque)
@@ -426,6 +431,7 @@ dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink)
     if (!ctx) return DHPSF_ERR_ARG;
     if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
     dhpsf_axis_setup(&ctx->ay, height, ctx->m, ctx->m / ctx->cfg.q);
+    dhpsf_axis_setup(&ctx->ry, height, ctx->m, ctx->rr * (ctx->m / ctx->cfg.q));
     if (sink) ctx->sink = *sink; else memset(&ctx->sink, 0, sizeof ctx->sink);
     ctx->rows_in = 0;
     ctx->next_rrow = ctx->ay.kr0;
@@ -460,7 +466,7 @@ static dhpsf_err process_ready(dhpsf_ctx *ctx)
         ctx->depth_rows_est = k - a->kr0 + 1;
         if (k == 0 && !ctx->cfg.depth_only) {
             int kk;
-            for (kk = a->kr0; kk < 0; kk++)
+            for (kk = ctx->ry.kr0; kk < 0; kk++)
                 if ((e = restore_row(ctx, kk)) != DHPSF_OK) return e;
         }
         ctx->next_rrow++;
@@ -558,7 +564,7 @@ dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx)
     a = &ctx->ay;
     e = process_ready(ctx);
     if (!ctx->cfg.depth_only)
-        for (k = a->kd + 1; k <= a->kr1 && !e; k++) e = restore_row(ctx, k);
+        for (k = ctx->ry.kd + 1; k <= ctx->ry.kr1 && !e; k++) e = restore_row(ctx, k);
     if (e) { ctx->in_frame = 0; return e; }
     emit_restored_until(ctx, a->len);
     advance_depth(ctx, 1);

@@ -160,7 +160,7 @@ void dhpsf_row_store_f32(dhpsf_ctx *ctx, float *dst, const void *row, dhpsf_samp
 
 float dhpsf_inv_weight_f32(const dhpsf_ctx *ctx, int y)
 {
-    const dhpsf_axis *a = &ctx->ay;
+    const dhpsf_axis *a = &ctx->ry;
     float wy = 0.0f;
     int k;
     for (k = a->kr0; k <= a->kr1; k++) {

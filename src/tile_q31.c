@@ -191,7 +191,7 @@ void dhpsf_row_store_q31(dhpsf_ctx *ctx, int32_t *dst, const void *row, dhpsf_sa
 /* Q29 */
 int32_t dhpsf_inv_weight_q31(const dhpsf_ctx *ctx, int y)
 {
-    const dhpsf_axis *a = &ctx->ay;
+    const dhpsf_axis *a = &ctx->ry;
     int64_t wy = 0;
     int k;
     for (k = a->kr0; k <= a->kr1; k++) {

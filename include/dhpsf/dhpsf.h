@@ -206,6 +206,12 @@ typedef struct {
                              (the paper: centre of gravity of the s-neighbourhood); 0 → FIT */
     int workers;          /* per-worker scratch sets in the workspace: the most workers a
                              runner (dhpsf_set_runner) may use, [1, DHPSF_MAX_WORKERS]; 0 → 1 */
+    int restore_q;        /* sampling factor of the restoration grid: restoration tiles every
+                             M/restore_q rows, N/restore_q columns, each on a depth tile (whose
+                             spectrum it reuses), so it divides q; [2, q]; 0 → q (the depth
+                             grid). 2 halves the rows and columns of restoration tiles (the
+                             periodic Hann window sums to a constant at 2); ignored, and
+                             resolved to q, when depth_only */
 } dhpsf_config;
 
 #define DHPSF_MAX_WORKERS 64

@@ -103,6 +103,7 @@ static void usage(FILE *f)
           "processing (absent = the calibration's suggestion or the built-in default):\n"
           "  --tile N | --tile-w N --tile-h M   tile size, power of two 32..1024\n"
           "  --q Q                     tiles every tile/Q pixels, 1..8 (2..8 with restoration)\n"
+          "  --restore-q R             restoration tiles every tile/R pixels, 2..Q dividing Q (default Q)\n"
           "  --annulus LO,HI           cepstrum annulus in p units (half lobe separation, px)\n"
           "  --smooth S                cepstrum smoothing sd, px\n"
           "  --wiener-sigma S          width of the lobe spectrum H0, frequency indices\n"
@@ -208,6 +209,10 @@ static int apply_valued(options *o, const char *opt, const char *val)
         if (tool_parse_int(val, 1, 8, &v) != 0)
             return bad_value(opt, val, "an integer in 1..8");
         c->q = (int)v;
+    } else if (strcmp(opt, "--restore-q") == 0) {
+        if (tool_parse_int(val, 2, 8, &v) != 0)
+            return bad_value(opt, val, "an integer in 2..8 dividing --q");
+        c->restore_q = (int)v;
     } else if (strcmp(opt, "--annulus") == 0)
         return parse_annulus(opt, val, c);
     else if (strcmp(opt, "--smooth") == 0)
@@ -244,7 +249,7 @@ static int is_valued(const char *opt)
     static const char *const names[] = {
         "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
         "--depth-png16", "--ply", "--intrinsics",
-        "--tile", "--tile-w", "--tile-h", "--q", "--annulus", "--smooth", "--wiener-sigma",
+        "--tile", "--tile-w", "--tile-h", "--q", "--restore-q", "--annulus", "--smooth", "--wiener-sigma",
         "--snr", "--median", "--conf-min", "--peak", "--bayer", "--threads"};
     size_t i;
     for (i = 0; i < sizeof names / sizeof names[0]; i++)
@@ -358,7 +363,7 @@ static void engine_free(engine *en)
 static const char *option_of(const char *field)
 {
     static const char *const map[][2] = {
-        { "tile_w", "--tile/--tile-w" }, { "tile_h", "--tile/--tile-h" }, { "q", "--q" },
+        { "tile_w", "--tile/--tile-w" }, { "tile_h", "--tile/--tile-h" }, { "q", "--q" }, { "restore_q", "--restore-q" },
         { "annulus_lo_px", "--annulus" }, { "annulus_hi_px", "--annulus" }, { "smooth_px", "--smooth" },
         { "wiener_sigma", "--wiener-sigma" }, { "wiener_snr", "--snr" }, { "median", "--median" },
         { "conf_min", "--conf-min" }, { "peak", "--peak" }, { "depth_only", "--depth-only" },
