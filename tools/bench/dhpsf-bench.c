@@ -11,7 +11,8 @@
  *    only, never by the library;
  *  - depth_restore_mt_ms: the same frame through the pthread runner with
  *    `threads` workers (--threads N, default the online cores).
- * --frames N [--threads T]: only process N frames (for callgrind). */
+ * --frames N [--threads T]: only process N frames (for callgrind).
+ * --restore-q R: the restoration grid's sampling factor (dhpsf_config.restore_q). */
 #include <fftw3.h>
 #include <math.h>
 #include <stdio.h>
@@ -41,6 +42,8 @@ static float urand(void)
     return (float)((rng >> 11) * (1.0 / 9007199254740992.0));
 }
 
+static int restore_q;   /* 0: the depth grid */
+
 static dhpsf_ctx *make_ctx(int planes, int depth_only, int workers, const dhpsf_calib *cal, size_t *bytes)
 {
     dhpsf_config cfg;
@@ -49,6 +52,7 @@ static dhpsf_ctx *make_ctx(int planes, int depth_only, int workers, const dhpsf_
     memset(&cfg, 0, sizeof cfg);
     cfg.width = W; cfg.planes = planes; cfg.depth_only = depth_only;
     cfg.tile_w = cfg.tile_h = TILE; cfg.q = 4; cfg.workers = workers;
+    cfg.restore_q = restore_q;
     *bytes = dhpsf_workspace_size(&cfg, cal);
     if (posix_memalign(&ws, DHPSF_WORKSPACE_ALIGN, *bytes) != 0) ws = NULL;
     if (!ws || dhpsf_init(ws, *bytes, &cfg, cal, &ctx) != DHPSF_OK) {
@@ -146,7 +150,8 @@ int main(int argc, char **argv)
     for (i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc) threads = atoi(argv[++i]);
         else if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = atoi(argv[++i]);
-        else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N]\n"); return 2; }
+        else if (strcmp(argv[i], "--restore-q") == 0 && i + 1 < argc) restore_q = atoi(argv[++i]);
+        else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N] [--restore-q R]\n"); return 2; }
     }
     if (threads <= 0) threads = dhpsf_threads_online_cores();
     memset(&cal, 0, sizeof cal);
