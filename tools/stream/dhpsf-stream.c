@@ -94,7 +94,7 @@ static void usage(FILE *f)
           "  --timeout MS            give up when no frame comes for MS ms (default 2000)\n"
           "  --band-rows N           rows converted at a time for formats the core cannot\n"
           "                          read in place (default 32)\n"
-          "  --tile N, --q Q, --conf-min C   processing, as for dhpsf\n"
+          "  --tile N, --q Q, --restore-q R, --conf-min C   processing, as for dhpsf\n"
           "  --threads N             workers, 1..64 (default: the online cores)\n"
           "  --quiet                 no per-second statistics (the summary stays)\n"
           "  --capture-only          capture and convert every frame, no depth (measures the\n"
@@ -186,6 +186,9 @@ static int apply_valued(options *o, const char *opt, const char *val)
     } else if (strcmp(opt, "--q") == 0) {
         if (tool_parse_int(val, 1, 8, &v) != 0) return bad_value(opt, val, "an integer in 1..8");
         o->cfg.q = (int)v;
+    } else if (strcmp(opt, "--restore-q") == 0) {
+        if (tool_parse_int(val, 2, 8, &v) != 0) return bad_value(opt, val, "an integer in 2..8 dividing --q");
+        o->cfg.restore_q = (int)v;
     } else if (strcmp(opt, "--threads") == 0) {
         if (tool_parse_int(val, 1, DHPSF_MAX_WORKERS, &v) != 0) return bad_value(opt, val, "an integer in 1..64");
         o->threads = (int)v;
@@ -202,7 +205,7 @@ static int parse_args(int argc, char **argv, options *o)
 {
     static const char *const valued[] = {"--device", "--calib", "--out",     "--z16",  "--size",
                                          "--format", "--frames", "--buffers", "--timeout", "--band-rows",
-                                         "--tile",   "--q",      "--conf-min", "--camera",
+                                         "--tile",   "--q",      "--restore-q", "--conf-min", "--camera",
                                          "--depth-png16", "--intrinsics", "--threads"};
     int i;
     memset(o, 0, sizeof *o);
