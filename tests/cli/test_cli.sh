@@ -131,6 +131,23 @@ else
     fi
 fi
 
+bad "restore-q not dividing q" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --restored "$tmp/r.pgm" --restore-q 3
+names "restore-q not dividing q" "--restore-q: restore_q must be in"
+bad "restore-q 1" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --restored "$tmp/r.pgm" --restore-q 1
+
+# ------------- --restore-q 2: the same depth, a restored image of the same size
+cases=$((cases + 1))
+if "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/dq.pfm" --restored "$tmp/rq.pgm" --restore-q 2 \
+       >/dev/null 2>"$tmp/err" &&
+   cmp -s "$tmp/dq.pfm" "$tmp/d.pfm" && [ "$(wc -c <"$tmp/rq.pgm")" -eq "$(wc -c <"$tmp/r.pgm")" ] &&
+   ! cmp -s "$tmp/rq.pgm" "$tmp/r.pgm"; then
+    echo "ok   --restore-q 2: depth identical to the default's, restored image the same size and restored on its own grid"
+else
+    echo "FAIL --restore-q 2: depth differs, the restored image has another size or equals the default's, or the run failed"
+    sed 's/^/    /' "$tmp/err" | head -5
+    failed=$((failed + 1))
+fi
+
 # ------------------------------------------ --threads: the same bytes
 cases=$((cases + 1))
 if "$DHPSF" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d1.pfm" --restored "$tmp/r1.pgm" --threads 1 \
