@@ -1,15 +1,25 @@
 /* The context: everything one configuration needs, placed in the caller's
- * workspace by workspace.c. Not part of the public API.
+ * workspace by context.c. Not part of the public API.
  *
- * One source, two arithmetics (the opus way): dhpsf_s is float in the float
- * build and int32 in the fixed build (DHPSF_FIXED). Kernels that differ live
- * in *_f32.c / *_q31.c files and are reached through the generic names
- * below; the bookkeeping in stream.c is shared. Q formats of the fixed build
- * are listed in docs/fixed-point.md. */
+ * One source, two arithmetics (CELT's way): dhpsf_s is float in the float
+ * build and int32 in the fixed build (DHPSF_FIXED), and the kernels are
+ * written once on the types and macros of arith.h. Only what truly differs
+ * (block scaling, log and power, trigonometry, the Wiener gain, Q
+ * conversion) is in *_f32.c / *_q31.c, one of which each build compiles.
+ * Q formats of the fixed build are listed in docs/fixed-point.md.
+ *
+ * Who calls whom (no two files call each other; a kernel never calls the
+ * scheduler):
+ *   stream.c (scheduling, every sink call) -> depthmap.c, rows.c, tile.c,
+ *     cepstrum.c, wiener.c, lookup.c, grid.c
+ *   context.c (init, layout) -> config.c, grid.c, setup.c
+ *   setup.c -> lookup.c, rings.c, setup_*.c;  tile.c -> grid.c, tile_*.c
+ *   cepstrum.c -> cepstrum_*.c, median.c;  wiener.c -> wiener_*.c */
 #ifndef DHPSF_INTERNAL_H
 #define DHPSF_INTERNAL_H
 #include "dhpsf/dhpsf.h"
 #include "fft.h"
+#include "arith.h"
 
 /* Noise-adaptive Wiener (wiener_*.c): radial frequency rings 1/90 cycles/px
  * wide (rings.c); the rings from DHPSF_NOISE_RING up (ρ ≥ 0.456 cycles/px)
@@ -80,14 +90,6 @@ typedef struct {
                    * of the edges: the restoration grid and the depth grid */
 } dhpsf_axis;
 
-/* The tile grid of one axis (stream.c). */
-void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step);
-
-/* The data region of a depth tile reaching past the frame edge, frame
- * coordinates: rows R[0]..R[1]−1, columns R[2]..R[3]−1; the edges its taper
- * counts from: rows R[4], R[5]−1, columns R[6], R[7]−1 (stream.c). */
-void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8]);
-
 /* Final depth rows kept (ring): a border row's stand-ins come from the
  * nearest inner row, at most 3 rows away (q <= 8). */
 #define DHPSF_FIN_ROWS 4
@@ -100,14 +102,15 @@ typedef struct {
     int32_t valid, has_peak;
 } dhpsf_est;
 
-/* The calibration converted once at init (fixed build); pointers into the
- * workspace. The float build uses the caller's table directly. */
+/* The calibration in the build's units: the caller's float arrays in the
+ * float build; in the fixed build Q16 degrees, Q8 mm, Q16 px, converted once
+ * at init into the workspace (ctx->qtab). */
 typedef struct {
-    int32_t *theta, *z, *p;           /* Q16 deg, Q8 mm, Q16 px */
-    int32_t *theta_ch[3], *p_ch[3];
-    int32_t theta_min, theta_max;     /* Q16 deg */
-    int32_t dir;                      /* +1: θ increases with z */
-} dhpsf_qcal;
+    const dhpsf_s *theta, *z, *p;
+    const dhpsf_s *theta_ch[3], *p_ch[3];
+    dhpsf_s theta_min, theta_max;
+    int dir;                          /* +1: θ increases with z */
+} dhpsf_tab;
 
 struct dhpsf_ctx {
     dhpsf_config cfg;
@@ -120,7 +123,8 @@ struct dhpsf_ctx {
     dhpsf_s conf_min;          /* fixed: Q16 */
     dhpsf_s conf_min_annulus;  /* without the locus (dhpsf_estimate_tile): conf is the peak over the
                                   annulus median, valid from DHPSF_CONF_MIN_ANNULUS (fixed: Q16) */
-    dhpsf_s cog_radius;        /* max(1.5, s): centre-of-gravity radius (fixed: Q16) */
+    dhpsf_s cog_r2;            /* max(1.5, s)²: squared centre-of-gravity radius (fixed: Q16) */
+    int cog_irad;              /* ⌈max(1.5, s)⌉ */
     unsigned char *locus;      /* (2r+1)²: LOCUS_* class of each lag */
     int locus_guard2;          /* squared lag distance within which a lag belongs to the peak */
     dhpsf_s inv_snr;           /* fixed: Q30 */
@@ -136,10 +140,14 @@ struct dhpsf_ctx {
     dhpsf_s ring_thr[DHPSF_RINGS]; /* three standard errors of ring mean minus noise mean, log power
                                       (float: natural log; fixed: log2, Q24) */
     dhpsf_s band_thr;          /* the noise band's halves may differ by this, log power (as ring_thr) */
-    double inv_wsum;           /* float: 1 / Σ w over the 2-D window */
-    int64_t wsum_q16;          /* fixed: Σ w over the 2-D window, Q16 */
+#if DHPSF_FIXED
+    int64_t wsum_q16;          /* Σ w over the 2-D window, Q16 */
+    int32_t *qtab;             /* the calibration's arrays in Q formats (tab points here) */
+#else
+    double inv_wsum;           /* 1 / Σ w over the 2-D window */
+#endif
     dhpsf_s *gauss;            /* smoothing kernel, 2*ks+1 (fixed: Q15, sums to 2^15) */
-    dhpsf_qcal qcal;
+    dhpsf_tab tab;
     /* streaming state */
     dhpsf_s *ring;             /* planes × m rows × width: input rows, slot y % m */
     dhpsf_s *acc;              /* planes × m rows × width: overlap-add accumulator */
@@ -185,73 +193,101 @@ struct dhpsf_ctx {
     int emitted_depth;         /* depth rows emitted */
 };
 
-#if DHPSF_FIXED
-#define DHPSF_K(name) name##_q31
-#else
-#define DHPSF_K(name) name##_f32
-#endif
+/* context.c -> grid.c: the tile grid of one axis. */
+void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step);
+/* The data region of a depth tile reaching past the frame edge, frame
+ * coordinates: rows R[0]..R[1]−1, columns R[2]..R[3]−1; the edges its taper
+ * counts from: rows R[4], R[5]−1, columns R[6], R[7]−1 (grid.c). */
+void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8]);
 
-/* workspace.c */
-size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const dhpsf_calib *cal);
+/* setup.c: windows, kernels, tables and defaults of a fresh context; the
+ * arithmetic's own part of it (setup_{f32,q31}.c). */
+void dhpsf_setup(dhpsf_ctx *ctx);
+void dhpsf_setup_arith(dhpsf_ctx *ctx);
+/* setup_{f32,q31}.c: three standard errors of the difference of two mean log
+ * powers over a and b bins, plus log(2) when factor2 (build log units). */
+dhpsf_s dhpsf_se3(int64_t a, int64_t b, int factor2);
+/* setup_{f32,q31}.c: the angle of lag (u, v), degrees in [0, 180), and the
+ * radius √rr, px (build units). */
+dhpsf_s dhpsf_lag_angle(int u, int v);
+dhpsf_s dhpsf_lag_radius(int rr);
 
-/* setup_{f32,q31}.c: windows, kernels, tables and defaults of a fresh context. */
-void DHPSF_K(dhpsf_setup)(dhpsf_ctx *ctx);
-#define dhpsf_setup DHPSF_K(dhpsf_setup)
-/* θ (build units, [0,180)) -> z and p; 0 when outside the calibrated range. */
-int DHPSF_K(dhpsf_lookup_z)(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p);
-#define dhpsf_lookup_z DHPSF_K(dhpsf_lookup_z)
-/* θ and p of colour channel c at distance z (build units). */
-void DHPSF_K(dhpsf_lookup_channel)(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf_s *theta, dhpsf_s *p);
-#define dhpsf_lookup_channel DHPSF_K(dhpsf_lookup_channel)
-/* An estimate in the public form (float fields, NaN where undefined). */
-void DHPSF_K(dhpsf_est_public)(const dhpsf_est *e, dhpsf_tile *t);
-#define dhpsf_est_public DHPSF_K(dhpsf_est_public)
+/* lookup.c: θ (build units) -> z and p; 0 when outside the calibrated range. */
+int dhpsf_lookup_z(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p);
+/* θ in [0, 180) and p of colour channel c at distance z (build units). */
+void dhpsf_lookup_channel(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf_s *theta, dhpsf_s *p);
+/* setup_{f32,q31}.c: an estimate in the public form (float fields, NaN where undefined). */
+void dhpsf_est_public(const dhpsf_est *e, dhpsf_tile *t);
 
 /* Lag classes of ctx->locus over the (2r+1)² cepstrum region: outside the
  * searched half-annulus; in it but off the calibrated locus; near the locus
  * (the peak's own flanks, never a rival); on the locus (searched). */
 enum { LOCUS_NONE = 0, LOCUS_OFF = 1, LOCUS_GUARD = 2, LOCUS_BAND = 3 };
-/* setup_{f32,q31}.c: fills ctx->locus from the calibration's p(θ). */
-void DHPSF_K(dhpsf_locus_setup)(dhpsf_ctx *ctx);
-#define dhpsf_locus_setup DHPSF_K(dhpsf_locus_setup)
 
-/* cepstrum_{f32,q31}.c: estimate θ, p, conf from the spectrum in ctx->s.spec;
+/* cepstrum.c: estimate θ, p, conf from the spectrum in ctx->s.spec;
  * locus = 1: the peak on the calibrated locus, scored against its rivals;
  * 0: anywhere in the annulus (calibration, where θ is not known yet). */
-void DHPSF_K(dhpsf_cepstrum_estimate)(dhpsf_ctx *ctx, dhpsf_est *out, int locus);
-#define dhpsf_cepstrum_estimate DHPSF_K(dhpsf_cepstrum_estimate)
+void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus);
+/* cepstrum_{f32,q31}.c: ctx->s.logp = log power of ctx->s.spec (build units);
+ * the log of a positive cepstrum sample (for the peak fit); the polar form
+ * of a peak at lag (su, sv) (build px units): θ in [0, 180), p = |lag|/2. */
+void dhpsf_log_power(dhpsf_ctx *ctx);
+dhpsf_s dhpsf_log_peak(dhpsf_s x);
+void dhpsf_peak_polar(dhpsf_s su, dhpsf_s sv, dhpsf_s *theta, dhpsf_s *p);
 
-/* wiener_{f32,q31}.c: ctx->s.spec -> ctx->s.spec2 filtered for lobe pair (theta, p). */
-void DHPSF_K(dhpsf_wiener_apply)(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
-#define dhpsf_wiener_apply DHPSF_K(dhpsf_wiener_apply)
+/* wiener.c: ctx->s.spec -> ctx->s.spec2 filtered for lobe pair (theta, p),
+ * with the tile's measured 1/SNR per ring (config wiener_snr 0). */
+void dhpsf_wiener_apply(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
+/* wiener_{f32,q31}.c: the log power of one bin, N/P from its log ratio, the
+ * ring's 1/SNR from Ĥ0² and N/P (capped), and the gain itself. */
+dhpsf_d dhpsf_bin_log_power(dhpsf_cpx z);
+dhpsf_d dhpsf_ratio_of(dhpsf_d d);
+dhpsf_s dhpsf_ring_isnr(dhpsf_s g2, dhpsf_d r);
+void dhpsf_wiener_gain(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
+#if DHPSF_FIXED
+#define DHPSF_RATIO_ONE ((int64_t)1 << 30)   /* N/P = 1, Q30 */
+#else
+#define DHPSF_RATIO_ONE 1.0
+#endif
 
-/* tile_{f32,q31}.c: the per-pixel work. */
+/* tile.c: the tile cut and the overlap-add. */
 /* Windowed, mean-removed tile of plane `plane` at origin (y0, x0) into
  * ctx->s.tile; returns the mean μ (ring units). Outside the frame the image
  * is mirrored (fill 0: restoration), or (fill 1: depth) replaced by the
- * window-weighted mean of the tile's part inside the frame, which is zero
- * after the mean's removal: a mirror would hold the lobe pair mirrored, at
- * the opposite angle. */
-dhpsf_s DHPSF_K(dhpsf_tile_extract)(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill);
-#define dhpsf_tile_extract DHPSF_K(dhpsf_tile_extract)
-/* The caller's float tile (estimate_tile) into ctx->s.tile, windowed, mean removed. */
-void DHPSF_K(dhpsf_tile_load)(dhpsf_ctx *ctx, const float *tile, size_t stride);
-#define dhpsf_tile_load DHPSF_K(dhpsf_tile_load)
+ * window-weighted mean of the tile's data region, which is zero after the
+ * mean's removal: a mirror would hold the lobe pair mirrored, at the
+ * opposite angle. */
+dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill);
 /* Inverse of ctx->s.spec2, then acc += restored·w + μ·w over the frame part. */
-void DHPSF_K(dhpsf_tile_overlap_add)(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu);
-#define dhpsf_tile_overlap_add DHPSF_K(dhpsf_tile_overlap_add)
+void dhpsf_tile_overlap_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu);
+/* tile_{f32,q31}.c: removes μ·w from the windowed tile whose sum is `sum`
+ * (and, fixed, scales it up: block floating point); returns μ. The caller's
+ * float tile (estimate_tile) into ctx->s.tile, windowed, mean removed. The
+ * inverse's scale for the overlap-add. */
+dhpsf_s dhpsf_tile_finish(dhpsf_ctx *ctx, dhpsf_d sum);
+void dhpsf_tile_load(dhpsf_ctx *ctx, const float *tile, size_t stride);
+dhpsf_oa dhpsf_oa_scale(const dhpsf_ctx *ctx);
+
+/* rows.c: rows in and out of the rings. */
 /* One input row of one plane into the ring. */
-void DHPSF_K(dhpsf_row_store)(dhpsf_ctx *ctx, dhpsf_s *dst, const void *row, dhpsf_sample type, size_t ps);
-#define dhpsf_row_store DHPSF_K(dhpsf_row_store)
-/* acc row y (all planes) -> ctx->row_out per plane -> sink; clears the slot. */
-void DHPSF_K(dhpsf_row_restored)(dhpsf_ctx *ctx, int y, dhpsf_s inv_wy);
-#define dhpsf_row_restored DHPSF_K(dhpsf_row_restored)
-/* 1 / Σ_k w(y − a_k) for the restoration rows covering y (build units). */
-dhpsf_s DHPSF_K(dhpsf_inv_weight)(const dhpsf_ctx *ctx, int y);
-#define dhpsf_inv_weight DHPSF_K(dhpsf_inv_weight)
-/* Depth and confidence of pixel row y from final grid rows t0, t1 (weight fy). */
-void DHPSF_K(dhpsf_row_depth)(dhpsf_ctx *ctx, const dhpsf_est *t0, const dhpsf_est *t1, int y);
-#define dhpsf_row_depth DHPSF_K(dhpsf_row_depth)
+void dhpsf_row_store(const dhpsf_ctx *ctx, dhpsf_s *dst, const void *row, dhpsf_sample type, size_t ps);
+/* 1 / Σ_k w(y − a_k) for the restoration rows covering y (fixed: Q29). */
+dhpsf_s dhpsf_inv_weight(const dhpsf_ctx *ctx, int y);
+/* acc row y of plane pl -> ctx->row_out (float, input units); clears it. */
+void dhpsf_row_restored(dhpsf_ctx *ctx, int pl, int y, dhpsf_s inv_wy);
+
+/* depthmap.c: the depth map's post-processing. */
+/* Final row r of the grid (0 = tile row ay.kr0), columns from 0. */
+dhpsf_est *dhpsf_fin_row(dhpsf_ctx *ctx, int r);
+/* Grid row r: the median over the grid into the final ring (tiles keep
+ * their own estimates), then, after the tile sink, the stand-ins of invalid
+ * border tiles. */
+void dhpsf_depth_median(dhpsf_ctx *ctx, int r);
+void dhpsf_depth_stand_ins(dhpsf_ctx *ctx, int r);
+/* Grid row whose final values pixel row y needs last. */
+int dhpsf_depth_row_needed(const dhpsf_ctx *ctx, int y);
+/* Depth and confidence of pixel row y into ctx->row_depth / row_conf. */
+void dhpsf_depth_row(dhpsf_ctx *ctx, int y);
 
 /* window_f32.c (float build) */
 void dhpsf_hann_f32(float *w, int len);

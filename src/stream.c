@@ -1,11 +1,6 @@
-/* Context set-up and band-by-band frame processing.
+/* Band-by-band frame processing: the scheduler. Every sink call is here.
  *
- * One tile grid, step (M/q, N/q), tile (k, j) at origin (k·Sy, j·Sx):
- *  - inner tiles 0..kd, whose window lies inside the frame;
- *  - border tiles reaching past the frame edge until the outermost centre is
- *    within M/4 (N/4) of the edge, so that every pixel has at least half a
- *    window's weight.
- * Every tile gets θ, p, confidence and z; a border tile's window holds data
+ * The tile grid is grid.c's. Every tile gets θ, p, confidence and z; a border tile's window holds data
  * in its part inside the frame, cut along the other axis to the same extent
  * (dhpsf_tile_data_region), and the mean of that region elsewhere (no lobe pair there),
  * so its depth is measured on what the frame holds and its confidence drops
@@ -23,100 +18,6 @@
 #include <stdint.h>
 #include <string.h>
 #include "internal.h"
-
-void dhpsf_axis_setup(dhpsf_axis *a, int len, int tile, int step)
-{
-    int e;
-    a->len = len; a->tile = tile; a->step = step;
-    a->kd = (len - tile) / step;
-    e = (tile / 4 + step - 1) / step;          /* centres M/2 − e·S ≤ M/4 */
-    a->kr0 = -e;
-    a->kr1 = a->kd;
-    while (tile / 2 + a->kr1 * step < len - 1 - tile / 4) a->kr1++;
-}
-
-/* The part of a border depth tile's window that holds data: the part inside
- * the frame, cut on the other axis to the same extent (and tapered at its
- * cut ends like the frame edge), so that the data region is as wide as it is
- * tall. A region
- * narrow along x alone smears the spectrum along u alone: of an object
- * lattice's two equal cepstral peaks (a checkerboard's (0, 2P) and (2P, 0))
- * one would lose height, the other pass for the lobe pair with a confident
- * margin (issue #9, tests/cli/test_periodic.sh). With one extent both ways
- * the two lose alike and stay as tied as in an inner tile (margin <= 0 on
- * the 8-px checkerboard, against 12–41 with the x-only cut). The extra cut of an axis that
- * reaches past no edge is split between its two ends, so the region stays
- * centred on the tile along it (on the development cases 0.2 points higher
- * within ±2 mm than cutting one end; docs/accuracy.md). */
-void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8])
-{
-    const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
-    int ly, lx, l;
-    R[0] = y0 < 0 ? 0 : y0;
-    R[1] = y0 + m > h ? h : y0 + m;
-    R[2] = x0 < 0 ? 0 : x0;
-    R[3] = x0 + n > w ? w : x0 + n;
-    ly = R[1] - R[0];
-    lx = R[3] - R[2];
-    l = ly < lx ? ly : lx;
-    if (ly > l) {
-        if (y0 < 0) R[0] += ly - l;                 /* extend the cut it has */
-        else if (y0 + m > h) R[1] -= ly - l;
-        else { R[0] += (ly - l) / 2; R[1] -= ly - l - (ly - l) / 2; }
-    }
-    if (lx > l) {
-        if (x0 < 0) R[2] += lx - l;
-        else if (x0 + n > w) R[3] -= lx - l;
-        else { R[2] += (lx - l) / 2; R[3] -= lx - l - (lx - l) / 2; }
-    }
-    /* the taper's edges: the region's where it ends inside the window, the
-     * frame's where it ends with the window (the Hann window tapers there) */
-    R[4] = R[0] > y0 ? R[0] : 0;
-    R[5] = R[1] < y0 + m ? R[1] : h;
-    R[6] = R[2] > x0 ? R[2] : 0;
-    R[7] = R[3] < x0 + n ? R[3] : w;
-}
-
-dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_ctx **out)
-{
-    dhpsf_config c;
-    dhpsf_ctx *ctx;
-    dhpsf_err e;
-    size_t need;
-    if (out) *out = NULL;
-    if (!ws || !cfg || !cal || !out) return DHPSF_ERR_ARG;
-    if (((uintptr_t)ws) % DHPSF_WORKSPACE_ALIGN) return DHPSF_ERR_ALIGN;
-    c = *cfg;
-    e = dhpsf_config_resolve(&c, cal);
-    if (e) return e;
-    need = dhpsf_layout(NULL, NULL, &c, cal);
-    if (size < need) return DHPSF_ERR_SIZE;
-    dhpsf_layout((dhpsf_ctx *)ws, (char *)ws, &c, cal);
-    ctx = (dhpsf_ctx *)ws;
-    dhpsf_axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
-    ctx->rr = c.q / c.restore_q;
-    dhpsf_axis_setup(&ctx->rx, c.width, ctx->n, ctx->rr * (ctx->n / c.q));
-    dhpsf_setup(ctx);
-    *out = ctx;
-    return DHPSF_OK;
-}
-
-const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx) { return ctx ? &ctx->cfg : NULL; }
-
-dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
-{
-    dhpsf_axis ay, ry;
-    if (!ctx || !g) return DHPSF_ERR_ARG;
-    if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
-    dhpsf_axis_setup(&ay, height, ctx->m, ctx->m / ctx->cfg.q);
-    dhpsf_axis_setup(&ry, height, ctx->m, ctx->rr * (ctx->m / ctx->cfg.q));
-    g->cols = ctx->ax.kr1 - ctx->ax.kr0 + 1; g->rows = ay.kr1 - ay.kr0 + 1;
-    g->step_x = ctx->ax.step; g->step_y = ay.step;
-    g->x0 = ctx->n / 2 + ctx->ax.kr0 * ctx->ax.step; g->y0 = ctx->m / 2 + ay.kr0 * ay.step;
-    g->restore_cols = ctx->cfg.depth_only ? 0 : ctx->rx.kr1 - ctx->rx.kr0 + 1;
-    g->restore_rows = ctx->cfg.depth_only ? 0 : ry.kr1 - ry.kr0 + 1;
-    return DHPSF_OK;
-}
 
 /* ------------------------------------------------------------ batches */
 
@@ -301,100 +202,24 @@ dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_
     return DHPSF_OK;
 }
 
-/* -------------------------------------------------------- depth output */
-
-/* Final row r of the grid (0 = tile row ay.kr0), columns from 0 (= ax.kr0). */
-static dhpsf_est *fin_row(dhpsf_ctx *ctx, int r)
-{
-    return ctx->fin + (size_t)(r % DHPSF_FIN_ROWS) * ctx->cols_cap;
-}
-
-/* An invalid border tile's stand-in in the depth map: the nearest inner
- * tile, the one the map held there before border tiles were estimated.
- * Columns j0..j1 of row src are inner; all = 0 patches only the columns
- * outside them (dst an inner row), 1 every column (dst a border row). */
-static void stand_in(dhpsf_est *dst, const dhpsf_est *src, int j0, int j1, int cols, int all)
-{
-    int j;
-    for (j = 0; j < cols; j++) {
-        if (!all && j >= j0 && j <= j1) continue;
-        if (!dst[j].valid) dst[j] = src[j < j0 ? j0 : (j > j1 ? j1 : j)];
-    }
-}
-
+/* Grid row r's final values: its tiles to the tile sink (with their own
+ * estimates), then the stand-ins for the depth map. */
 static void finalize_depth_row(dhpsf_ctx *ctx, int r)
 {
-    const int h = ctx->cfg.median / 2, cols = ctx->ax.kr1 - ctx->ax.kr0 + 1, last = ctx->depth_rows_est - 1;
-    const dhpsf_est *src = ctx->raw + (size_t)(r % ctx->raw_rows) * ctx->cols_cap;
-    dhpsf_est *dst = fin_row(ctx, r);
-    /* inner rows and columns of the grid */
-    const int j0 = -ctx->ax.kr0, j1 = ctx->ax.kd - ctx->ax.kr0, i0 = -ctx->ay.kr0, i1 = ctx->ay.kd - ctx->ay.kr0;
-    int j, rr, jj;
-    for (j = 0; j < cols; j++) {
-        /* an inner tile's median is over inner tiles only: a border tile
-         * measures less of the frame and must not move a tile that sees
-         * all of its window */
-        const int inner = r >= i0 && r <= i1 && j >= j0 && j <= j1;
-        dst[j] = src[j];
-        if (!src[j].valid) continue;
-        {
-            int cnt = 0;
-            for (rr = r - h; rr <= r + h; rr++) {
-                const dhpsf_est *row;
-                if (rr < 0 || rr > last || (inner && (rr < i0 || rr > i1))) continue;
-                row = ctx->raw + (size_t)(rr % ctx->raw_rows) * ctx->cols_cap;
-                for (jj = j - h; jj <= j + h; jj++)
-                    if (jj >= 0 && jj < cols && row[jj].valid && (!inner || (jj >= j0 && jj <= j1)))
-                        ctx->zsel[cnt++] = row[jj].z;
-            }
-            /* With an even count the two middle values may belong to two
-             * surfaces; their mean would be a depth no surface has, so keep
-             * the one nearer the tile's own estimate. */
-            {
-                dhpsf_s lo, hi;
-                dhpsf_median_pair(ctx->zsel, cnt, &lo, &hi);
-                dst[j].z = (src[j].z - lo <= hi - src[j].z) ? lo : hi;
-            }
-        }
-    }
+    const int cols = ctx->ax.kr1 - ctx->ax.kr0 + 1;
+    dhpsf_depth_median(ctx, r);
     if (ctx->sink.tiles) {
-        for (j = 0; j < cols; j++) dhpsf_est_public(&dst[j], &ctx->tiles_out[j]);
+        const dhpsf_est *fin = dhpsf_fin_row(ctx, r);
+        int j;
+        for (j = 0; j < cols; j++) dhpsf_est_public(&fin[j], &ctx->tiles_out[j]);
         ctx->sink.tiles(ctx->sink.user, r, ctx->tiles_out, cols);
     }
-    /* the tiles left with their own estimates; the depth map takes stand-ins.
-     * Top border rows wait for the first inner row (depth_row_needed). */
-    if (r >= i0 && r <= i1) {
-        stand_in(dst, dst, j0, j1, cols, 0);
-        if (r == i0)
-            for (rr = 0; rr < i0; rr++) stand_in(fin_row(ctx, rr), dst, j0, j1, cols, 1);
-    } else if (r > i1) {
-        stand_in(dst, fin_row(ctx, i1), j0, j1, cols, 1);
-    }
-}
-
-/* Grid row (0 = tile row ay.kr0) whose final values pixel row y needs
- * last: at least the first inner row, which holds the top rows' stand-ins. */
-static int depth_row_needed(const dhpsf_ctx *ctx, int y)
-{
-    const dhpsf_axis *a = &ctx->ay;
-    const int c0 = a->tile / 2 + a->kr0 * a->step, last = a->kr1 - a->kr0;
-    int k = y <= c0 ? 0 : (y - c0 + a->step - 1) / a->step;
-    if (k > last) k = last;
-    return k < -a->kr0 ? -a->kr0 : k;
+    dhpsf_depth_stand_ins(ctx, r);
 }
 
 static void emit_depth_row(dhpsf_ctx *ctx, int y)
 {
-    const dhpsf_axis *a = &ctx->ay;
-    const int c0 = a->tile / 2 + a->kr0 * a->step, last = a->kr1 - a->kr0;
-    int r0, r1, on_centre;
-    r0 = y <= c0 ? 0 : (y - c0) / a->step;
-    if (r0 > last) r0 = last;
-    /* a row on (or outside) a centre row needs only that row: the next one
-     * may not be final yet, and even a zero weight must not read it */
-    on_centre = y <= c0 || (y - c0) % a->step == 0;
-    r1 = (r0 < last && !on_centre) ? r0 + 1 : r0;
-    dhpsf_row_depth(ctx, fin_row(ctx, r0), fin_row(ctx, r1), y);
+    dhpsf_depth_row(ctx, y);
     if (ctx->sink.row) {
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_DEPTH, 0, y, ctx->row_depth, ctx->cfg.width);
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_CONF, 0, y, ctx->row_conf, ctx->cfg.width);
@@ -410,7 +235,7 @@ static void advance_depth(dhpsf_ctx *ctx, int all)
         finalize_depth_row(ctx, r);
         ctx->depth_rows_fin++;
         while (ctx->emitted_depth < ctx->ay.len &&
-               (depth_row_needed(ctx, ctx->emitted_depth) <= r || (all && ctx->depth_rows_fin == ctx->depth_rows_est)))
+               (dhpsf_depth_row_needed(ctx, ctx->emitted_depth) <= r || (all && ctx->depth_rows_fin == ctx->depth_rows_est)))
             emit_depth_row(ctx, ctx->emitted_depth++);
     }
 }
@@ -420,8 +245,15 @@ static void advance_depth(dhpsf_ctx *ctx, int all)
 static void emit_restored_until(dhpsf_ctx *ctx, int y_end)
 {
     if (ctx->cfg.depth_only) return;
-    for (; ctx->emitted_restored < y_end; ctx->emitted_restored++)
-        dhpsf_row_restored(ctx, ctx->emitted_restored, dhpsf_inv_weight(ctx, ctx->emitted_restored));
+    for (; ctx->emitted_restored < y_end; ctx->emitted_restored++) {
+        const int y = ctx->emitted_restored;
+        const dhpsf_s inv_wy = dhpsf_inv_weight(ctx, y);
+        int pl;
+        for (pl = 0; pl < ctx->cfg.planes; pl++) {
+            dhpsf_row_restored(ctx, pl, y, inv_wy);
+            if (ctx->sink.row) ctx->sink.row(ctx->sink.user, DHPSF_ROW_RESTORED, pl, y, ctx->row_out, ctx->cfg.width);
+        }
+    }
 }
 
 /* --------------------------------------------------------- frame calls */

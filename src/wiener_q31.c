@@ -1,4 +1,4 @@
-/* Wiener restoration filter, fixed build (method: wiener_f32.c).
+/* The fixed build's Wiener gain (wiener.c; the separable transfer: wiener_f32.c).
  * θ Q16 degrees, p Q16 px. Phases are binary angles, so the per-index
  * increments of the lobe-pair transfer wrap for free; cos/sin by CORDIC,
  * Q30. The gain divides by a Newton reciprocal (fixmath.c), not by a 64-bit
@@ -6,9 +6,27 @@
  * free at this point), the filtered spectrum block-scaled so its peak is
  * just below 2^30: spec2 = gain · spec · 2^wiener_exp. */
 #include "internal.h"
-#include "fixmath.h"
 
-void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
+/* log2 |z|², Q24 */
+int64_t dhpsf_bin_log_power(dhpsf_cpx z)
+{
+    return dhpsf_log2_q24((uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i));
+}
+
+/* N/P = 2^-d, Q30, for d = log2(P/N) in Q24 */
+int64_t dhpsf_ratio_of(int64_t d)
+{
+    return dhpsf_exp2_neg_q30(d >= ((int64_t)1 << 32) ? 0xffffffffu : (uint32_t)(d >> 8));
+}
+
+/* 1/SNR = Ĥ0²·r/(2(1 − r)) plus the model's floor, Q20 */
+int32_t dhpsf_ring_isnr(int32_t g2, int64_t r)
+{
+    const int64_t isr = (((((int64_t)g2 * r) >> 30) << 20) / (2 * (((int64_t)1 << 30) - r))) + DHPSF_MODEL_FLOOR_Q20;
+    return (int32_t)(isr < (int64_t)DHPSF_ISNR_MAX_Q20 ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
+}
+
+void dhpsf_wiener_gain(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m, nh = ctx->nh;
@@ -16,50 +34,6 @@ void dhpsf_wiener_apply_q31(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
     int32_t ct, st;
     uint32_t da, db, bam;
     uint64_t peak = 0;
-    if (ctx->inv_snr == 0) {
-        /* the float build's per-ring 1/SNR (wiener_f32.c) on log2 powers, Q24 */
-        const unsigned char *ring = ctx->ring_of;
-        int64_t sl[DHPSF_RINGS], nl = 0;
-        int i, nn = 0, closed = 0, coloured;
-        for (i = 0; i < DHPSF_RINGS; i++) sl[i] = 0;
-        for (i = 0; i < nh * m; i++) {
-            const dhpsf_cpx z = s->spec[i];
-            uint64_t pw = (uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i);
-            sl[ring[i]] += dhpsf_log2_q24(pw);
-        }
-        for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) { nl += sl[i]; nn += ctx->ring_count[i]; }
-        nl = nn > 0 ? nl / nn : 0;
-        {
-            /* coloured noise in the band (wiener_f32.c): 1/SNR at least the prior */
-            int64_t lo = 0, hi = 0, nlo = 0, nhi = 0, dl;
-            for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) {
-                if (i < DHPSF_BAND_MID) { lo += sl[i]; nlo += ctx->ring_count[i]; }
-                else { hi += sl[i]; nhi += ctx->ring_count[i]; }
-            }
-            dl = nlo > 0 && nhi > 0 ? lo / nlo - hi / nhi : 0;
-            coloured = (dl < 0 ? -dl : dl) > ctx->band_thr;
-        }
-        for (i = 0; i < DHPSF_RINGS; i++) {
-            const int cnt = ctx->ring_count[i];
-            int64_t d = cnt > 0 ? sl[i] / cnt - nl - ctx->ring_thr[i] : 0;   /* log2(P/N) − 3 se, Q24 */
-            int64_t r, isr;
-            if (closed || cnt == 0 || d <= 0) {
-                s->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
-                closed = closed || (i > 0 && cnt > 0);
-                continue;
-            }
-            r = dhpsf_exp2_neg_q30(d >= ((int64_t)1 << 32) ? 0xffffffffu : (uint32_t)(d >> 8));   /* N/P, Q30 */
-            if (r >= ((int64_t)1 << 30)) {   /* excess below one Q16 step: 1/SNR beyond the cap, as in float */
-                s->ring_isnr[i] = DHPSF_ISNR_MAX_Q20;
-                continue;
-            }
-            isr = (((((int64_t)ctx->ring_g2[i] * r) >> 30) << 20) / (2 * (((int64_t)1 << 30) - r))) + DHPSF_MODEL_FLOOR_Q20;
-            s->ring_isnr[i] = (int32_t)(isr < ((int64_t)DHPSF_ISNR_MAX_Q20) ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
-        }
-        if (coloured)
-            for (i = 0; i < DHPSF_RINGS; i++)
-                if (s->ring_isnr[i] < DHPSF_ISNR_PRIOR_Q20) s->ring_isnr[i] = DHPSF_ISNR_PRIOR_Q20;
-    }
     while ((1 << lm) < m) lm++;
     while ((1 << ln) < ctx->n) ln++;
     if (theta_q16 < 0) theta_q16 += 180 << 16;

@@ -1,5 +1,7 @@
-/* Workspace layout. One function both sizes and places the context, so
+/* The context: its workspace layout, its initialisation and its
+ * configuration. One function (layout) both sizes and places the context, so
  * dhpsf_workspace_size and dhpsf_init can never disagree (zstd's cwksp idea). */
+#include <stdint.h>
 #include <string.h>
 #include "internal.h"
 #include "real.h"
@@ -51,14 +53,13 @@ static void scratch(carver *k, dhpsf_scratch *s, int m, int nh, int n, int w, in
 #undef SFIELD
 }
 
-size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const dhpsf_calib *cal)
+static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal)
 {
     carver k;
     int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, slots, med, i;
     size_t plan = dhpsf_fft2_plan_bytes(m, n);
     void *plan_mem;
     dhpsf_ctx *c;
-    (void)ctx;   /* the context is carved from base itself */
     derive(cfg, &r, &ks);
     w = 2 * r + 1;
     med = cfg->median;
@@ -123,14 +124,8 @@ size_t dhpsf_layout(dhpsf_ctx *ctx, char *base, const dhpsf_config *cfg, const d
     FIELD(res_p, dhpsf_s, cols_cap);
     FIELD(res_z, dhpsf_s, cols_cap);
 #if DHPSF_FIXED
-    /* the calibration, converted once */
-    FIELD(qcal.theta, int32_t, cal->n);
-    FIELD(qcal.z, int32_t, cal->n);
-    FIELD(qcal.p, int32_t, cal->n);
-    if (cal->channels == 3) {
-        int ch;
-        for (ch = 0; ch < 3; ch++) { FIELD(qcal.theta_ch[ch], int32_t, cal->n); FIELD(qcal.p_ch[ch], int32_t, cal->n); }
-    }
+    /* the calibration in Q formats, converted once (setup_q31.c) */
+    FIELD(qtab, int32_t, (size_t)cal->n * (cal->channels == 3 ? 9 : 3));
 #endif
     FIELD(row_depth, float, cfg->width);
     FIELD(row_conf, float, cfg->width);
@@ -148,5 +143,31 @@ size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal)
     if (!cfg || !cal) return 0;
     c = *cfg;
     if (dhpsf_config_resolve(&c, cal) != DHPSF_OK) return 0;
-    return dhpsf_layout(NULL, NULL, &c, cal);
+    return layout(NULL, &c, cal);
 }
+
+dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf_calib *cal, dhpsf_ctx **out)
+{
+    dhpsf_config c;
+    dhpsf_ctx *ctx;
+    dhpsf_err e;
+    size_t need;
+    if (out) *out = NULL;
+    if (!ws || !cfg || !cal || !out) return DHPSF_ERR_ARG;
+    if (((uintptr_t)ws) % DHPSF_WORKSPACE_ALIGN) return DHPSF_ERR_ALIGN;
+    c = *cfg;
+    e = dhpsf_config_resolve(&c, cal);
+    if (e) return e;
+    need = layout(NULL, &c, cal);
+    if (size < need) return DHPSF_ERR_SIZE;
+    layout((char *)ws, &c, cal);
+    ctx = (dhpsf_ctx *)ws;
+    dhpsf_axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
+    ctx->rr = c.q / c.restore_q;
+    dhpsf_axis_setup(&ctx->rx, c.width, ctx->n, ctx->rr * (ctx->n / c.q));
+    dhpsf_setup(ctx);
+    *out = ctx;
+    return DHPSF_OK;
+}
+
+const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx) { return ctx ? &ctx->cfg : NULL; }

@@ -1,0 +1,147 @@
+/* Power cepstrum estimator of the lobe pair (docs/algorithm.md §2.2–2.5),
+ * both builds (arith.h). The pair d = p·(cos θ, sin θ) puts a
+ * point-symmetric pair of positive cepstral peaks at lag ±2d; we search one
+ * half-plane of the annulus. The log power and the polar form of the peak
+ * are the arithmetic's own (cepstrum_{f32,q31}.c). */
+#include "internal.h"
+
+/* In-place separable Gaussian over the w×w region (zero outside). */
+static void smooth(const dhpsf_ctx *ctx, dhpsf_s *a, dhpsf_s *tmp, int w)
+{
+    const int ks = ctx->ks;
+    const dhpsf_s *g = ctx->gauss + ks;
+    int v, u, t;
+    for (v = 0; v < w; v++)
+        for (u = 0; u < w; u++) {
+            dhpsf_w s = 0;
+            const int t0 = u - ks < 0 ? -u : -ks, t1 = u + ks >= w ? w - 1 - u : ks;
+            for (t = t0; t <= t1; t++) s += S_KMUL(g[t], a[v * w + u + t]);
+            tmp[v * w + u] = S_KROUND(s);
+        }
+    for (v = 0; v < w; v++) {
+        const int t0 = v - ks < 0 ? -v : -ks, t1 = v + ks >= w ? w - 1 - v : ks;
+        for (u = 0; u < w; u++) {
+            dhpsf_w s = 0;
+            for (t = t0; t <= t1; t++) s += S_KMUL(g[t], tmp[(v + t) * w + u]);
+            a[v * w + u] = S_KROUND(s);
+        }
+    }
+}
+
+/* Sub-pixel offset of a log-parabola (a Gaussian) through three samples
+ * above the median: unbiased for a Gaussian-shaped peak, where the centre of
+ * gravity of a window is pulled towards the integer peak. Only through a
+ * true local maximum (its neighbours may lie outside the searched
+ * half-annulus), which bounds the offset by ±½. */
+static dhpsf_s fit_offset(dhpsf_s fl, dhpsf_s f0, dhpsf_s fr)
+{
+    dhpsf_s a, b, c;
+    dhpsf_w den;
+    if (!(fl > 0 && f0 > 0 && fr > 0 && f0 >= fl && f0 >= fr)) return 0;
+    a = dhpsf_log_peak(fl);
+    b = dhpsf_log_peak(f0);
+    c = dhpsf_log_peak(fr);
+    den = (dhpsf_w)a - 2 * (dhpsf_w)b + c;
+    if (!(den < 0)) return 0;
+#if DHPSF_FIXED
+    return (int32_t)((((int64_t)a - c) * 32768) / den);        /* Q16 */
+#else
+    return 0.5f * (a - c) / den;
+#endif
+}
+
+void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
+{
+    dhpsf_scratch *s = &ctx->s;
+    const int r = ctx->r, w = 2 * r + 1;
+    const dhpsf_s lo2 = ctx->ann_lo2, hi2 = ctx->ann_hi2;
+    dhpsf_s *cep = s->cep, best = S_MIN, med, mad, rival, su_px, sv_px;
+    dhpsf_w spread;
+    int i, u, v, nsel = 0, bu = 0, bv = 0;
+
+    dhpsf_log_power(ctx);
+    dhpsf_fft2_inverse_sym_partial(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
+
+    for (v = -r; v <= r; v++)
+        for (u = -r; u <= r; u++) {
+            const dhpsf_s rr = (dhpsf_s)(u * u + v * v);
+            if (rr < lo2 || rr > hi2) cep[(v + r) * w + (u + r)] = 0;
+        }
+    smooth(ctx, cep, s->cep_tmp, w);
+
+    /* The pair's peak is searched on the calibrated locus (lags within the
+     * band around 2·p(θ), LOCUS_BAND) when `locus` is set; the median and
+     * spread are the whole half-annulus's. */
+    for (v = 0; v <= r; v++)
+        for (u = -r; u <= r; u++) {
+            const dhpsf_s rr = (dhpsf_s)(u * u + v * v);
+            dhpsf_s val;
+            int mk;
+            if (rr < lo2 || rr > hi2 || (v == 0 && u <= 0)) continue;
+            val = cep[(v + r) * w + (u + r)];
+            s->sel[nsel++] = val;
+            mk = locus ? ctx->locus[(v + r) * w + (u + r)] : LOCUS_BAND;
+            if (mk == LOCUS_BAND && val > best) { best = val; bu = u; bv = v; }
+        }
+    out->theta = S_UNDEF; out->p = S_UNDEF; out->conf = 0; out->z = S_UNDEF; out->valid = 0; out->has_peak = 0;
+    /* s->flat: the fixed build found no texture above the rounding of the mean */
+    if (nsel < 8 || s->flat || best == S_MIN) return;
+    med = dhpsf_median(s->sel, nsel);
+    for (i = 0; i < nsel; i++) s->sel[i] = s_abs_diff(s->sel[i], med);
+    mad = dhpsf_median(s->sel, nsel);
+    spread = S_SPREAD(mad);
+    if (!(best > med) || !(spread > 0)) return;
+    /* Confidence: the peak's margin over its strongest rival — any lag off
+     * the locus (an object periodicity, a straight edge) or another place
+     * on it farther than the guard — in units of the annulus's robust
+     * spread. An ambiguous tile scores near zero whatever its peak height. */
+    rival = med;
+    if (locus) {
+        const int g2 = ctx->locus_guard2;
+        for (v = 0; v <= r; v++)
+            for (u = -r; u <= r; u++) {
+                const int mk = ctx->locus[(v + r) * w + (u + r)];
+                dhpsf_s val;
+                if (mk == LOCUS_NONE || mk == LOCUS_GUARD) continue;
+                val = cep[(v + r) * w + (u + r)];
+                if (!(val > rival)) continue;
+                if (mk == LOCUS_BAND) {
+                    const int d1 = (u - bu) * (u - bu) + (v - bv) * (v - bv);
+                    const int d2 = (u + bu) * (u + bu) + (v + bv) * (v + bv); /* point symmetry across v = 0 */
+                    if (d1 <= g2 || d2 <= g2) continue;
+                }
+                rival = val;
+            }
+    }
+    out->conf = S_CONF(best, rival, spread);
+
+    if (ctx->cfg.peak == DHPSF_PEAK_FIT) {
+        const dhpsf_s *pk = cep + (bv + r) * w + (bu + r);
+        su_px = S_PX(bu) + fit_offset(pk[-1] - med, pk[0] - med, pk[1] - med);
+        sv_px = S_PX(bv) + fit_offset(pk[-w] - med, pk[0] - med, pk[w] - med);
+    } else {
+        /* Centre of gravity of the s-neighbourhood above the annulus median;
+         * it may cross v = 0, which the full stored region allows. */
+        const int irc = ctx->cog_irad;
+        dhpsf_w sw = 0, su = 0, sv = 0;
+        for (v = bv - irc; v <= bv + irc; v++)
+            for (u = bu - irc; u <= bu + irc; u++) {
+                const int d2 = (u - bu) * (u - bu) + (v - bv) * (v - bv);
+                dhpsf_w wgt;
+                if (S_LAG2(d2) > ctx->cog_r2 || u < -r || u > r || v < -r || v > r) continue;
+                wgt = (dhpsf_w)cep[(v + r) * w + (u + r)] - med;
+                if (!(wgt > 0)) continue;
+                sw += wgt; su += wgt * u; sv += wgt * v;
+            }
+        if (sw > 0) {
+            su_px = S_DIV_PX(su, sw);
+            sv_px = S_DIV_PX(sv, sw);
+        } else {
+            su_px = S_PX(bu);
+            sv_px = S_PX(bv);
+        }
+    }
+    dhpsf_peak_polar(su_px, sv_px, &out->theta, &out->p);
+    out->has_peak = 1;
+    out->valid = out->conf >= (locus ? ctx->conf_min : ctx->conf_min_annulus);
+}

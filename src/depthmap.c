@@ -1,0 +1,128 @@
+/* The depth map's post-processing, both builds: the median over the tile
+ * grid, the stand-ins of invalid border tiles, and the depth of each pixel
+ * row from the final grid rows around it.
+ *
+ * Where a border tile is invalid, the depth map holds the nearest inner tile
+ * instead (its stand-in, as if the border tile did not exist). Final rows are
+ * kept in a ring of DHPSF_FIN_ROWS (a border row's stand-ins come from the
+ * nearest inner row, at most 3 rows away for q <= 8). */
+#include "internal.h"
+
+/* Final row r of the grid (0 = tile row ay.kr0), columns from 0 (= ax.kr0). */
+dhpsf_est *dhpsf_fin_row(dhpsf_ctx *ctx, int r)
+{
+    return ctx->fin + (size_t)(r % DHPSF_FIN_ROWS) * ctx->cols_cap;
+}
+
+/* An invalid border tile's stand-in in the depth map: the nearest inner
+ * tile, the one the map held there before border tiles were estimated.
+ * Columns j0..j1 of row src are inner; all = 0 patches only the columns
+ * outside them (dst an inner row), 1 every column (dst a border row). */
+static void stand_in(dhpsf_est *dst, const dhpsf_est *src, int j0, int j1, int cols, int all)
+{
+    int j;
+    for (j = 0; j < cols; j++) {
+        if (!all && j >= j0 && j <= j1) continue;
+        if (!dst[j].valid) dst[j] = src[j < j0 ? j0 : (j > j1 ? j1 : j)];
+    }
+}
+
+void dhpsf_depth_median(dhpsf_ctx *ctx, int r)
+{
+    const int h = ctx->cfg.median / 2, cols = ctx->ax.kr1 - ctx->ax.kr0 + 1, last = ctx->depth_rows_est - 1;
+    const dhpsf_est *src = ctx->raw + (size_t)(r % ctx->raw_rows) * ctx->cols_cap;
+    dhpsf_est *dst = dhpsf_fin_row(ctx, r);
+    /* inner rows and columns of the grid */
+    const int j0 = -ctx->ax.kr0, j1 = ctx->ax.kd - ctx->ax.kr0, i0 = -ctx->ay.kr0, i1 = ctx->ay.kd - ctx->ay.kr0;
+    int j, rr, jj;
+    for (j = 0; j < cols; j++) {
+        /* an inner tile's median is over inner tiles only: a border tile
+         * measures less of the frame and must not move a tile that sees
+         * all of its window */
+        const int inner = r >= i0 && r <= i1 && j >= j0 && j <= j1;
+        dst[j] = src[j];
+        if (!src[j].valid) continue;
+        {
+            int cnt = 0;
+            for (rr = r - h; rr <= r + h; rr++) {
+                const dhpsf_est *row;
+                if (rr < 0 || rr > last || (inner && (rr < i0 || rr > i1))) continue;
+                row = ctx->raw + (size_t)(rr % ctx->raw_rows) * ctx->cols_cap;
+                for (jj = j - h; jj <= j + h; jj++)
+                    if (jj >= 0 && jj < cols && row[jj].valid && (!inner || (jj >= j0 && jj <= j1)))
+                        ctx->zsel[cnt++] = row[jj].z;
+            }
+            /* With an even count the two middle values may belong to two
+             * surfaces; their mean would be a depth no surface has, so keep
+             * the one nearer the tile's own estimate. */
+            {
+                dhpsf_s lo, hi;
+                dhpsf_median_pair(ctx->zsel, cnt, &lo, &hi);
+                dst[j].z = (src[j].z - lo <= hi - src[j].z) ? lo : hi;
+            }
+        }
+    }
+}
+
+void dhpsf_depth_stand_ins(dhpsf_ctx *ctx, int r)
+{
+    const int cols = ctx->ax.kr1 - ctx->ax.kr0 + 1;
+    const int j0 = -ctx->ax.kr0, j1 = ctx->ax.kd - ctx->ax.kr0, i0 = -ctx->ay.kr0, i1 = ctx->ay.kd - ctx->ay.kr0;
+    dhpsf_est *dst = dhpsf_fin_row(ctx, r);
+    int rr;
+    /* the tiles left with their own estimates; the depth map takes stand-ins.
+     * Top border rows wait for the first inner row (depth_row_needed). */
+    if (r >= i0 && r <= i1) {
+        stand_in(dst, dst, j0, j1, cols, 0);
+        if (r == i0)
+            for (rr = 0; rr < i0; rr++) stand_in(dhpsf_fin_row(ctx, rr), dst, j0, j1, cols, 1);
+    } else if (r > i1) {
+        stand_in(dst, dhpsf_fin_row(ctx, i1), j0, j1, cols, 1);
+    }
+}
+
+/* Grid row (0 = tile row ay.kr0) whose final values pixel row y needs
+ * last: at least the first inner row, which holds the top rows' stand-ins. */
+int dhpsf_depth_row_needed(const dhpsf_ctx *ctx, int y)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    const int c0 = a->tile / 2 + a->kr0 * a->step, last = a->kr1 - a->kr0;
+    int k = y <= c0 ? 0 : (y - c0 + a->step - 1) / a->step;
+    if (k > last) k = last;
+    return k < -a->kr0 ? -a->kr0 : k;
+}
+
+/* Bilinear between the four grid tiles around the pixel, over the valid
+ * ones only: invalid stays invalid, a pixel needs most of its weight from
+ * valid tiles. Rows t0, t1 (t1 = t0 on or outside a centre row, which must
+ * not read a row that may not be final yet). */
+void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
+{
+    const dhpsf_axis *a = &ctx->ay;
+    const int c0 = a->tile / 2 + a->kr0 * a->step, last = a->kr1 - a->kr0;
+    const int d = y - c0, on_centre = d <= 0 || d % a->step == 0;
+    int r0 = d <= 0 ? 0 : d / a->step, r1, x;
+    dhpsf_s fy = d <= 0 ? 0 : S_FRAC(d - r0 * a->step, a->step);
+    const dhpsf_est *t0, *t1;
+    dhpsf_w gy;
+    if (r0 >= last) { r0 = last; fy = 0; }
+    r1 = (r0 < last && !on_centre) ? r0 + 1 : r0;
+    t0 = dhpsf_fin_row(ctx, r0);
+    t1 = dhpsf_fin_row(ctx, r1);
+    gy = S_FONE - (dhpsf_w)fy;
+    for (x = 0; x < ctx->cfg.width; x++) {
+        const int j0 = ctx->col_j0[x], j1 = j0 + (ctx->col_f[x] > 0 ? 1 : 0);
+        const dhpsf_w fx = ctx->col_f[x], gx = S_FONE - fx;
+        const dhpsf_w wgt[4] = { S_FMUL(gx, gy), S_FMUL(fx, gy), S_FMUL(gx, (dhpsf_w)fy), S_FMUL(fx, (dhpsf_w)fy) };
+        const dhpsf_est *q[4];
+        dhpsf_w zs = 0, ws = 0, cs = 0;
+        int i;
+        q[0] = &t0[j0]; q[1] = &t0[j1]; q[2] = &t1[j0]; q[3] = &t1[j1];
+        for (i = 0; i < 4; i++) {
+            cs += wgt[i] * q[i]->conf;
+            if (q[i]->valid && wgt[i] > 0) { zs += wgt[i] * q[i]->z; ws += wgt[i]; }
+        }
+        ctx->row_depth[x] = ws >= S_FHALF ? s_depth_out(zs, ws) : S_NAN_OUT;
+        ctx->row_conf[x] = s_conf_out(cs);
+    }
+}
