@@ -83,6 +83,12 @@ static inline float s_fbits(uint32_t b)
     memcpy(&f, &b, sizeof f);
     return f;
 }
+/* |z|², exact */
+typedef uint64_t dhpsf_pow;
+static inline uint64_t s_power(dhpsf_cpx z)
+{
+    return (uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i);
+}
 /* The tile's inverse scale for the overlap-add (tile_q31.c) and one sample. */
 typedef int dhpsf_oa;
 #define S_OA(t, k) dhpsf_shr_round((t), (k))
@@ -138,6 +144,8 @@ typedef double dhpsf_d;
 
 static inline float s_abs_diff(float a, float b) { return fabsf(a - b); }
 static inline double s_dabs(double v) { return fabs(v); }
+typedef float dhpsf_pow;
+static inline float s_power(dhpsf_cpx z) { return z.r * z.r + z.i * z.i; }
 typedef float dhpsf_oa;
 #define S_OA(t, k) ((t) * (k))
 #define S_IM_TERM(v, wm, wn) ((double)(v) * (wn))

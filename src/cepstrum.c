@@ -59,7 +59,14 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
     dhpsf_w spread;
     int i, u, v, nsel = 0, bu = 0, bv = 0;
 
-    dhpsf_log_power(ctx);
+    {
+        dhpsf_pow peak = 0;
+        for (i = 0; i < ctx->nh * ctx->m; i++) {
+            const dhpsf_pow pw = s_power(s->spec[i]);
+            if (pw > peak) peak = pw;
+        }
+        dhpsf_log_power(ctx, peak);
+    }
     dhpsf_fft2_inverse_sym_partial(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
 
     for (v = -r; v <= r; v++)

@@ -2,22 +2,14 @@
 #include <math.h>
 #include "internal.h"
 
-void dhpsf_log_power(dhpsf_ctx *ctx)
+void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
 {
-    dhpsf_scratch *s = &ctx->s;
-    const int total = ctx->nh * ctx->m;
-    float peak = 0.0f, eps;
-    int i;
-    for (i = 0; i < total; i++) {
-        const dhpsf_cpx z = s->spec[i];
-        const float pw = z.r * z.r + z.i * z.i;
-        s->logp[i] = pw;
-        if (pw > peak) peak = pw;
-    }
     /* ε relative to the spectrum's peak (docs/algorithm.md §2.2): a floor 60 dB
      * down that only keeps log() finite where the spectrum vanishes */
-    eps = 1e-6f * peak + 1e-30f;
-    for (i = 0; i < total; i++) s->logp[i] = logf(s->logp[i] + eps);
+    const float eps = 1e-6f * peak + 1e-30f;
+    const int total = ctx->nh * ctx->m;
+    int i;
+    for (i = 0; i < total; i++) ctx->s.logp[i] = logf(s_power(ctx->s.spec[i]) + eps);
 }
 
 float dhpsf_log_peak(float x) { return logf(x); }

@@ -5,23 +5,13 @@
  *  kernel    Q15; θ, p, conf Q16 */
 #include "internal.h"
 
-static uint64_t power(dhpsf_cpx z)
+/* log2(|F|² + ε), Q24, ε = peak·2^-20 */
+void dhpsf_log_power(dhpsf_ctx *ctx, uint64_t peak)
 {
-    return (uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i);
-}
-
-void dhpsf_log_power(dhpsf_ctx *ctx)
-{
-    dhpsf_scratch *s = &ctx->s;
+    const uint64_t eps = (peak >> 20) + 1;
     const int total = ctx->nh * ctx->m;
-    uint64_t peak = 0, eps;
     int i;
-    for (i = 0; i < total; i++) {
-        const uint64_t pw = power(s->spec[i]);
-        if (pw > peak) peak = pw;
-    }
-    eps = (peak >> 20) + 1;
-    for (i = 0; i < total; i++) s->logp[i] = dhpsf_log2_q24(power(s->spec[i]) + eps);
+    for (i = 0; i < total; i++) ctx->s.logp[i] = dhpsf_log2_q24(s_power(ctx->s.spec[i]) + eps);
 }
 
 int32_t dhpsf_log_peak(int32_t x) { return dhpsf_log2_q24((uint64_t)x); }

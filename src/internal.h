@@ -69,6 +69,7 @@ typedef struct {
     int in_shift;         /* fixed: the tile was scaled by 2^in_shift before the FFT */
     int wiener_exp;       /* fixed: spec2 = gain · spec · 2^wiener_exp */
     int flat;             /* fixed: no texture above the rounding of the mean */
+    uint64_t gain_peak;   /* fixed: the filtered spectrum's peak so far (wiener_q31.c) */
 } dhpsf_scratch;
 
 /* A depth tile's forward spectrum, kept from its estimate to its
@@ -204,6 +205,7 @@ void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8]);
  * arithmetic's own part of it (setup_{f32,q31}.c). */
 void dhpsf_setup(dhpsf_ctx *ctx);
 void dhpsf_setup_arith(dhpsf_ctx *ctx);
+void dhpsf_setup_tab(dhpsf_ctx *ctx);    /* ctx->tab */
 /* setup_{f32,q31}.c: three standard errors of the difference of two mean log
  * powers over a and b bins, plus log(2) when factor2 (build log units). */
 dhpsf_s dhpsf_se3(int64_t a, int64_t b, int factor2);
@@ -228,10 +230,11 @@ enum { LOCUS_NONE = 0, LOCUS_OFF = 1, LOCUS_GUARD = 2, LOCUS_BAND = 3 };
  * locus = 1: the peak on the calibrated locus, scored against its rivals;
  * 0: anywhere in the annulus (calibration, where θ is not known yet). */
 void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus);
-/* cepstrum_{f32,q31}.c: ctx->s.logp = log power of ctx->s.spec (build units);
+/* cepstrum_{f32,q31}.c: ctx->s.logp = log power of ctx->s.spec (build units),
+ * floored relative to the spectrum's peak power;
  * the log of a positive cepstrum sample (for the peak fit); the polar form
  * of a peak at lag (su, sv) (build px units): θ in [0, 180), p = |lag|/2. */
-void dhpsf_log_power(dhpsf_ctx *ctx);
+void dhpsf_log_power(dhpsf_ctx *ctx, dhpsf_pow peak);
 dhpsf_s dhpsf_log_peak(dhpsf_s x);
 void dhpsf_peak_polar(dhpsf_s su, dhpsf_s sv, dhpsf_s *theta, dhpsf_s *p);
 
@@ -239,11 +242,15 @@ void dhpsf_peak_polar(dhpsf_s su, dhpsf_s sv, dhpsf_s *theta, dhpsf_s *p);
  * with the tile's measured 1/SNR per ring (config wiener_snr 0). */
 void dhpsf_wiener_apply(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
 /* wiener_{f32,q31}.c: the log power of one bin, N/P from its log ratio, the
- * ring's 1/SNR from Ĥ0² and N/P (capped), and the gain itself. */
+ * ring's 1/SNR from Ĥ0² and N/P (capped); the lobe pair's phase tables, the
+ * gain of spectrum column c (with that column's cos, sin and Ĥ0 factor)
+ * and the fixed build's block scaling of the result. */
 dhpsf_d dhpsf_bin_log_power(dhpsf_cpx z);
 dhpsf_d dhpsf_ratio_of(dhpsf_d d);
 dhpsf_s dhpsf_ring_isnr(dhpsf_s g2, dhpsf_d r);
-void dhpsf_wiener_gain(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
+void dhpsf_wiener_phases(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
+void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, dhpsf_s cos_b, dhpsf_s sin_b, dhpsf_s g_n);
+void dhpsf_wiener_finish(dhpsf_ctx *ctx);
 #if DHPSF_FIXED
 #define DHPSF_RATIO_ONE ((int64_t)1 << 30)   /* N/P = 1, Q30 */
 #else
@@ -289,7 +296,8 @@ int dhpsf_depth_row_needed(const dhpsf_ctx *ctx, int y);
 /* Depth and confidence of pixel row y into ctx->row_depth / row_conf. */
 void dhpsf_depth_row(dhpsf_ctx *ctx, int y);
 
-/* window_f32.c (float build) */
+/* window_f32.c (float build), setup_q31.c (fixed): the 1-D Hann window (fixed: Q30) */
+void dhpsf_hann_q30(int32_t *w, int len);
 void dhpsf_hann_f32(float *w, int len);
 void dhpsf_gauss_freq_f32(float *g, int len, int count, int scale, float sigma_hat, int signed_index);
 

@@ -91,8 +91,31 @@ static void columns(dhpsf_ctx *ctx)
     }
 }
 
+/* The 2-D Hann window, an outer product of two 1-D ones, and its sum. */
+static void windows(dhpsf_ctx *ctx)
+{
+    dhpsf_d sm = 0, sn = 0;
+    int i;
+#if DHPSF_FIXED
+    dhpsf_hann_q30(ctx->win_m, ctx->m);
+    dhpsf_hann_q30(ctx->win_n, ctx->n);
+#else
+    dhpsf_hann_f32(ctx->win_m, ctx->m);
+    dhpsf_hann_f32(ctx->win_n, ctx->n);
+#endif
+    for (i = 0; i < ctx->m; i++) sm += ctx->win_m[i];
+    for (i = 0; i < ctx->n; i++) sn += ctx->win_n[i];
+#if DHPSF_FIXED
+    ctx->wsum_q16 = ((sm >> 14) * (sn >> 14)) >> 16;   /* Q16 */
+#else
+    ctx->inv_wsum = 1.0 / (sm * sn);
+#endif
+}
+
 void dhpsf_setup(dhpsf_ctx *ctx)
 {
+    windows(ctx);
+    dhpsf_setup_tab(ctx);
     dhpsf_setup_arith(ctx);
     fallback(ctx);
     if (!ctx->cfg.depth_only) restoration(ctx);

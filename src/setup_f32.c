@@ -7,9 +7,7 @@
 void dhpsf_setup_arith(dhpsf_ctx *ctx)
 {
     const dhpsf_config *c = &ctx->cfg;
-    const dhpsf_calib *cal = ctx->cal;
-    dhpsf_tab *q = &ctx->tab;
-    int i, ch;
+    int i;
     {
         float lo = 2.0f * c->annulus_lo_px, hi = 2.0f * c->annulus_hi_px, sd = c->smooth_px, sum = 0.0f;
         ctx->ann_lo2 = lo * lo;
@@ -26,23 +24,6 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
         ctx->cog_irad = (int)ceilf(rc);
     }
     ctx->inv_snr = c->wiener_snr > 0.0f ? 1.0f / c->wiener_snr : 0.0f;   /* 0: measured per tile */
-    dhpsf_hann_f32(ctx->win_m, ctx->m);
-    dhpsf_hann_f32(ctx->win_n, ctx->n);
-    {
-        double sm = 0.0, sn = 0.0;
-        for (i = 0; i < ctx->m; i++) sm += ctx->win_m[i];
-        for (i = 0; i < ctx->n; i++) sn += ctx->win_n[i];
-        ctx->inv_wsum = 1.0 / (sm * sn);
-    }
-    /* the caller's table as it is */
-    q->theta = cal->theta_deg; q->z = cal->z_mm; q->p = cal->p_px;
-    for (ch = 0; ch < 3; ch++) {
-        q->theta_ch[ch] = cal->channels == 3 ? cal->theta_ch[ch] : cal->theta_deg;
-        q->p_ch[ch] = cal->channels == 3 ? cal->p_ch[ch] : cal->p_px;
-    }
-    q->theta_min = cal->theta_min_deg;
-    q->theta_max = cal->theta_max_deg;
-    q->dir = cal->theta_deg[cal->n - 1] > cal->theta_deg[0] ? 1 : -1;
     if (!c->depth_only) {
         const int big = ctx->m > ctx->n ? ctx->m : ctx->n;
         dhpsf_gauss_freq_f32(ctx->g_m, ctx->m, ctx->m, big, c->wiener_sigma, 1);
@@ -52,6 +33,22 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
             ctx->ring_g2[i] = (float)exp(-(f * f) / ((double)c->wiener_sigma * c->wiener_sigma));
         }
     }
+}
+
+/* The caller's table as it is. */
+void dhpsf_setup_tab(dhpsf_ctx *ctx)
+{
+    const dhpsf_calib *cal = ctx->cal;
+    dhpsf_tab *q = &ctx->tab;
+    int ch;
+    q->theta = cal->theta_deg; q->z = cal->z_mm; q->p = cal->p_px;
+    for (ch = 0; ch < 3; ch++) {
+        q->theta_ch[ch] = cal->channels == 3 ? cal->theta_ch[ch] : cal->theta_deg;
+        q->p_ch[ch] = cal->channels == 3 ? cal->p_ch[ch] : cal->p_px;
+    }
+    q->theta_min = cal->theta_min_deg;
+    q->theta_max = cal->theta_max_deg;
+    q->dir = cal->theta_deg[cal->n - 1] > cal->theta_deg[0] ? 1 : -1;
 }
 
 /* 3·π/√6 (three sd of the log of an exponential variable) times the

@@ -17,7 +17,7 @@ static int32_t exp2_neg_ratio(int64_t a_q30, int64_t b_q16)
     return dhpsf_exp2_neg_q30((uint32_t)t);
 }
 
-static void hann_q30(int32_t *w, int len)
+void dhpsf_hann_q30(int32_t *w, int len)
 {
     int i;
     for (i = 0; i < len; i++) {
@@ -43,11 +43,7 @@ static void gauss_q30(int32_t *g, int len, int count, int scale, int32_t sig_q16
 void dhpsf_setup_arith(dhpsf_ctx *ctx)
 {
     const dhpsf_config *c = &ctx->cfg;
-    const dhpsf_calib *cal = ctx->cal;
-    dhpsf_tab *q = &ctx->tab;
-    const int n = cal->n;
-    int32_t *theta = ctx->qtab, *z = theta + n, *p = z + n;
-    int i, ch;
+    int i;
     /* annulus: integer lag² bounds, inclusive */
     {
         int64_t lo = 2 * (int64_t)qf(c->annulus_lo_px, 16), hi = 2 * (int64_t)qf(c->annulus_hi_px, 16);
@@ -78,15 +74,29 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
     }
     /* 0: measured per tile (wiener_q31.c) */
     ctx->inv_snr = qf(c->wiener_snr, 8) > 0 ? (int32_t)(((int64_t)1 << 38) / qf(c->wiener_snr, 8)) : 0;
-    hann_q30(ctx->win_m, ctx->m);
-    hann_q30(ctx->win_n, ctx->n);
-    {
-        int64_t sm = 0, sn = 0;
-        for (i = 0; i < ctx->m; i++) sm += ctx->win_m[i];
-        for (i = 0; i < ctx->n; i++) sn += ctx->win_n[i];
-        ctx->wsum_q16 = ((sm >> 14) * (sn >> 14)) >> 16;
+    if (!c->depth_only) {
+        const int big = ctx->m > ctx->n ? ctx->m : ctx->n;
+        const int32_t sig = qf(c->wiener_sigma, 16);
+        /* Ĥ0² = 2^-(f²·log2 e/σ̂²) at ring centres f = (i + ½)·big/90 */
+        const int64_t sig2 = ((int64_t)sig * sig) >> 16;   /* σ̂², Q16 */
+        gauss_q30(ctx->g_m, ctx->m, ctx->m, big, sig, 1);
+        gauss_q30(ctx->g_n, ctx->n, ctx->nh, big, sig, 0);
+        for (i = 0; i < DHPSF_RINGS; i++) {
+            int64_t f2 = ((int64_t)(2 * i + 1) * big) * ((int64_t)(2 * i + 1) * big);  /* (180 f)² */
+            int64_t f2q = (f2 << 16) / 32400, t = sig2 > 0 ? ((f2q / 64) * 94548) / (sig2 / 64 > 0 ? sig2 / 64 : 1) : 0;
+            ctx->ring_g2[i] = dhpsf_exp2_neg_q30(t > 0xffffffffLL ? 0xffffffffu : (uint32_t)t);
+        }
     }
-    /* the calibration in Q formats, into the workspace */
+}
+
+/* The calibration in Q formats, converted once into the workspace. */
+void dhpsf_setup_tab(dhpsf_ctx *ctx)
+{
+    const dhpsf_calib *cal = ctx->cal;
+    const int n = cal->n;
+    int32_t *theta = ctx->qtab, *z = theta + n, *p = z + n;
+    dhpsf_tab *q = &ctx->tab;
+    int i, ch;
     for (i = 0; i < n; i++) {
         theta[i] = qf(cal->theta_deg[i], 16);
         z[i] = qf(cal->z_mm[i], 8);
@@ -108,19 +118,6 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
     q->theta_min = qf(cal->theta_min_deg, 16);
     q->theta_max = qf(cal->theta_max_deg, 16);
     q->dir = theta[n - 1] > theta[0] ? 1 : -1;
-    if (!c->depth_only) {
-        const int big = ctx->m > ctx->n ? ctx->m : ctx->n;
-        const int32_t sig = qf(c->wiener_sigma, 16);
-        /* Ĥ0² = 2^-(f²·log2 e/σ̂²) at ring centres f = (i + ½)·big/90 */
-        const int64_t sig2 = ((int64_t)sig * sig) >> 16;   /* σ̂², Q16 */
-        gauss_q30(ctx->g_m, ctx->m, ctx->m, big, sig, 1);
-        gauss_q30(ctx->g_n, ctx->n, ctx->nh, big, sig, 0);
-        for (i = 0; i < DHPSF_RINGS; i++) {
-            int64_t f2 = ((int64_t)(2 * i + 1) * big) * ((int64_t)(2 * i + 1) * big);  /* (180 f)² */
-            int64_t f2q = (f2 << 16) / 32400, t = sig2 > 0 ? ((f2q / 64) * 94548) / (sig2 / 64 > 0 ? sig2 / 64 : 1) : 0;
-            ctx->ring_g2[i] = dhpsf_exp2_neg_q30(t > 0xffffffffLL ? 0xffffffffu : (uint32_t)t);
-        }
-    }
 }
 
 /* 3·π/√6 / ln 2 = 5.5509 (Q16 363783) times √(1/a + 1/b), log2 Q24; plus

@@ -79,6 +79,10 @@ static void ring_isnr(dhpsf_ctx *ctx)
 
 void dhpsf_wiener_apply(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p)
 {
+    dhpsf_scratch *s = &ctx->s;
+    int c;
     if (ctx->inv_snr == 0) ring_isnr(ctx);
-    dhpsf_wiener_gain(ctx, theta, p);
+    dhpsf_wiener_phases(ctx, theta, p);
+    for (c = 0; c < ctx->nh; c++) dhpsf_wiener_column(ctx, c, s->cos_b[c], s->sin_b[c], ctx->g_n[c]);
+    dhpsf_wiener_finish(ctx);
 }

@@ -18,16 +18,13 @@ float dhpsf_ring_isnr(float g2, double r)
     return isr < DHPSF_ISNR_MAX ? isr : DHPSF_ISNR_MAX;
 }
 
-void dhpsf_wiener_gain(dhpsf_ctx *ctx, float theta_deg, float p_px)
+void dhpsf_wiener_phases(dhpsf_ctx *ctx, float theta_deg, float p_px)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m, nh = ctx->nh;
     const double th = (double)theta_deg * 0.017453292519943295;
     const double a = 6.283185307179586 * (double)p_px * sin(th) / (double)m;   /* per row-frequency index */
     const double b = 6.283185307179586 * (double)p_px * cos(th) / (double)ctx->n; /* per column index */
-    const float inv_snr = ctx->inv_snr;
-    const unsigned char *ring = ctx->ring_of;
-    const float *isr = s->ring_isnr;
     int k, c;
     for (k = 0; k < m; k++) {
         int ks = k < m / 2 ? k : k - m;
@@ -38,25 +35,34 @@ void dhpsf_wiener_gain(dhpsf_ctx *ctx, float theta_deg, float p_px)
         s->cos_b[c] = (float)cos(b * c);
         s->sin_b[c] = (float)sin(b * c);
     }
-    for (c = 0; c < nh; c++) {
-        const float cb = s->cos_b[c], sb = s->sin_b[c], gn = ctx->g_n[c];
-        const dhpsf_cpx *in = s->spec + (size_t)c * m;
-        dhpsf_cpx *o = s->spec2 + (size_t)c * m;
-        float *f = s->wf;
-        /* real filter first, in a loop simple enough to vectorise */
-        if (inv_snr > 0.0f)
-            for (k = 0; k < m; k++) {
-                float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-                f[k] = h / (h * h + inv_snr);
-            }
-        else
-            for (k = 0; k < m; k++) {
-                float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-                f[k] = h / (h * h + isr[ring[(size_t)c * m + k]]);
-            }
+}
+
+/* The real filter first, in a loop simple enough to vectorise, then applied. */
+void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
+{
+    dhpsf_scratch *s = &ctx->s;
+    const int m = ctx->m;
+    const float inv_snr = ctx->inv_snr, *isr = s->ring_isnr;
+    const unsigned char *ring = ctx->ring_of + (size_t)c * m;
+    const dhpsf_cpx *in = s->spec + (size_t)c * m;
+    dhpsf_cpx *o = s->spec2 + (size_t)c * m;
+    float *f = s->wf;
+    int k;
+    if (inv_snr > 0.0f)
         for (k = 0; k < m; k++) {
-            o[k].r = in[k].r * f[k];
-            o[k].i = in[k].i * f[k];
+            float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
+            f[k] = h / (h * h + inv_snr);
         }
+    else
+        for (k = 0; k < m; k++) {
+            float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
+            f[k] = h / (h * h + isr[ring[k]]);
+        }
+    for (k = 0; k < m; k++) {
+        o[k].r = in[k].r * f[k];
+        o[k].i = in[k].i * f[k];
     }
 }
+
+/* float: nothing to rescale */
+void dhpsf_wiener_finish(dhpsf_ctx *ctx) { (void)ctx; }

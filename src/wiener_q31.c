@@ -26,14 +26,13 @@ int32_t dhpsf_ring_isnr(int32_t g2, int64_t r)
     return (int32_t)(isr < (int64_t)DHPSF_ISNR_MAX_Q20 ? isr : (int64_t)DHPSF_ISNR_MAX_Q20);
 }
 
-void dhpsf_wiener_gain(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
+void dhpsf_wiener_phases(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m, nh = ctx->nh;
-    int lm = 0, ln = 0, k, c, sh;
+    int lm = 0, ln = 0, k, c;
     int32_t ct, st;
     uint32_t da, db, bam;
-    uint64_t peak = 0;
     while ((1 << lm) < m) lm++;
     while ((1 << ln) < ctx->n) ln++;
     if (theta_q16 < 0) theta_q16 += 180 << 16;
@@ -47,36 +46,54 @@ void dhpsf_wiener_gain(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
         dhpsf_sincos_q30((uint32_t)ks * da, &s->cos_a[k], &s->sin_a[k]);
     }
     for (c = 0; c < nh; c++) dhpsf_sincos_q30((uint32_t)c * db, &s->cos_b[c], &s->sin_b[c]);
-    for (c = 0; c < nh; c++) {
-        const int64_t cb = s->cos_b[c], sb = s->sin_b[c], gn = ctx->g_n[c];
-        const dhpsf_cpx *in = s->spec + (size_t)c * m;
-        int32_t *f = s->logp + (size_t)c * m;
-        for (k = 0; k < m; k++) {
-            int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
-            int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
-            int64_t den = ((h * h) >> 30) +
-                          (ctx->inv_snr ? ctx->inv_snr : (int64_t)s->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
-            int64_t g, pr, pi;
-            int dsh = 0;
-            /* g = h·2^22 / den, by the reciprocal (den <= 2^31: h² <= 2^60,
-             * 1/SNR <= 2^30); truncated towards zero like the division */
-            int kr;
-            uint64_t y, ah = (uint64_t)(h < 0 ? -h : h);
-            /* a closed ring's 1/SNR (up to 2^40) exceeds the reciprocal's
-             * range: scale den and h down together */
-            while (den > 0x7fffffffLL) { den >>= 1; dsh++; }
-            ah >>= dsh;
-            y = dhpsf_recip_q30((uint32_t)den, &kr);
-            g = (int64_t)((ah * y) >> (40 - kr));
-            if (h < 0) g = -g;
-            uint64_t a;
-            f[k] = dhpsf_sat32(g);
-            pr = (int64_t)in[k].r * f[k];
-            pi = (int64_t)in[k].i * f[k];
-            a = (uint64_t)(pr < 0 ? -pr : pr) | (uint64_t)(pi < 0 ? -pi : pi);
-            if (a > peak) peak = a;
-        }
+    s->gain_peak = 0;
+}
+
+/* The gains of column c into s.logp (Q22), tracking the filtered spectrum's peak. */
+void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, int32_t g_n)
+{
+    dhpsf_scratch *s = &ctx->s;
+    const int m = ctx->m;
+    const int64_t cb = cos_b, sb = sin_b, gn = g_n;
+    const dhpsf_cpx *in = s->spec + (size_t)c * m;
+    int32_t *f = s->logp + (size_t)c * m;
+    uint64_t peak = s->gain_peak;
+    int k;
+    for (k = 0; k < m; k++) {
+        int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
+        int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
+        int64_t den = ((h * h) >> 30) +
+                      (ctx->inv_snr ? ctx->inv_snr : (int64_t)s->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
+        int64_t g, pr, pi;
+        int dsh = 0;
+        /* g = h·2^22 / den, by the reciprocal (den <= 2^31: h² <= 2^60,
+         * 1/SNR <= 2^30); truncated towards zero like the division */
+        int kr;
+        uint64_t y, ah = (uint64_t)(h < 0 ? -h : h);
+        /* a closed ring's 1/SNR (up to 2^40) exceeds the reciprocal's
+         * range: scale den and h down together */
+        while (den > 0x7fffffffLL) { den >>= 1; dsh++; }
+        ah >>= dsh;
+        y = dhpsf_recip_q30((uint32_t)den, &kr);
+        g = (int64_t)((ah * y) >> (40 - kr));
+        if (h < 0) g = -g;
+        uint64_t a;
+        f[k] = dhpsf_sat32(g);
+        pr = (int64_t)in[k].r * f[k];
+        pi = (int64_t)in[k].i * f[k];
+        a = (uint64_t)(pr < 0 ? -pr : pr) | (uint64_t)(pi < 0 ? -pi : pi);
+        if (a > peak) peak = a;
     }
+    s->gain_peak = peak;
+}
+
+/* The filtered spectrum block-scaled so its peak is just below 2^30. */
+void dhpsf_wiener_finish(dhpsf_ctx *ctx)
+{
+    dhpsf_scratch *s = &ctx->s;
+    const int m = ctx->m, nh = ctx->nh;
+    const uint64_t peak = s->gain_peak;
+    int k, c, sh;
     sh = peak ? 64 - dhpsf_clz64(peak) - 30 : 0;
     if (sh < -8) sh = -8;
     s->wiener_exp = 22 - sh;
