@@ -195,7 +195,7 @@ install: install-lib install-tools
 $(B)/dhpsf.pc: dhpsf.pc.in include/dhpsf/dhpsf.h
 	@mkdir -p $(@D)
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(LIBDIR)|' -e 's|@INCLUDEDIR@|$(INCLUDEDIR)|' \
-	    -e 's|@VERSION@|$(VERSION)|' $< > $@
+	    -e 's|@VERSION@|$(VERSION)|' -e 's|@ARITH@|$(if $(filter 1,$(FIXED)),1,0)|' $< > $@
 
 # the .pc records PREFIX/LIBDIR: regenerate it on every install
 install-lib: lib

@@ -18,10 +18,10 @@ GST_MODULES := gstreamer-1.0 gstreamer-base-1.0 gstreamer-video-1.0
 GST_PLUGIN := $(B)/libgstdhpsf.so
 GST_UNIT := $(B)/tests/test_gstreamer
 GST_DIR := $(B)/ports/gstreamer
-# the frame processing of the capture port (ports/capture_handle.c), not its
-# dispatcher or back-ends: a pipeline links no V4L2 or libcamera code
-GST_OBJ := $(GST_DIR)/gstdhpsf.o $(GST_DIR)/gstdhpsfdepth.o $(B)/ports/capture_handle.o
-GST_HDRS := ports/gstreamer/gstdhpsfdepth.h include/dhpsf/dhpsf.h include/dhpsf/capture.h \
+# the element and the core (its buffers go in through dhpsf_process_image): a
+# pipeline links no capture, V4L2 or libcamera code
+GST_OBJ := $(GST_DIR)/gstdhpsf.o $(GST_DIR)/gstdhpsfdepth.o
+GST_HDRS := ports/gstreamer/gstdhpsfdepth.h include/dhpsf/dhpsf.h \
 	include/dhpsf/pixfmt.h include/dhpsf/calib_blob.h include/dhpsf/threads.h
 
 ifneq ($(GST),0)
@@ -53,7 +53,7 @@ all: $(GST_PLUGIN)
 
 $(GST_DIR)/%.o: ports/gstreamer/%.c $(GST_HDRS)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -fPIC -fvisibility=hidden -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports \
+	$(CC) $(CFLAGS) -fPIC -fvisibility=hidden -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude \
 		-Iports/gstreamer -c $< -o $@
 
 # the pthread runner (mk/threads.mk, read after this file: spelled out here)
@@ -65,7 +65,7 @@ $(GST_PLUGIN): $(GST_OBJ) $(GST_THREADS_LIB) $(LIB) ports/gstreamer/exports.map
 # links the element's objects directly (its GObject type is not exported by the plugin)
 $(GST_UNIT): tests/ports/test_gstreamer.c $(GST_OBJ) $(GST_THREADS_LIB) $(LIB) $(GST_HDRS)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports -Iports/gstreamer -o $@ \
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror $(GST_CFLAGS) -Iinclude -Iports/gstreamer -o $@ \
 		tests/ports/test_gstreamer.c $(GST_OBJ) $(GST_THREADS_LIB) $(LIB) $(GST_CHECK_LIBS) -lcmocka -lpthread -lm
 endif
 

@@ -1,6 +1,6 @@
 # libcamera capture port (docs/libcamera.md).
-#   ports/libcamera/lc_core.c            bookkeeping in C, no libcamera: always built and tested
-#   ports/libcamera/libcamera_backend.cpp the C++17 glue: built when `pkg-config libcamera` finds it
+#   ports/capture/libcamera/lc_core.c            bookkeeping in C, no libcamera: always built and tested
+#   ports/capture/libcamera/libcamera_backend.cpp the C++17 glue: built when `pkg-config libcamera` finds it
 #   build/libdhpsf_libcamera.a           both, for a C program (link it before libdhpsf_capture.a,
 #                                        then $(LC_LDLIBS))
 #   build/tests/test_libcamera           CMocka, the bookkeeping against a fake camera (no libcamera)
@@ -8,7 +8,7 @@
 # Variables: LIBCAMERA=auto (default: build the port when pkg-config finds libcamera),
 # LIBCAMERA=0 (never), LIBCAMERA=1 (required: fail without it); CXX, CXXFLAGS, PKG_CONFIG.
 #
-# For ports/capture.c's dispatch and the tools (see docs/libcamera.md, "Building in"):
+# For ports/capture/capture.c's dispatch and the tools (see docs/libcamera.md, "Building in"):
 #   LC_CAPTURE_CPPFLAGS  -DDHPSF_HAVE_LIBCAMERA when the port is built, else empty
 #   LC_CAPTURE_OBJ       the port's objects, to add to libdhpsf_capture.a (empty without it)
 #   LC_LDLIBS            libcamera's libraries and the C++ runtime (empty without it)
@@ -45,9 +45,9 @@ $(error LIBCAMERA=1 but '$(PKG_CONFIG) libcamera' finds nothing: install libcame
 endif
 endif
 
-LC_DIR := $(B)/ports/libcamera
+LC_DIR := $(B)/ports/capture/libcamera
 LC_CORE_OBJ := $(LC_DIR)/lc_core.o
-LC_HDRS := ports/libcamera/lc_core.h ports/libcamera/dhpsf_libcamera.h include/dhpsf/capture.h \
+LC_HDRS := ports/capture/libcamera/lc_core.h ports/capture/libcamera/dhpsf_libcamera.h include/dhpsf/capture.h \
 	include/dhpsf/pixfmt.h include/dhpsf/dhpsf.h
 LC_UNIT := $(B)/tests/test_libcamera
 LC_PROBE := $(B)/tests/libcamera_probe
@@ -95,7 +95,7 @@ $(LC_STAMP):
 	@mkdir -p $(@D)
 	@rm -f $(B)/.libcamera-*
 	@touch $@
-$(B)/ports/capture.o $(LC_DIR)/libcamera_backend.o: $(LC_STAMP)
+$(B)/ports/capture/capture.o $(LC_DIR)/libcamera_backend.o: $(LC_STAMP)
 
 .PHONY: deps-libcamera clean-libcamera
 
@@ -103,13 +103,13 @@ DEPS_TARGETS += deps-libcamera
 deps-libcamera:
 	@sh scripts/deps.sh libcamera-dev pkg-config g++
 
-$(LC_CORE_OBJ): ports/libcamera/lc_core.c $(LC_HDRS)
+$(LC_CORE_OBJ): ports/capture/libcamera/lc_core.c $(LC_HDRS)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(PIC) $(STRICT) -D_DEFAULT_SOURCE -pthread -Iinclude -Iports -c $< -o $@
+	$(CC) $(CFLAGS) $(PIC) $(STRICT) -D_DEFAULT_SOURCE -pthread -Iinclude -Iports/capture -c $< -o $@
 
-$(LC_DIR)/libcamera_backend.o: ports/libcamera/libcamera_backend.cpp $(LC_HDRS)
+$(LC_DIR)/libcamera_backend.o: ports/capture/libcamera/libcamera_backend.cpp $(LC_HDRS)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) $(PIC) -std=c++17 -Wall -Wextra -Werror $(LC_VDEFS) $(LC_CFLAGS) -Iinclude -Iports -c $< -o $@
+	$(CXX) $(CXXFLAGS) $(PIC) -std=c++17 -Wall -Wextra -Werror $(LC_VDEFS) $(LC_CFLAGS) -Iinclude -Iports/capture -c $< -o $@
 
 $(LC_LIB): $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
 	@rm -f $@
@@ -118,12 +118,12 @@ $(LC_LIB): $(LC_CORE_OBJ) $(LC_GLUE_OBJ)
 # The bookkeeping with the layer below it and the core: no dispatcher, no
 # V4L2 back-end, no libcamera (the back-ends depend only downwards).
 # (mk/v4l2.mk, read after this file, names the handle object: spelled out here.)
-LC_HANDLE_OBJ := $(B)/ports/capture_handle.o
+LC_HANDLE_OBJ := $(B)/ports/capture/capture_handle.o
 # Own rule (an explicit rule: the generic one for tests/unit/ does not apply).
 $(LC_UNIT): tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) \
 		tests/support/testutil.h
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports -Itests/support -o $@ \
+	$(CC) $(CFLAGS) -std=gnu99 -Wall -Wextra -Werror -pthread -Iinclude -Iports/capture -Itests/support -o $@ \
 		tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/tests/testutil.o $(LIB) -lcmocka -lm
 
 # A plain C program on the backend: gcc links, the C++ runtime comes from LC_LDLIBS.
@@ -131,7 +131,7 @@ $(LC_UNIT): tests/ports/test_libcamera.c $(LC_CORE_OBJ) $(LC_HANDLE_OBJ) $(B)/te
 LC_CAPTURE_LIB := $(B)/libdhpsf_capture.a
 $(LC_PROBE): tests/ports/libcamera_probe.c $(LC_LIB) $(LC_CAPTURE_LIB) $(LIB) $(LC_HDRS)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Iports -o $@ $< \
+	$(CC) $(CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude -Iports/capture -o $@ $< \
 		$(LC_LIB) $(LC_CAPTURE_LIB) $(LC_LIB) $(LIB) $(LC_LDLIBS) -lm
 
 clean: clean-libcamera

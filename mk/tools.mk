@@ -30,8 +30,9 @@ $(eval $(call tool_program,dhpsf-caltool,caltool))
 # the blob's public header is not in the core pattern rule's prerequisites
 $(B)/core/calib_blob.o $(B)/tools/caltool/dhpsf-caltool.o $(B)/tests/test_calblob.o: include/dhpsf/calib_blob.h
 
-# the benchmark replays the pipeline's transforms, so it sees the internals
-$(B)/tools/bench/dhpsf-bench.o: TOOL_CFLAGS += -Isrc
+# the benchmark replays the pipeline's transforms, so it sees the internals (in the
+# build's own arithmetic: the context's layout differs between the two)
+$(B)/tools/bench/dhpsf-bench.o: TOOL_CFLAGS += -Isrc $(ARITH_DEF)
 $(B)/tools/bench/dhpsf-bench.o: src/internal.h src/fft.h
 
 # tests/cli/test_outputs.sh: a full disk where no tmpfs can be mounted

@@ -26,6 +26,15 @@ const char *dhpsf_strerror(int err)
     }
 }
 
+dhpsf_arith_kind dhpsf_arith(void)
+{
+#if DHPSF_FIXED
+    return DHPSF_ARITH_FIXED;
+#else
+    return DHPSF_ARITH_FLOAT;
+#endif
+}
+
 const char *dhpsf_arithmetic(void)
 {
 #if DHPSF_FIXED

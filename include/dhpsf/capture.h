@@ -21,10 +21,8 @@
  * retried. A device that vanishes mid-stream gives DHPSF_ERR_DEVICE_LOST;
  * frames delivered before stay valid until released.
  *
- * Writing a backend: the handle starts with `struct dhpsf_capture` (the ops
- * table); the backend's open function fills it; every other call goes
- * through the ops. A C++ backend defines its handle as a struct whose first
- * member is a dhpsf_capture and exports its open function with C linkage.
+ * The handle is opaque. Writing a backend: ports/capture/capture_ops.h
+ * (not installed) has the ops table its handle starts with.
  */
 #ifndef DHPSF_CAPTURE_H
 #define DHPSF_CAPTURE_H
@@ -41,7 +39,7 @@ extern "C" {
 
 typedef enum {
     DHPSF_CAPTURE_V4L2 = 1,
-    DHPSF_CAPTURE_LIBCAMERA = 2 /* ports/libcamera, when the capture library is built with it
+    DHPSF_CAPTURE_LIBCAMERA = 2 /* ports/capture/libcamera, when the capture library is built with it
                                    (-DDHPSF_HAVE_LIBCAMERA); device = its camera id */
 } dhpsf_capture_backend;
 
@@ -115,23 +113,8 @@ enum {
     DHPSF_CAPTURE_CANCELLED = 2  /* *cfg.cancel became non-zero */
 };
 
+/* An open device (opaque). */
 typedef struct dhpsf_capture dhpsf_capture;
-
-typedef struct dhpsf_capture_ops {
-    const dhpsf_capture_info *(*info)(const dhpsf_capture *cap);
-    dhpsf_err (*start)(dhpsf_capture *cap);
-    int (*next)(dhpsf_capture *cap, dhpsf_capture_frame *frame, int timeout_ms);
-    dhpsf_err (*release)(dhpsf_capture *cap, const dhpsf_capture_frame *frame);
-    dhpsf_err (*stop)(dhpsf_capture *cap);
-    void (*close)(dhpsf_capture *cap);
-    const dhpsf_capture_stats *(*stats)(const dhpsf_capture *cap);
-    const char *(*error)(const dhpsf_capture *cap);
-} dhpsf_capture_ops;
-
-/* Every backend's handle begins with this. */
-struct dhpsf_capture {
-    const dhpsf_capture_ops *ops;
-};
 
 /* The preference list used when cfg.formats is NULL: raw grey deepest
  * first, then raw Bayer, then what an ISP outputs (the ISP's denoising and
@@ -199,14 +182,13 @@ DHPSF_API dhpsf_err dhpsf_capture_frame_image(const dhpsf_capture_frame *frame, 
 DHPSF_API size_t dhpsf_capture_scratch_floats(uint32_t fourcc, int width, int planes, int band_rows);
 
 /*
- * One frame through the core: dhpsf_frame_begin, bands, dhpsf_frame_end,
- * outputs through `sink`. Formats the core reads directly (see
- * dhpsf_pixfmt_band_direct) go in one band without a copy; the others are
- * converted band_rows rows at a time into scratch (scratch_floats floats,
- * see dhpsf_capture_scratch_floats): as float with the float core
- * (dhpsf_pixfmt_convert_band, exact), as uint16 with the fixed-point core,
- * whose bands cannot be float (dhpsf_pixfmt_convert_band_u16, in the same
- * memory). planes are the context's. *converted (may be NULL) tells which
+ * One frame through the core: its plane 0 (dhpsf_capture_frame_image)
+ * handed to dhpsf_process_image (pixfmt.h), outputs through `sink`. Formats
+ * the core reads directly (see dhpsf_pixfmt_band_direct) go in one band
+ * without a copy; the others are converted band_rows rows at a time into
+ * scratch (scratch_floats floats, see dhpsf_capture_scratch_floats): as
+ * float with the float core (exact), as uint16 with the fixed-point core,
+ * whose bands cannot be float, in the same memory. planes are the context's. *converted (may be NULL) tells which
  * path ran. Errors: the core's, or the converters'; DHPSF_ERR_SIZE for too
  * little scratch.
  */

@@ -68,7 +68,18 @@ typedef enum {
 /* A static, human-readable string for any value (unknown codes included). */
 DHPSF_API const char *dhpsf_strerror(int err);
 
-/* "float" or "fixed": the arithmetic this build of the library uses. */
+/* The arithmetic of a build of the library: one per build (FIXED=1 is the
+ * fixed-point one). The API is the same for both; what differs is listed in
+ * docs/fixed-point.md (e.g. the fixed build takes no F32 samples).
+ *  run time:     dhpsf_arith() == DHPSF_ARITH_FIXED
+ *  compile time: DHPSF_ARITH_BUILD, defined by the build's pkg-config file
+ *                (`pkg-config --cflags dhpsf` adds -DDHPSF_ARITH_BUILD=0 or
+ *                1) or by a vendor's build; undefined otherwise. A program
+ *                that relies on it can check it at start-up against
+ *                dhpsf_arith(). */
+typedef enum { DHPSF_ARITH_FLOAT = 0, DHPSF_ARITH_FIXED = 1 } dhpsf_arith_kind;
+DHPSF_API dhpsf_arith_kind dhpsf_arith(void);
+/* The same as text: "float" or "fixed" (for messages and logs). */
 DHPSF_API const char *dhpsf_arithmetic(void);
 
 /* ----------------------------------------------------------- calibration */

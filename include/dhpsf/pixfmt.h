@@ -225,6 +225,29 @@ DHPSF_API dhpsf_err dhpsf_pixfmt_convert_band(const dhpsf_pixfmt_image *img, int
 DHPSF_API dhpsf_err dhpsf_pixfmt_convert_band_u16(const dhpsf_pixfmt_image *img, int planes, int y0, int rows,
                                         uint16_t *const out[3], size_t out_stride, dhpsf_band *band);
 
+/*
+ * A whole frame in a camera format straight into the core: img is processed
+ * with ctx as dhpsf_process_frame would process its planes (ctx's
+ * configuration decides planes 1 or 3), the outputs leave through sink.
+ * Where dhpsf_pixfmt_band_direct can describe img the core reads it in
+ * place and scratch is not touched; otherwise band_rows rows at a time are
+ * converted into scratch, in the build's own input type (float in the float
+ * build, uint16 in the fixed one, which takes no float band), then pushed.
+ * scratch: caller-owned, 4-byte aligned, at least
+ * dhpsf_image_scratch_bytes(fourcc, width, planes, band_rows) bytes; may be
+ * NULL for a format read in place. band_rows: 1 or more (8..64 is typical).
+ * Errors: as dhpsf_pixfmt_image_check; DHPSF_ERR_FRAME_SIZE (width not the
+ * context's); DHPSF_ERR_SIZE (scratch too small or missing where needed);
+ * DHPSF_ERR_ALIGN (scratch misaligned); those of dhpsf_process_frame.
+ */
+DHPSF_API dhpsf_err dhpsf_process_image(dhpsf_ctx *ctx, const dhpsf_pixfmt_image *img, const dhpsf_sink *sink,
+                                        int band_rows, void *scratch, size_t scratch_bytes);
+/* Bytes of scratch dhpsf_process_image needs for that format, width, planes
+ * (1 or 3) and band_rows (>= 1) in this build; 0 for an unsupported format
+ * or a bad argument. Formats read in place need none but get the same
+ * answer (a misaligned 16-bit frame falls back to converting). */
+DHPSF_API size_t dhpsf_image_scratch_bytes(uint32_t fourcc, int width, int planes, int band_rows);
+
 #ifdef __cplusplus
 }
 #endif

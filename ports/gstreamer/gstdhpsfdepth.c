@@ -3,9 +3,11 @@
  *
  * One frame in, one buffer out on each linked source pad, with the input's
  * timestamps, flags and the metadata that does not describe the memory
- * layout. The frame goes through dhpsf_capture_process (ports/capture_handle.c),
- * exactly as dhpsf-stream runs it, so the depth pad carries the samples
- * dhpsf-stream --z16 writes. */
+ * layout. The buffer goes to the core as a pixel-format image
+ * (dhpsf_process_image), as dhpsf-stream's frames do, so the depth pad
+ * carries the samples dhpsf-stream --z16 writes; the core's rows are
+ * written straight into the output buffers as they come (no full-frame
+ * float copy, no second pass). */
 #include "gstdhpsfdepth.h"
 
 #include <errno.h>
@@ -14,7 +16,6 @@
 #include <string.h>
 
 #include "dhpsf/calib_blob.h"
-#include "dhpsf/capture.h"
 #include "dhpsf/pixfmt.h"
 
 GST_DEBUG_CATEGORY_STATIC(dhpsf_depth_debug);
@@ -152,11 +153,8 @@ static void free_engine(GstDhpsfDepth *self)
     self->ws = NULL;
     self->ws_size = 0;
     self->ctx = NULL;
-    g_free(self->depth);
-    g_free(self->conf);
-    g_free(self->restored);
     g_free(self->scratch);
-    self->depth = self->conf = self->restored = self->scratch = NULL;
+    self->scratch = NULL;
     self->scratch_n = 0;
 }
 
@@ -167,7 +165,7 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     dhpsf_config cfg;
     dhpsf_err e;
     gboolean changed;
-    gsize npix, size;
+    gsize size;
     int planes, threads;
 
     GST_OBJECT_LOCK(self);
@@ -241,12 +239,9 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
         GST_ELEMENT_ERROR(self, LIBRARY, INIT, ("Initialisation failed: %s", dhpsf_strerror(e)), (NULL));
         return FALSE;
     }
-    npix = (gsize)self->width * (gsize)self->height;
-    self->depth = g_new(float, npix);
-    self->conf = g_new(float, npix);
-    self->restored = g_new(float, npix * (gsize)planes);
-    self->scratch_n = dhpsf_capture_scratch_floats(self->fourcc, self->width, planes, BAND_ROWS);
-    self->scratch = g_new(float, self->scratch_n ? self->scratch_n : 1);
+    /* bytes, in floats: g_new's memory is aligned for them */
+    self->scratch_n = dhpsf_image_scratch_bytes(self->fourcc, self->width, planes, BAND_ROWS);
+    self->scratch = g_new(float, self->scratch_n / sizeof(float) + 1);
     GST_INFO_OBJECT(self, "%dx%d, %d plane(s)%s, tile %dx%d, q %d, %d worker(s): %zu bytes of workspace",
                     self->width, self->height, planes, cfg.depth_only ? ", depth only" : "", cfg.tile_w, cfg.tile_h,
                     cfg.q, cfg.workers, size);
@@ -381,44 +376,53 @@ static GstBuffer *new_output(GstBuffer *in, const GstVideoInfo *info, GstVideoFr
     return out;
 }
 
-static void write_codes(GstVideoFrame *f, const float *v, float codes_per_unit, gboolean depth)
+/* The core's rows, written into the mapped output frames as they come. */
+typedef struct {
+    GstDhpsfDepth *self;
+    GstVideoFrame *depth, *image, *conf;  /* NULL: not wanted */
+    int bad;                             /* a row the frames cannot hold */
+} row_writer;
+
+static guint16 *frame_row16(GstVideoFrame *f, int y)
 {
-    int y, x, w = GST_VIDEO_FRAME_WIDTH(f), h = GST_VIDEO_FRAME_HEIGHT(f);
-    for (y = 0; y < h; y++) {
-        guint16 *row = (guint16 *)((guint8 *)GST_VIDEO_FRAME_PLANE_DATA(f, 0) + (gsize)y * GST_VIDEO_FRAME_PLANE_STRIDE(f, 0));
-        const float *src = v + (gsize)y * (gsize)w;
-        if (depth) dhpsf_depth_to_u16(src, (size_t)w, codes_per_unit, row);
-        else
-            for (x = 0; x < w; x++) {
-                float c = src[x] * codes_per_unit + 0.5f;
-                row[x] = !(c > 0.0f) ? 0 : c >= 65535.0f ? 65535 : (guint16)c;
-            }
-        for (x = 0; x < w; x++) row[x] = GUINT16_TO_LE(row[x]);
-    }
+    return (guint16 *)(void *)((guint8 *)GST_VIDEO_FRAME_PLANE_DATA(f, 0) + (gsize)y * GST_VIDEO_FRAME_PLANE_STRIDE(f, 0));
 }
 
-/* The restored planes (input units, float) in the image pad's format. */
-static void write_image(GstDhpsfDepth *self, GstVideoFrame *f)
+static void write_row(void *user, dhpsf_row_kind kind, int plane, int y, const float *v, int width)
 {
-    int y, x, c, w = self->width, h = self->height;
-    int planes = self->cfg_asked.planes;
-    float maxv = GST_VIDEO_FRAME_FORMAT(f) == GST_VIDEO_FORMAT_GRAY16_LE ? 65535.0f : 255.0f;
-    gsize npix = (gsize)w * (gsize)h;
-    for (y = 0; y < h; y++) {
+    row_writer *rw = (row_writer *)user;
+    GstVideoFrame *f = kind == DHPSF_ROW_DEPTH ? rw->depth : kind == DHPSF_ROW_CONF ? rw->conf
+                     : kind == DHPSF_ROW_RESTORED ? rw->image : NULL;
+    int x;
+    if (!f) return;
+    if (y < 0 || y >= GST_VIDEO_FRAME_HEIGHT(f) || width != GST_VIDEO_FRAME_WIDTH(f)) { rw->bad = 1; return; }
+    if (kind == DHPSF_ROW_DEPTH) {
+        guint16 *row = frame_row16(f, y);
+        dhpsf_depth_to_u16(v, (size_t)width, (float)rw->self->codes_per_mm, row);
+        for (x = 0; x < width; x++) row[x] = GUINT16_TO_LE(row[x]);
+    } else if (kind == DHPSF_ROW_CONF) {
+        guint16 *row = frame_row16(f, y);
+        for (x = 0; x < width; x++) {
+            float c = v[x] * CONF_CODES + 0.5f;
+            row[x] = GUINT16_TO_LE(!(c > 0.0f) ? 0 : c >= 65535.0f ? 65535 : (guint16)c);
+        }
+    } else {
+        /* the restored planes (input units) in the image pad's format, rounded as
+         * dhpsf --restored rounds (lrintf: halves to even), so the image pad
+         * and the CLI's PGM agree sample for sample */
+        const int planes = rw->self->cfg_asked.planes;
+        const float maxv = GST_VIDEO_FRAME_FORMAT(f) == GST_VIDEO_FORMAT_GRAY16_LE ? 65535.0f : 255.0f;
         guint8 *row = (guint8 *)GST_VIDEO_FRAME_PLANE_DATA(f, 0) + (gsize)y * GST_VIDEO_FRAME_PLANE_STRIDE(f, 0);
-        for (x = 0; x < w; x++)
-            for (c = 0; c < planes; c++) {
-                /* rounded as dhpsf --restored rounds (lrintf: halves to even),
-                 * so the image pad and the CLI's PGM agree sample for sample */
-                float v = self->restored[(gsize)c * npix + (gsize)y * (gsize)w + (gsize)x];
-                unsigned q = !(v > 0.0f) ? 0u : v >= maxv ? (unsigned)maxv : (unsigned)lrintf(v);
-                if (maxv > 255.0f) {
-                    row[2 * x] = (guint8)(q & 255u);
-                    row[2 * x + 1] = (guint8)(q >> 8);
-                } else {
-                    row[(gsize)x * (gsize)planes + (gsize)c] = (guint8)q;
-                }
+        if (plane < 0 || plane >= planes) { rw->bad = 1; return; }
+        for (x = 0; x < width; x++) {
+            unsigned q = !(v[x] > 0.0f) ? 0u : v[x] >= maxv ? (unsigned)maxv : (unsigned)lrintf(v[x]);
+            if (maxv > 255.0f) {
+                row[2 * x] = (guint8)(q & 255u);
+                row[2 * x + 1] = (guint8)(q >> 8);
+            } else {
+                row[(gsize)x * (gsize)planes + (gsize)plane] = (guint8)q;
             }
+        }
     }
 }
 
@@ -440,16 +444,15 @@ static GstFlowReturn chain(GstPad *pad, GstObject *parent, GstBuffer *in)
 {
     GstDhpsfDepth *self = GST_DHPSF_DEPTH(parent);
     gboolean want_image = gst_pad_is_linked(self->imagepad), want_conf = gst_pad_is_linked(self->confpad);
-    GstVideoFrame inframe, of;
+    GstVideoFrame inframe, of_depth, of_image, of_conf;
     GstMapInfo map;
     gboolean mapped_frame = FALSE, mapped_buf = FALSE;
-    dhpsf_capture_frame cf;
-    dhpsf_framebuf fb;
+    GstBuffer *out_depth = NULL, *out_image = NULL, *out_conf = NULL;
+    dhpsf_pixfmt_image img;
+    row_writer rw;
     dhpsf_sink sink;
     dhpsf_err e;
-    GstBuffer *out;
-    GstFlowReturn ret = GST_FLOW_OK, r;
-    int planes, c;
+    GstFlowReturn ret = GST_FLOW_OK;
     (void)pad;
 
     if (!self->in_caps) {
@@ -461,80 +464,66 @@ static GstFlowReturn chain(GstPad *pad, GstObject *parent, GstBuffer *in)
         gst_buffer_unref(in);
         return GST_FLOW_ERROR;
     }
-    planes = self->cfg_asked.planes;
-    memset(&cf, 0, sizeof cf);
-    cf.fourcc = self->fourcc;
-    cf.width = self->width;
-    cf.height = self->height;
-    cf.mem_planes = 1;
+    memset(&img, 0, sizeof img);
+    img.fourcc = self->fourcc;
+    img.width = self->width;
+    img.height = self->height;
     if (self->bayer) {
         GstVideoMeta *vm = gst_buffer_get_video_meta(in);
         if (!gst_buffer_map(in, &map, GST_MAP_READ)) goto map_failed;
         mapped_buf = TRUE;
         gsize off = vm ? vm->offset[0] : 0, size = map.size - MIN(off, map.size);
-        cf.plane[0].data = map.data + off;
+        img.data = map.data + off;
         /* Bayer caps carry no stride: a meta's, else what the size says when
          * it is whole rows of more than the default (v4l2src on a padded
          * sensor), else GStreamer's 4-byte-aligned rows */
-        if (vm && vm->stride[0] > 0) cf.plane[0].stride = (size_t)vm->stride[0];
+        if (vm && vm->stride[0] > 0) img.stride = (size_t)vm->stride[0];
         else if (size % (gsize)self->height == 0 && size / (gsize)self->height > self->in_stride)
-            cf.plane[0].stride = size / (gsize)self->height;
-        else cf.plane[0].stride = self->in_stride;
-        cf.plane[0].bytesused = size;
+            img.stride = size / (gsize)self->height;
+        else img.stride = self->in_stride;
+        img.size = size;
     } else {
         if (!gst_video_frame_map(&inframe, &self->in_info, in, GST_MAP_READ)) goto map_failed;
         mapped_frame = TRUE;
-        cf.plane[0].data = GST_VIDEO_FRAME_PLANE_DATA(&inframe, 0);
-        cf.plane[0].stride = (size_t)GST_VIDEO_FRAME_PLANE_STRIDE(&inframe, 0);
-        cf.plane[0].bytesused =
-            gst_buffer_get_size(in) - (GST_VIDEO_FRAME_PLANE_OFFSET(&inframe, 0) + 0);
+        img.data = GST_VIDEO_FRAME_PLANE_DATA(&inframe, 0);
+        img.stride = (size_t)GST_VIDEO_FRAME_PLANE_STRIDE(&inframe, 0);
+        img.size = gst_buffer_get_size(in) - GST_VIDEO_FRAME_PLANE_OFFSET(&inframe, 0);
     }
-    memset(&fb, 0, sizeof fb);
-    fb.width = self->width;
-    fb.height = self->height;
-    fb.depth_mm = self->depth;
-    fb.depth_stride = (size_t)self->width;
-    if (want_conf) {
-        fb.conf = self->conf;
-        fb.conf_stride = (size_t)self->width;
-    }
+    memset(&rw, 0, sizeof rw);
+    rw.self = self;
+    if (!(out_depth = new_output(in, &self->depth_info, &of_depth))) goto alloc_failed;
+    rw.depth = &of_depth;
     if (want_image) {
-        for (c = 0; c < planes; c++) fb.restored[c] = self->restored + (gsize)c * (gsize)self->width * (gsize)self->height;
-        fb.restored_stride = (size_t)self->width;
+        if (!(out_image = new_output(in, &self->image_info, &of_image))) goto alloc_failed;
+        rw.image = &of_image;
     }
-    dhpsf_framebuf_sink(&fb, &sink);
-    e = dhpsf_capture_process(self->ctx, &cf, &sink, BAND_ROWS, self->scratch, self->scratch_n, NULL);
-    if (e == DHPSF_OK && fb.overflow) e = DHPSF_ERR_SIZE;
+    if (want_conf) {
+        if (!(out_conf = new_output(in, &self->depth_info, &of_conf))) goto alloc_failed;
+        rw.conf = &of_conf;
+    }
+    memset(&sink, 0, sizeof sink);
+    sink.row = write_row;
+    sink.user = &rw;
+    e = dhpsf_process_image(self->ctx, &img, &sink, BAND_ROWS, self->scratch, self->scratch_n);
+    if (e == DHPSF_OK && rw.bad) e = DHPSF_ERR_SIZE;
     if (mapped_frame) gst_video_frame_unmap(&inframe);
     if (mapped_buf) gst_buffer_unmap(in, &map);
+    mapped_frame = mapped_buf = FALSE;
+    gst_video_frame_unmap(&of_depth);
+    if (out_image) gst_video_frame_unmap(&of_image);
+    if (out_conf) gst_video_frame_unmap(&of_conf);
     if (e != DHPSF_OK) {
         GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Processing failed: %s", dhpsf_strerror(e)),
-                          ("frame %dx%d, stride %zu, %zu bytes", self->width, self->height, cf.plane[0].stride,
-                           cf.plane[0].bytesused));
+                          ("frame %dx%d, stride %zu, %zu bytes", self->width, self->height, img.stride, img.size));
+        gst_buffer_unref(out_depth);
+        if (out_image) gst_buffer_unref(out_image);
+        if (out_conf) gst_buffer_unref(out_conf);
         gst_buffer_unref(in);
         return GST_FLOW_ERROR;
     }
-
-    out = new_output(in, &self->depth_info, &of);
-    if (!out) goto alloc_failed;
-    write_codes(&of, self->depth, (float)self->codes_per_mm, TRUE);
-    gst_video_frame_unmap(&of);
-    ret = push_out(self, self->depthpad, &self->depth_info, out);
-    if (want_image) {
-        out = new_output(in, &self->image_info, &of);
-        if (!out) goto alloc_failed;
-        write_image(self, &of);
-        gst_video_frame_unmap(&of);
-        r = push_out(self, self->imagepad, &self->image_info, out);
-        ret = r;
-    }
-    if (want_conf) {
-        out = new_output(in, &self->depth_info, &of);
-        if (!out) goto alloc_failed;
-        write_codes(&of, self->conf, CONF_CODES, FALSE);
-        gst_video_frame_unmap(&of);
-        ret = push_out(self, self->confpad, &self->depth_info, out);
-    }
+    ret = push_out(self, self->depthpad, &self->depth_info, out_depth);
+    if (out_image) ret = push_out(self, self->imagepad, &self->image_info, out_image);
+    if (out_conf) ret = push_out(self, self->confpad, &self->depth_info, out_conf);
     gst_buffer_unref(in);
     return ret;
 
@@ -544,6 +533,10 @@ map_failed:
     return GST_FLOW_ERROR;
 alloc_failed:
     GST_ELEMENT_ERROR(self, RESOURCE, NO_SPACE_LEFT, ("Cannot allocate an output buffer"), (NULL));
+    if (out_depth) { gst_video_frame_unmap(&of_depth); gst_buffer_unref(out_depth); }
+    if (out_image) { gst_video_frame_unmap(&of_image); gst_buffer_unref(out_image); }
+    if (mapped_frame) gst_video_frame_unmap(&inframe);
+    if (mapped_buf) gst_buffer_unmap(in, &map);
     gst_buffer_unref(in);
     return GST_FLOW_ERROR;
 }

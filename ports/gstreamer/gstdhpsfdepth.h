@@ -67,9 +67,8 @@ struct _GstDhpsfDepth {
     dhpsf_ctx *ctx;
     dhpsf_config cfg_asked;     /* what ws/ctx were made for */
     gint codes_per_mm;
-    float *depth, *conf, *restored;  /* width × height floats (restored: × planes) */
-    float *scratch;
-    gsize scratch_n;
+    float *scratch;             /* rows converted for the core (dhpsf_process_image) */
+    gsize scratch_n;            /* its bytes */
 };
 
 G_END_DECLS

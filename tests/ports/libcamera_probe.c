@@ -64,7 +64,7 @@ int main(int argc, char **argv)
     }
     e = dhpsf_capture_open(&cap, DHPSF_CAPTURE_LIBCAMERA, camera, &cfg, err, sizeof err);
     if (e == DHPSF_ERR_ARG && strstr(err, "not built in"))
-        /* ports/capture.c without the libcamera dispatch: the backend directly */
+        /* ports/capture/capture.c without the libcamera dispatch: the backend directly */
         e = dhpsf_libcamera_open(&cap, camera, &cfg, err, sizeof err);
     if (e != DHPSF_OK) {
         fprintf(stderr, PROG ": %s\n", err);

@@ -1,7 +1,7 @@
 #!/bin/sh
-# ports/ depends one way, down: the dispatcher (ports/capture.c) calls the
-# back-ends (ports/v4l2/, ports/libcamera/), the back-ends call the layer
-# below them (ports/capture_handle.c) and the core, never up. Checked on
+# ports/ depends one way, down: the dispatcher (ports/capture/capture.c) calls the
+# back-ends (ports/capture/v4l2/, ports/capture/libcamera/), the back-ends call the layer
+# below them (ports/capture/capture_handle.c) and the core, never up. Checked on
 # the built objects: no object references a symbol that a layer above it
 # defines. The libcamera objects are checked when the port is built.
 #   B=build sh tests/ports/test_layers.sh

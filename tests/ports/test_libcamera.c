@@ -1,4 +1,4 @@
-/* The libcamera port's bookkeeping (ports/libcamera/lc_core.c) against a
+/* The libcamera port's bookkeeping (ports/capture/libcamera/lc_core.c) against a
  * fake camera, without libcamera: the fake offers formats per stream role
  * and adjusts requests like validate(), hands out FrameBuffers made of
  * memfds (real fds, real mmap; planes at offsets, shared or dup()ed fds),

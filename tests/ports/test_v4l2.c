@@ -917,7 +917,7 @@ static void process_one(uint32_t fourcc, int band_rows, outputs *o, outputs *ref
     assert_int_equal(dhpsf_capture_frame_image(&f, &pi), DHPSF_OK);
     if (*converted == 0) {
         assert_int_equal(dhpsf_pixfmt_band_direct(&pi, 1, 0, 128, &band), DHPSF_OK);
-    } else if (strcmp(dhpsf_arithmetic(), "fixed") == 0) {
+    } else if (dhpsf_arith() == DHPSF_ARITH_FIXED) {
         static uint16_t whole16[160 * 128];
         uint16_t *p16[3] = {whole16, whole16, whole16};
         assert_int_equal(dhpsf_pixfmt_convert_band_u16(&pi, 1, 0, 128, p16, 160, &band), DHPSF_OK);

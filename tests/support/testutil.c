@@ -393,7 +393,7 @@ dhpsf_band tu_band_f32(const float *rows, int width, int nrows, size_t stride)
     return b;
 }
 
-int tu_fixed(void) { return strcmp(dhpsf_arithmetic(), "fixed") == 0; }
+int tu_fixed(void) { return dhpsf_arith() == DHPSF_ARITH_FIXED; }
 
 void tu_to_u16(const float *rows, int width, int nrows, size_t stride, uint16_t *out)
 {

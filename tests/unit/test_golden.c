@@ -569,7 +569,7 @@ int main(int argc, char **argv)
     };
     (void)argc;
     find_golden_dir(argv[0]);
-    fixed_build = strcmp(dhpsf_arithmetic(), "fixed") == 0;
+    fixed_build = dhpsf_arith() == DHPSF_ARITH_FIXED;
     print_message("golden vectors: %s; arithmetic %s: %s\n", golden_dir, dhpsf_arithmetic(),
                   fixed_build ? "bit-exact against fixed/*.bin" : "bounded comparison");
     return cmocka_run_group_tests(tests, NULL, NULL);

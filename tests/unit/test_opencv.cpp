@@ -657,7 +657,7 @@ void find_golden_dir(const char *argv0)
 int main(int argc, char **argv)
 {
     (void)argc;
-    if (std::strcmp(dhpsf_arithmetic(), "float") != 0) {
+    if (dhpsf_arith() != DHPSF_ARITH_FLOAT) {
         std::printf("opencv_check: skipped: the library is the %s build\n", dhpsf_arithmetic());
         return 77;
     }

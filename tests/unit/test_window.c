@@ -143,7 +143,7 @@ static void test_flat_restores_exactly(void **state)
             /* the fixed build's rounding is absolute: allow it 0.1 of an
              * input step, which matters (relatively) only for tiny values */
             double bound = 1e-3;
-            if (strcmp(dhpsf_arithmetic(), "fixed") == 0 && cases[i].v != 0.0f)
+            if (dhpsf_arith() == DHPSF_ARITH_FIXED && cases[i].v != 0.0f)
                 bound = fmax(1e-3, 0.1 / fabs((double)cases[i].v));
             print_message("flat %dx%d tile %dx%d q %d v %g: max rel error %.3g (bound %.3g)\n", cases[i].w,
                           cases[i].h, cases[i].tw, cases[i].th, cases[i].q, (double)cases[i].v, err, bound);

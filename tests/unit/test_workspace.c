@@ -543,7 +543,8 @@ static void test_strerror(void **state)
     }
     assert_non_null(dhpsf_strerror(-999));
     assert_non_null(dhpsf_strerror(5));
-    assert_true(strcmp(dhpsf_arithmetic(), "float") == 0 || strcmp(dhpsf_arithmetic(), "fixed") == 0);
+    /* the arithmetic: the enum and the text agree */
+    assert_string_equal(dhpsf_arithmetic(), dhpsf_arith() == DHPSF_ARITH_FIXED ? "fixed" : "float");
     /* frozen values */
     assert_int_equal(DHPSF_ERR_CAL_VERSION, -5);
     assert_int_equal(DHPSF_ERR_CAL_MONOTONE, -10);

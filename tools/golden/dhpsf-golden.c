@@ -317,7 +317,7 @@ static void vec_begin(vec *v, const char *kind, const char *name, const dhpsf_co
                       dhpsf_sample type, int pixel_stride, const calib_store *cs)
 {
     memset(v, 0, sizeof *v);
-    v->fixed = strcmp(dhpsf_arithmetic(), "fixed") == 0;
+    v->fixed = dhpsf_arith() == DHPSF_ARITH_FIXED;
     snprintf(v->prov, sizeof v->prov,
              "vector: %s (%s)\n"
              "generator: tools/golden/dhpsf-golden.c version %d, format %u\n"
@@ -654,7 +654,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: %s [--commit ID] DIR\n", prog);
         return 2;
     }
-    fixed_lib = strcmp(dhpsf_arithmetic(), "fixed") == 0;
+    fixed_lib = dhpsf_arith() == DHPSF_ARITH_FIXED;
     {
         /* MANIFEST: what a regeneration changed shows in one small text diff */
         char path[4096];

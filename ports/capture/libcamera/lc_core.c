@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "lc_core.h"
+#include "capture_ops.h"
 
 #define DEFAULT_BUFFERS 4
 #define MIN_ASKED 3

@@ -1,4 +1,4 @@
-/* V4L2 capture backend (ports/v4l2/dhpsf_v4l2.h, include/dhpsf/capture.h).
+/* V4L2 capture backend (ports/capture/v4l2/dhpsf_v4l2.h, include/dhpsf/capture.h).
  *
  * Memory-mapped streaming I/O, single- and multi-planar, on a non-blocking
  * fd: poll with a deadline, then DQBUF. Everything the driver returns from
@@ -19,6 +19,7 @@
 #include <linux/videodev2.h>
 
 #include "dhpsf_v4l2.h"
+#include "capture_ops.h"
 
 /* Older headers (Debian bookworm's 6.1) lack some packed formats. */
 #ifndef V4L2_PIX_FMT_Y12P

@@ -1,10 +1,8 @@
 /* The back-end-neutral half of include/dhpsf/capture.h, below the
  * back-ends: the default format list they negotiate with, the calls on an
  * open handle (through its ops), the callback loop, and captured frames
- * into the core. Nothing here knows a back-end (ports/capture.c does). */
-#include <string.h>
-
-#include "dhpsf/capture.h"
+ * into the core. Nothing here knows a back-end (ports/capture/capture.c does). */
+#include "capture_ops.h"
 
 /* Raw grey deepest first, raw Bayer, then what an ISP makes of a frame. */
 static const uint32_t default_formats[] = {
@@ -97,54 +95,22 @@ dhpsf_err dhpsf_capture_frame_image(const dhpsf_capture_frame *frame, dhpsf_pixf
 
 size_t dhpsf_capture_scratch_floats(uint32_t fourcc, int width, int planes, int band_rows)
 {
-    const dhpsf_pixfmt_info *f = dhpsf_pixfmt_find(fourcc);
-    if (!f || width < 1 || band_rows < 1 || (planes != 1 && planes != 3) || planes > f->max_planes)
-        return 0;
-    /* Direct formats too: a frame with a misaligned 16-bit stride falls back. */
-    return (size_t)planes * (size_t)width * (size_t)band_rows;
+    const size_t bytes = dhpsf_image_scratch_bytes(fourcc, width, planes, band_rows);
+    return (bytes + sizeof(float) - 1) / sizeof(float);
 }
 
+/* The frame's plane 0 as an image, into the core's own entry. */
 dhpsf_err dhpsf_capture_process(dhpsf_ctx *ctx, const dhpsf_capture_frame *frame, const dhpsf_sink *sink,
                                 int band_rows, float *scratch, size_t scratch_floats, int *converted)
 {
-    const dhpsf_config *cfg;
     dhpsf_pixfmt_image img;
     dhpsf_band band;
     dhpsf_err e;
-    size_t plane_n;
-    int planes, y, fixed;
     if (converted) *converted = 0;
     if (!ctx || !frame) return DHPSF_ERR_ARG;
-    cfg = dhpsf_get_config(ctx);
-    planes = cfg->planes;
     e = dhpsf_capture_frame_image(frame, &img);
     if (e) return e;
-    if (img.width != cfg->width) return DHPSF_ERR_FRAME_SIZE;
-    if (dhpsf_pixfmt_band_direct(&img, planes, 0, img.height, &band) == DHPSF_OK)
-        return dhpsf_process_frame(ctx, &band, sink);
-    if (band_rows < 1 || !scratch) return DHPSF_ERR_SIZE;
-    plane_n = (size_t)img.width * (size_t)band_rows;
-    if (scratch_floats < (size_t)planes * plane_n) return DHPSF_ERR_SIZE;
-    /* The fixed-point core takes no float band: integers, in the same memory. */
-    fixed = strcmp(dhpsf_arithmetic(), "fixed") == 0;
-    if (converted) *converted = 1;
-    e = dhpsf_frame_begin(ctx, img.height, sink);
-    if (e) return e;
-    for (y = 0; y < img.height; y += band_rows) {
-        const int rows = img.height - y < band_rows ? img.height - y : band_rows;
-        int c;
-        if (fixed) {
-            uint16_t *out[3];
-            for (c = 0; c < 3; c++) out[c] = (uint16_t *)(void *)scratch + (size_t)(c < planes ? c : 0) * plane_n;
-            e = dhpsf_pixfmt_convert_band_u16(&img, planes, y, rows, out, (size_t)img.width, &band);
-        } else {
-            float *out[3];
-            for (c = 0; c < 3; c++) out[c] = scratch + (size_t)(c < planes ? c : 0) * plane_n;
-            e = dhpsf_pixfmt_convert_band(&img, planes, y, rows, out, (size_t)img.width, &band);
-        }
-        if (e) return e;
-        e = dhpsf_push_rows(ctx, &band);
-        if (e) return e;
-    }
-    return dhpsf_frame_end(ctx);
+    if (converted)
+        *converted = dhpsf_pixfmt_band_direct(&img, dhpsf_get_config(ctx)->planes, 0, img.height, &band) != DHPSF_OK;
+    return dhpsf_process_image(ctx, &img, sink, band_rows, scratch, scratch_floats * sizeof(float));
 }

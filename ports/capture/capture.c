@@ -1,8 +1,8 @@
 /* The dispatcher of include/dhpsf/capture.h: dhpsf_capture_open picks the
- * back-end. It sits above the back-ends (ports/v4l2/, ports/libcamera/),
+ * back-end. It sits above the back-ends (ports/capture/v4l2/, ports/capture/libcamera/),
  * which never call up into it: what they share with it — the default
  * format list, the calls on an open handle, frames into the core — is in
- * ports/capture_handle.c, below them. tests/ports/test_layers.sh checks
+ * ports/capture/capture_handle.c, below them. tests/ports/test_layers.sh checks
  * that the objects keep to this. */
 #include <stdio.h>
 

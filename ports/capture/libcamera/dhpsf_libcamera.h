@@ -13,7 +13,7 @@
  * alone; dhpsf-stream defaults the levels to errors only).
  *
  * Formats: cfg->formats are the core's fourccs (pixfmt.h), mapped to
- * libcamera's (ports/libcamera/lc_core.h has the table, CSI-2 packed Bayer
+ * libcamera's (ports/capture/libcamera/lc_core.h has the table, CSI-2 packed Bayer
  * included). Raw grey and Bayer formats are asked from the camera's raw
  * stream (StreamRole::Raw), the others from its processed video stream;
  * dhpsf_capture_info says which format, size and stride the camera gave.
