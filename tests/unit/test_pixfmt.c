@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "dhpsf/pixfmt.h"
+#include "testutil.h"
 
 #define GUARD 8
 #define CANARY -12345.0f
@@ -612,6 +613,106 @@ static void test_direct_equals_converted(void **state)
     }
 }
 
+/* dhpsf_process_image (the core's camera-format entry, which the capture
+ * port, the GStreamer element and the Python module use): a converted
+ * format in bands of any height gives exactly what the whole frame
+ * converted at once and pushed as one band gives; a format read in place
+ * needs no scratch; every refusal. */
+static void test_process_image(void **state)
+{
+    enum { W = 160, H = 96, T = 64 };
+    static unsigned char frame[H * 400];
+    static float conv[W * H];
+    static uint16_t conv16[W * H];
+    tu_calib cal;
+    tu_ws ws;
+    dhpsf_config cfg = tu_config(W, T, 4);
+    dhpsf_ctx *ctx;
+    dhpsf_pixfmt_image img;
+    dhpsf_band band;
+    dhpsf_sink sink;
+    tu_capture ref, got;
+    dhpsf_grid g;
+    float *scratch;
+    size_t need;
+    int x, y, k;
+    const int bands[] = {1, 7, 32, H};
+    const dhpsf_pixfmt_info *f = fmt(DHPSF_PIX_SRGGB10);
+    (void)state;
+    tu_calib_default(&cal);
+    ctx = tu_ctx_new(&ws, &cfg, &cal.cal, NULL);
+    assert_non_null(ctx);
+    assert_int_equal(dhpsf_grid_for(ctx, H, &g), DHPSF_OK);
+    img.fourcc = f->fourcc;
+    img.width = W;
+    img.height = H;
+    img.stride = dhpsf_pixfmt_line_bytes(f, W) + 6;
+    img.data = frame;
+    img.size = (size_t)H * img.stride;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) pack(frame + (size_t)y * img.stride, x, 200 + rnd(9), f->packing);
+    /* the reference: the whole frame converted, then one band */
+    if (tu_fixed()) {
+        uint16_t *o[3] = {conv16, NULL, NULL};
+        assert_int_equal(dhpsf_pixfmt_convert_band_u16(&img, 1, 0, H, o, W, &band), DHPSF_OK);
+    } else {
+        float *o[3] = {conv, NULL, NULL};
+        assert_int_equal(dhpsf_pixfmt_convert_band(&img, 1, 0, H, o, W, &band), DHPSF_OK);
+    }
+    tu_capture_init(&ref, W, H, 1, g.cols, g.rows);
+    tu_capture_sink(&ref, &sink);
+    assert_int_equal(dhpsf_process_frame(ctx, &band, &sink), DHPSF_OK);
+    need = dhpsf_image_scratch_bytes(f->fourcc, W, 1, 32);
+    assert_int_equal(need, (size_t)W * 32 * (tu_fixed() ? 2 : 4));
+    scratch = tu_xmalloc(dhpsf_image_scratch_bytes(f->fourcc, W, 1, H) + 8);
+    for (k = 0; k < (int)(sizeof bands / sizeof bands[0]); k++) {
+        tu_capture_init(&got, W, H, 1, g.cols, g.rows);
+        tu_capture_sink(&got, &sink);
+        assert_int_equal(dhpsf_process_image(ctx, &img, &sink, bands[k], scratch,
+                                             dhpsf_image_scratch_bytes(f->fourcc, W, 1, bands[k])), DHPSF_OK);
+        assert_int_equal(got.errors, 0);
+        assert_true(tu_capture_complete(&got, 0));
+        assert_memory_equal(got.depth, ref.depth, sizeof(float) * W * H);
+        assert_memory_equal(got.restored[0], ref.restored[0], sizeof(float) * W * H);
+        tu_capture_free(&got);
+    }
+    /* refusals */
+    tu_capture_init(&got, W, H, 1, g.cols, g.rows);
+    tu_capture_sink(&got, &sink);
+    assert_int_equal(dhpsf_process_image(ctx, &img, &sink, 32, scratch, need - 1), DHPSF_ERR_SIZE);
+    assert_int_equal(dhpsf_process_image(ctx, &img, &sink, 32, NULL, need), DHPSF_ERR_SIZE);
+    assert_int_equal(dhpsf_process_image(ctx, &img, &sink, 32, (char *)scratch + 2, need), DHPSF_ERR_ALIGN);
+    assert_int_equal(dhpsf_process_image(ctx, &img, &sink, 0, scratch, need), DHPSF_ERR_ARG);
+    assert_int_equal(dhpsf_process_image(ctx, NULL, &sink, 32, scratch, need), DHPSF_ERR_ARG);
+    assert_int_equal(dhpsf_process_image(NULL, &img, &sink, 32, scratch, need), DHPSF_ERR_ARG);
+    img.width = W - 2;
+    assert_int_equal(dhpsf_process_image(ctx, &img, &sink, 32, scratch, need), DHPSF_ERR_FRAME_SIZE);
+    img.width = W;
+    img.size = img.stride * (H - 1);
+    assert_int_equal(dhpsf_process_image(ctx, &img, &sink, 32, scratch, need), DHPSF_ERR_SIZE);
+    assert_int_equal(dhpsf_image_scratch_bytes(f->fourcc, W, 2, 32), 0);
+    assert_int_equal(dhpsf_image_scratch_bytes(0x12345678u, W, 1, 32), 0);
+    assert_int_equal(dhpsf_image_scratch_bytes(f->fourcc, W, 1, 0), 0);
+    /* read in place: no scratch at all, the same as its band */
+    img.fourcc = DHPSF_PIX_GREY;
+    img.stride = W + 3;
+    img.size = (size_t)H * img.stride;
+    assert_int_equal(dhpsf_pixfmt_band_direct(&img, 1, 0, H, &band), DHPSF_OK);
+    tu_capture_free(&ref);
+    tu_capture_init(&ref, W, H, 1, g.cols, g.rows);
+    tu_capture_sink(&ref, &sink);
+    assert_int_equal(dhpsf_process_frame(ctx, &band, &sink), DHPSF_OK);
+    tu_capture_free(&got);
+    tu_capture_init(&got, W, H, 1, g.cols, g.rows);
+    tu_capture_sink(&got, &sink);
+    assert_int_equal(dhpsf_process_image(ctx, &img, &sink, 32, NULL, 0), DHPSF_OK);
+    assert_memory_equal(got.depth, ref.depth, sizeof(float) * W * H);
+    tu_capture_free(&got);
+    tu_capture_free(&ref);
+    free(scratch);
+    tu_ws_free(&ws);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -627,6 +728,7 @@ int main(void)
         cmocka_unit_test(test_convert_stride_overflow),
         cmocka_unit_test(test_band_direct),
         cmocka_unit_test(test_direct_equals_converted),
+        cmocka_unit_test(test_process_image),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
