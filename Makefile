@@ -46,7 +46,9 @@ STRICT := -std=c99 -Wall -Wextra -Wpedantic -Werror
 ARITH_DEF := -DDHPSF_FIXED=$(if $(filter 1,$(FIXED)),1,0)
 CPPFLAGS_CORE := -Iinclude -Isrc -I$(KISSFFT_DIR) -D_DEFAULT_SOURCE $(ARITH_DEF)
 PIC := -fPIC
-PUBLIC_HEADERS := $(wildcard include/dhpsf/*.h)
+# the core's headers; capture.h and threads.h go with their own libraries
+# (mk/v4l2.mk, mk/threads.mk)
+PUBLIC_HEADERS := include/dhpsf/dhpsf.h include/dhpsf/pixfmt.h include/dhpsf/calib_blob.h
 
 ifeq ($(FIXED),1)
 CORE_SRC := $(filter-out %_f32.c,$(wildcard src/*.c))

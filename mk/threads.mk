@@ -16,3 +16,11 @@ $(THREADS_LIB): $(THREADS_OBJ)
 TOOL_LIBS := $(THREADS_LIB) $(TOOL_LIBS) -lpthread
 lib: $(THREADS_LIB)
 $(TOOLS) $(TESTS) $(B)/dhpsf-bench $(B)/dhpsf-stream: $(THREADS_LIB)
+
+# installed with its header, which only a program that links it needs
+.PHONY: install-threads
+install: install-threads
+install-threads: $(THREADS_LIB)
+	install -d $(DESTDIR)$(LIBDIR) $(DESTDIR)$(INCLUDEDIR)/dhpsf
+	install -m 644 $(THREADS_LIB) $(DESTDIR)$(LIBDIR)/
+	install -m 644 include/dhpsf/threads.h $(DESTDIR)$(INCLUDEDIR)/dhpsf/

@@ -68,11 +68,13 @@ bench-stream: $(B)/dhpsf-stream $(FAKEV4L2_SO) $(B)/dhpsf-sim $(B)/dhpsf-calib
 
 bench: bench-stream
 
-# the Makefile's install takes the headers and $(EXTRA_TOOLS); the capture library is ours
+# the Makefile's install takes the core's headers and $(EXTRA_TOOLS); the capture
+# library and its header are ours
 install: install-v4l2
 install-v4l2: $(CAPTURE_LIB)
-	install -d $(DESTDIR)$(LIBDIR)
+	install -d $(DESTDIR)$(LIBDIR) $(DESTDIR)$(INCLUDEDIR)/dhpsf
 	install -m 644 $(CAPTURE_LIB) $(DESTDIR)$(LIBDIR)/
+	install -m 644 include/dhpsf/capture.h $(DESTDIR)$(INCLUDEDIR)/dhpsf/
 
 clean: clean-v4l2
 clean-v4l2:

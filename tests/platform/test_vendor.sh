@@ -63,9 +63,14 @@ dest=$tmp/dest
 make --no-print-directory install-lib DESTDIR="$dest" PREFIX=/opt/dhpsf KISSFFT_DIR="$kiss" LIBCAMERA=0 \
   >"$tmp/install.log" 2>&1 || { tail -20 "$tmp/install.log"; fail "make install-lib DESTDIR=..."; }
 ( cd "$dest" && find . -type f -o -type l | sort | sed 's/^/test_vendor:   installed /' )
+# the core's headers only: capture.h and threads.h come with their libraries
+hdrs=$(cd "$dest/opt/dhpsf/include/dhpsf" && ls | sort | paste -sd' ')
+[ "$hdrs" = "calib_blob.h dhpsf.h pixfmt.h" ] || fail "install-lib installed the headers '$hdrs'"
+say "install-lib installs the core's headers only: $hdrs"
 export PKG_CONFIG_SYSROOT_DIR="$dest" PKG_CONFIG_LIBDIR="$dest/opt/dhpsf/lib/pkgconfig"
 say "pkg-config --modversion dhpsf: $(pkg-config --modversion dhpsf)"
 say "pkg-config --static --cflags --libs dhpsf: $(pkg-config --static --cflags --libs dhpsf)"
+pkg-config --cflags dhpsf | grep -q -- '-DDHPSF_ARITH_BUILD=0' || fail "dhpsf.pc does not say the float build's arithmetic"
 [ "$(pkg-config --modversion dhpsf)" = "$(sed -n 's/^#define DHPSF_VERSION_\(MAJOR\|MINOR\|PATCH\) //p' include/dhpsf/dhpsf.h | paste -sd.)" ] ||
   fail "pkg-config version differs from the header"
 cc -std=c99 -Wall -Wextra -Werror $(pkg-config --cflags dhpsf) -o "$tmp/consumer-shared" \

@@ -17,6 +17,11 @@ int main(int argc, char **argv)
     FILE *f;
     dhpsf_err e;
     if (argc != 2) { fprintf(stderr, "usage: vendor_consumer CAL.txt\n"); return 2; }
+#ifndef DHPSF_ARITH_BUILD
+#error "dhpsf.pc's Cflags define DHPSF_ARITH_BUILD"
+#endif
+    /* the arithmetic compiled against is the one linked with */
+    if (dhpsf_arith() != DHPSF_ARITH_BUILD) { fprintf(stderr, "vendor_consumer: built for another arithmetic\n"); return 1; }
     if (!setlocale(LC_ALL, "")) { fprintf(stderr, "vendor_consumer: the locale in the environment is not installed\n"); return 2; }
     f = fopen(argv[1], "rb");
     if (!f) { perror(argv[1]); return 2; }
