@@ -69,8 +69,7 @@ TOOLS := $(B)/dhpsf $(B)/dhpsf-calib $(B)/dhpsf-sim $(B)/dhpsf-agree
 TOOL_LIBS := $(LIB) -lpng -lm
 
 # tests/unit/test_*.c: the core's CMocka tests; tests/support/: what they share
-# (a test_*.c still at the top of tests/ is built too, until it moves to its folder)
-TEST_NAMES := $(basename $(notdir $(wildcard tests/unit/test_*.c tests/test_*.c)))
+TEST_NAMES := $(basename $(notdir $(wildcard tests/unit/test_*.c)))
 TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
 .PHONY: all lib tools check check-run test demo demo-run bench install install-lib install-tools \
@@ -154,9 +153,6 @@ $(B)/tests/%.o: tests/unit/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
 $(B)/tests/%.o: tests/support/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
-$(B)/tests/%.o: tests/%.c $(wildcard tests/support/*.h) include/dhpsf/dhpsf.h
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(DEPFLAGS) -std=c99 -Wall -Wextra $(TEST_CPPFLAGS) -c $< -o $@
 

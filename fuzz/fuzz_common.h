@@ -11,7 +11,7 @@
 
 /* Two known ways the text form is not bit-exact, tolerated unless
  * FUZZ_STRICT_TEXT=1 (make fuzz FUZZ_DEFS=-DFUZZ_STRICT_TEXT=1):
- *  - the number writer (src/fmt.c) prints -0.0 as "0", so a negative zero
+ *  - the number writer (src/numtext.c) prints -0.0 as "0", so a negative zero
  *    anywhere (table or header) reads back as +0.0;
  *  - the writer omits an annulus whose upper end is 0 ("no suggestion"), so
  *    "suggest annulus LO 0" reads back with LO = 0.

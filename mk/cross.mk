@@ -96,11 +96,6 @@ $$(XB_$(1))/t/%.o: tests/support/%.c $$(wildcard tests/support/*.h) include/dhps
 	@mkdir -p $$(@D)
 	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra $(CROSS_TEST_CPPFLAGS) -I$(CMOCKA_SRC)/include \
 	    -c $$< -o $$@
-$$(XB_$(1))/t/%.o: tests/%.c $$(wildcard tests/support/*.h) include/dhpsf/dhpsf.h \
-                   $(CMOCKA_SRC)/src/cmocka.c | check-cross-deps
-	@mkdir -p $$(@D)
-	@$$(XCC_$(1)) $(CROSS_CFLAGS) -std=c99 -Wall -Wextra $(CROSS_TEST_CPPFLAGS) -I$(CMOCKA_SRC)/include \
-	    -c $$< -o $$@
 
 # the tools' helpers without the PNG previews (no libpng for the target)
 $$(XB_$(1))/tools/%.o: tools/%.c $$(wildcard tools/*/*.h) | check-cross-deps

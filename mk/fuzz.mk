@@ -10,7 +10,7 @@ FUZZ_DEFS ?=
 FUZZ_FLAGS := -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer,address,undefined \
               -fno-sanitize-recover=all -std=c99 -Wall -Wextra -Werror
 # only what the parsers need: the core's calibration files
-FUZZ_CORE_SRC := src/calib.c src/calib_blob.c src/fmt.c src/errors.c
+FUZZ_CORE_SRC := src/calib.c src/calib_blob.c src/numtext.c src/errors.c
 FUZZ_BINS := $(B)/fuzz/fuzz_calib_text $(B)/fuzz/fuzz_calib_blob
 
 .PHONY: fuzz fuzz-build fuzz-force deps-fuzz

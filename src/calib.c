@@ -4,8 +4,8 @@
 #include <stddef.h>
 #include <string.h>
 #include "dhpsf/dhpsf.h"
-#include "fmt.h"
-#include "real.h"
+#include "numtext.h"
+#include "init_scalar.h"
 
 #define LINE_MAX_LEN 256
 
@@ -52,7 +52,7 @@ static dhpsf_err check_theta_p(const float *th, const float *p, int n, int *dir,
 static const char *const ch_theta[3] = { "theta_ch[0]", "theta_ch[1]", "theta_ch[2]" };
 static const char *const ch_p[3] = { "p_ch[0]", "p_ch[1]", "p_ch[2]" };
 
-/* Written on dhpsf_real (real.h): the fixed build validates at init without
+/* Written on dhpsf_real (init_scalar.h): the fixed build validates at init without
  * floating point. */
 dhpsf_err dhpsf_calib_check(const dhpsf_calib *cal, dhpsf_problem *why)
 {

@@ -1,8 +1,8 @@
 /* Configuration defaults: a user who only has a calibration gets sensible
  * parameters. Derivations follow docs/algorithm.md §2–3. Written on dhpsf_real
- * (real.h) so that the fixed build resolves them without floating point. */
+ * (init_scalar.h) so that the fixed build resolves them without floating point. */
 #include "dhpsf/dhpsf.h"
-#include "real.h"
+#include "init_scalar.h"
 
 static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
 

@@ -4,7 +4,7 @@
 #include <stdint.h>
 #include <string.h>
 #include "internal.h"
-#include "real.h"
+#include "init_scalar.h"
 
 typedef struct { char *base; size_t used; } carver;
 

@@ -74,8 +74,7 @@ for t in "$@"; do
     run_one "$(basename "$t")" "$t"
 done
 
-# (a *_test.sh still at the top of tests/ runs too, until it moves to its folder)
-for s in "$here"/*/test_*.sh "$here"/*_test.sh; do
+for s in "$here"/*/test_*.sh; do
     [ "${RUN_SCRIPTS:-1}" = 0 ] && break
     [ -f "$s" ] || continue
     case " $ran_scripts " in

@@ -16,7 +16,7 @@ command -v $XCC >/dev/null 2>&1 && command -v qemu-s390x >/dev/null 2>&1 ||
     { echo "calblob_be_test: no $XCC or qemu-s390x; skipped"; exit 77; }
 T=$(mktemp -d "${TMPDIR:-/tmp}/calblobbe.XXXXXX") || exit 1
 trap 'rm -rf "$T"' EXIT INT TERM
-SRC="$root/src/calib.c $root/src/calib_blob.c $root/src/fmt.c $root/src/errors.c"
+SRC="$root/src/calib.c $root/src/calib_blob.c $root/src/numtext.c $root/src/errors.c"
 FLAGS="-std=c99 -O2 -Wall -Wextra -Werror -I$root/include -I$root/src"
 $XCC $FLAGS -static -o "$T/be" "$root/tests/platform/calblob_be.c" $SRC -lm || exit 1
 $CC $FLAGS -o "$T/le" "$root/tests/platform/calblob_be.c" $SRC -lm || exit 1

@@ -1,6 +1,6 @@
 /* Number <-> text without stdio, for the calibration format. */
-#ifndef DHPSF_FMT_H
-#define DHPSF_FMT_H
+#ifndef DHPSF_NUMTEXT_H
+#define DHPSF_NUMTEXT_H
 #include <stddef.h>
 /* Writes v with 9 significant digits (enough to round-trip a float), plain
  * decimal notation for 1e-4 <= |v| < 1e9, else d.dddddddde±XX. Returns the

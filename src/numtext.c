@@ -4,7 +4,7 @@
  * (de_DE) would reject every table. 9 significant digits are what a float
  * needs to read back bit-identically. */
 #include <math.h>
-#include "fmt.h"
+#include "numtext.h"
 
 size_t dhpsf_fmt_int(char *out, size_t cap, long v)
 {

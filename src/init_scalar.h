@@ -2,8 +2,8 @@
  * floating point in the fixed build: read from a float's bits into Q16
  * (int64), written back the same way. The float build uses plain floats.
  * Only init-time code (config.c, calib validation) uses this. */
-#ifndef DHPSF_REAL_H
-#define DHPSF_REAL_H
+#ifndef DHPSF_INIT_SCALAR_H
+#define DHPSF_INIT_SCALAR_H
 #include <stdint.h>
 #include <string.h>
 #include "fixmath.h"
