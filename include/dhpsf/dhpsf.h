@@ -326,7 +326,9 @@ typedef struct {
                               * (M/4) of the edge */
     int step_x, step_y;      /* N/q, M/q */
     int x0, y0;              /* centre of grid tile (0,0), a border tile: within (N/4, M/4) */
-    int restore_cols, restore_rows;  /* tiles of the restoration grid: the same grid (0 with depth_only) */
+    int restore_cols, restore_rows;  /* tiles of the restoration grid: every (q/restore_q)-th depth
+                                      * tile and its border tiles, so equal to cols, rows when
+                                      * restore_q = q (the default); 0 with depth_only */
 } dhpsf_grid;
 
 DHPSF_API dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *grid);

@@ -1,5 +1,5 @@
 /* The core never allocates, prints, exits or keeps mutable global state
- * (dhpsf.h, CONVENTIONS.md "Memory"):
+ * (dhpsf.h; docs/api.md, "Rules the library keeps"):
  *  (a) nm on every core and KissFFT object: no reference to an allocator,
  *      stdio, exit/abort/assert; objdump: no symbol in a writable data
  *      section (.data, .bss, common, thread-local; .data.rel.ro is fine:

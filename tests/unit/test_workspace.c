@@ -1,4 +1,4 @@
-/* Caller-owned memory (CONVENTIONS.md "Memory"): workspace size vs init,
+/* Caller-owned memory (docs/api.md, "Rules the library keeps"): workspace size vs init,
  * alignment, argument and configuration errors, independence of the frame
  * height, nothing written outside the workspace, and the streaming state
  * machine's errors. */
