@@ -113,6 +113,14 @@ dhpsf_err dhpsf_calib_check(const dhpsf_calib *cal, dhpsf_problem *why)
     }
     if (!(G(cal->p_min_px) > 0)) BAD(DHPSF_ERR_CAL_RANGE, "p_min_px", -1, "above 0 px");
     if (!(G(cal->p_min_px) <= G(cal->p_max_px))) BAD(DHPSF_ERR_CAL_RANGE, "p_max_px", -1, "at least p_min_px");
+    /* the p range sets the cepstrum's annulus: one that leaves out the
+     * table's own lobe separations would find no pair anywhere */
+    for (i = 0; i < cal->n; i++) {
+        if (G(cal->p_px[i]) < G(cal->p_min_px) - REAL(1e-3))
+            BAD(DHPSF_ERR_CAL_RANGE, "p_min_px", i, "at most every p_px of the table");
+        if (G(cal->p_px[i]) > G(cal->p_max_px) + REAL(1e-3))
+            BAD(DHPSF_ERR_CAL_RANGE, "p_max_px", i, "at least every p_px of the table");
+    }
     if (!(G(cal->p_max_px) <= REAL(256))) BAD(DHPSF_ERR_CAL_RANGE, "p_max_px", -1, "at most 256 px");
     if (cal->tile != 0 && (cal->tile < 32 || cal->tile > 1024 || (cal->tile & (cal->tile - 1))))
         BAD(DHPSF_ERR_CAL_RANGE, "tile", -1, "0 or a power of two in [32, 1024]");
@@ -224,6 +232,22 @@ static int inum(const char *s, long lo, long hi, int *out)
 #define FAIL(code) do { rc = (code); goto fail; } while (0)
 #define TRY(expr) do { int t_ = (expr); if (t_) FAIL(t_); } while (0)
 
+/* One bit per header key ("suggest X" one per X); 0 for anything else. */
+static unsigned key_bit(char **w, int nw)
+{
+    static const char *const keys[] = { "channels", "units", "sigma_px", "theta_range", "p_range", "samples" };
+    static const char *const sugg[] = { "tile", "q", "annulus", "smooth", "wiener_snr", "conf_min" };
+    unsigned i;
+    if (nw >= 2 && strcmp(w[0], "suggest") == 0) {
+        for (i = 0; i < sizeof sugg / sizeof sugg[0]; i++)
+            if (strcmp(w[1], sugg[i]) == 0) return 1u << (8 + i);
+        return 0;
+    }
+    for (i = 0; i < sizeof keys / sizeof keys[0]; i++)
+        if (nw >= 1 && strcmp(w[0], keys[i]) == 0) return 1u << i;
+    return 0;
+}
+
 dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, int *line_out)
 {
     reader r;
@@ -231,6 +255,7 @@ dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, 
     int nw, got, rc = DHPSF_OK, n = -1, rows = 0, have_sigma = 0, have_trange = 0, have_prange = 0;
     int chans = 1;
     int version;
+    unsigned seen = 0, key;
     dhpsf_calib *c;
     if (line_out) *line_out = 0;
     if (!text || !buf) return DHPSF_ERR_ARG;
@@ -278,6 +303,11 @@ dhpsf_err dhpsf_calib_parse(const char *text, size_t len, dhpsf_calib_buf *buf, 
             break;
         }
         if (n >= 0) FAIL(DHPSF_ERR_CAL_SYNTAX);   /* only "end" may follow the samples */
+        /* each key at most once (docs/calibration.md): a second value would
+         * silently win */
+        key = key_bit(w, nw);
+        if (key & seen) FAIL(DHPSF_ERR_CAL_SYNTAX);
+        seen |= key;
         if (strcmp(w[0], "channels") == 0 && nw == 2) {
             TRY(inum(w[1], 0, 1000, &chans));
             if (chans != 1 && chans != 3) FAIL(DHPSF_ERR_CAL_RANGE);

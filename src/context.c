@@ -6,18 +6,30 @@
 #include "internal.h"
 #include "init_scalar.h"
 
-typedef struct { char *base; size_t used; } carver;
+/* bad: a size wrapped around size_t (a 32-bit target asked for gigabytes):
+ * the layout is then impossible and its size 0, never a smaller number. */
+typedef struct { char *base; size_t used; int bad; } carver;
 
 static void *carve(carver *k, size_t bytes)
 {
     void *p;
-    k->used = (k->used + (DHPSF_WORKSPACE_ALIGN - 1)) & ~(size_t)(DHPSF_WORKSPACE_ALIGN - 1);
+    const size_t a = DHPSF_WORKSPACE_ALIGN - 1;
+    if (k->bad || k->used > SIZE_MAX - a) { k->bad = 1; return NULL; }
+    k->used = (k->used + a) & ~a;
+    if (bytes > SIZE_MAX - k->used) { k->bad = 1; return NULL; }
     p = k->base ? k->base + k->used : NULL;
     k->used += bytes;
     return p;
 }
 
-#define CARVE(k, T, count) ((T *)carve((k), sizeof(T) * (size_t)(count)))
+/* a·b, or SIZE_MAX (which no layout reaches) when it wraps; integers only:
+ * the fixed build has no floating point */
+static size_t mulsz(size_t a, size_t b)
+{
+    return a && b > SIZE_MAX / a ? SIZE_MAX : a * b;
+}
+
+#define CARVE(k, T, count) ((T *)carve((k), mulsz(sizeof(T), (size_t)(count))))
 
 /* Cepstrum half-size r: the annulus' outer lag radius plus the smoothing
  * kernel, so smoothing never reads outside the stored region. */
@@ -69,7 +81,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         cols_cap = ax.kr1 - ax.kr0 + 1;     /* the depth grid, border tiles included */
         slots = ax.kd + 1;                  /* inner tiles keep their spectra */
     }
-    k.base = base; k.used = 0;
+    k.base = base; k.used = 0; k.bad = 0;
     c = CARVE(&k, dhpsf_ctx, 1);
     plan_mem = carve(&k, plan);
     if (c) {
@@ -90,7 +102,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     if (!cfg->depth_only) {
         FIELD(g_m, dhpsf_s, m); FIELD(g_n, dhpsf_s, nh);
         FIELD(ring_of, unsigned char, nh * m);
-        FIELD(acc, dhpsf_s, (size_t)cfg->planes * m * cfg->width);
+        FIELD(acc, dhpsf_s, mulsz(mulsz((size_t)cfg->planes, (size_t)m), (size_t)cfg->width));
         FIELD(wx, dhpsf_s, cfg->width);
         FIELD(row_out, float, cfg->width);
     }
@@ -106,14 +118,14 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     if (!cfg->depth_only) {
         FIELD(slots, dhpsf_slot, slots);
         for (i = 0; i < slots; i++) {
-            dhpsf_cpx *p_ = CARVE(&k, dhpsf_cpx, (size_t)nh * m);
+            dhpsf_cpx *p_ = CARVE(&k, dhpsf_cpx, mulsz((size_t)nh, (size_t)m));
             if (c) c->slots[i].spec = p_;
         }
     }
     FIELD(win_m, dhpsf_s, m);
     FIELD(win_n, dhpsf_s, n);
     FIELD(gauss, dhpsf_s, 2 * ks + 1);
-    FIELD(ring, dhpsf_s, (size_t)cfg->planes * m * cfg->width);
+    FIELD(ring, dhpsf_s, mulsz(mulsz((size_t)cfg->planes, (size_t)m), (size_t)cfg->width));
     FIELD(col_j0, int, cfg->width);
     FIELD(col_f, dhpsf_s, cfg->width);
     FIELD(raw, dhpsf_est, med * cols_cap);
@@ -134,7 +146,8 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     if (!cfg->depth_only) FIELD(irow_out, int32_t, cfg->width);
     FIELD(itiles, dhpsf_tile_int, cols_cap);
 #undef FIELD
-    return k.used + DHPSF_WORKSPACE_ALIGN;   /* headroom: the end is rounded up too */
+    /* headroom: the end is rounded up too */
+    return k.bad || k.used > SIZE_MAX - DHPSF_WORKSPACE_ALIGN ? 0 : k.used + DHPSF_WORKSPACE_ALIGN;
 }
 
 size_t dhpsf_workspace_size(const dhpsf_config *cfg, const dhpsf_calib *cal)
@@ -159,15 +172,16 @@ dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg, const dhpsf
     e = dhpsf_config_resolve(&c, cal);
     if (e) return e;
     need = layout(NULL, &c, cal);
-    if (size < need) return DHPSF_ERR_SIZE;
+    if (need == 0 || size < need) return DHPSF_ERR_SIZE;   /* 0: more than size_t can address */
     layout((char *)ws, &c, cal);
     ctx = (dhpsf_ctx *)ws;
     dhpsf_axis_setup(&ctx->ax, c.width, ctx->n, ctx->n / c.q);
     ctx->rr = c.q / c.restore_q;
     dhpsf_axis_setup(&ctx->rx, c.width, ctx->n, ctx->rr * (ctx->n / c.q));
     dhpsf_setup(ctx);
+    ctx->magic = DHPSF_CTX_MAGIC;
     *out = ctx;
     return DHPSF_OK;
 }
 
-const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx) { return ctx ? &ctx->cfg : NULL; }
+const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx) { return DHPSF_CTX_OK(ctx) ? &ctx->cfg : NULL; }

@@ -65,7 +65,7 @@ void dhpsf_tile_data_region(const dhpsf_ctx *ctx, int y0, int x0, int R[8])
 dhpsf_err dhpsf_grid_for(const dhpsf_ctx *ctx, int height, dhpsf_grid *g)
 {
     dhpsf_axis ay, ry;
-    if (!ctx || !g) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx) || !g) return DHPSF_ERR_ARG;
     if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
     dhpsf_axis_setup(&ay, height, ctx->m, ctx->m / ctx->cfg.q);
     dhpsf_axis_setup(&ry, height, ctx->m, ctx->rr * (ctx->m / ctx->cfg.q));

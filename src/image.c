@@ -46,6 +46,7 @@ dhpsf_err dhpsf_process_image(dhpsf_ctx *ctx, const dhpsf_pixfmt_image *img, con
     e = dhpsf_pixfmt_image_check(img);
     if (e) return e;
     cfg = dhpsf_get_config(ctx);
+    if (!cfg) return DHPSF_ERR_ARG;   /* not an initialised context */
     planes = cfg->planes;
     if (img->width != cfg->width) return DHPSF_ERR_FRAME_SIZE;
     if (dhpsf_pixfmt_band_direct(img, planes, 0, img->height, &band) == DHPSF_OK)

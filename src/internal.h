@@ -113,7 +113,13 @@ typedef struct {
     int dir;                          /* +1: θ increases with z */
 } dhpsf_tab;
 
+/* Set by dhpsf_init as its last step: a zeroed or stray workspace is
+ * refused (DHPSF_ERR_ARG) by every call instead of dividing by zero. */
+#define DHPSF_CTX_MAGIC 0x64687066u   /* "dhpf" */
+#define DHPSF_CTX_OK(c) ((c) != NULL && (c)->magic == DHPSF_CTX_MAGIC)
+
 struct dhpsf_ctx {
+    uint32_t magic;
     dhpsf_config cfg;
     const dhpsf_calib *cal;
     int m, n, nh, r;           /* tile rows/cols, n/2+1, cepstrum half-size */

@@ -104,7 +104,7 @@ void dhpsf_sink_int_bind(dhpsf_ctx *ctx, dhpsf_sink *sink)
 dhpsf_err dhpsf_frame_begin_int(dhpsf_ctx *ctx, int height, const dhpsf_sink_int *isink)
 {
     dhpsf_sink sink;
-    if (!ctx) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx)) return DHPSF_ERR_ARG;
     if (isink) ctx->isink = *isink; else memset(&ctx->isink, 0, sizeof ctx->isink);
     dhpsf_sink_int_bind(ctx, &sink);
     return dhpsf_frame_begin(ctx, height, &sink);
@@ -113,7 +113,7 @@ dhpsf_err dhpsf_frame_begin_int(dhpsf_ctx *ctx, int height, const dhpsf_sink_int
 dhpsf_err dhpsf_process_frame_int(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink_int *isink)
 {
     dhpsf_err e;
-    if (!ctx || !frame) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx) || !frame) return DHPSF_ERR_ARG;
     e = dhpsf_frame_begin_int(ctx, frame->rows, isink);
     if (e) return e;
     e = dhpsf_push_rows(ctx, frame);

@@ -195,7 +195,7 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
 
 dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque)
 {
-    if (!ctx) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx)) return DHPSF_ERR_ARG;
     if (ctx->in_frame) return DHPSF_ERR_STATE;
     ctx->runner = runner;
     ctx->runner_opaque = runner ? runner_opaque : NULL;
@@ -260,7 +260,7 @@ static void emit_restored_until(dhpsf_ctx *ctx, int y_end)
 
 dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink)
 {
-    if (!ctx) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx)) return DHPSF_ERR_ARG;
     if (height < ctx->m || height > (1 << 20)) return DHPSF_ERR_FRAME_SIZE;
     dhpsf_axis_setup(&ctx->ay, height, ctx->m, ctx->m / ctx->cfg.q);
     dhpsf_axis_setup(&ctx->ry, height, ctx->m, ctx->rr * (ctx->m / ctx->cfg.q));
@@ -311,17 +311,21 @@ static dhpsf_err process_ready(dhpsf_ctx *ctx)
 }
 
 #if !DHPSF_FIXED
-/* Float samples must be finite: one NaN would spread over a whole tile
- * neighbourhood of the outputs. The band is refused before any of it is
- * taken, so the caller can repair it and push it again. */
+/* Float samples must be finite and at most DHPSF_SAMPLE_MAX in magnitude:
+ * one NaN would spread over a whole tile neighbourhood of the outputs, and
+ * a huge finite one overflows a tile's power spectrum (|F|² of a 1024² tile
+ * of 1e9 is 1e30, of 3e38 infinite). The band is refused before any of it
+ * is taken, so the caller can repair it and push it again. */
 static dhpsf_err check_finite(const dhpsf_band *b)
 {
     int pl, y, x;
     for (pl = 0; pl < b->planes; pl++)
         for (y = 0; y < b->rows; y++) {
             const float *row = (const float *)((const unsigned char *)b->plane[pl] + (size_t)y * b->row_stride);
-            for (x = 0; x < b->width; x++)
-                if (!isfinite(row[(size_t)x * b->pixel_stride])) return DHPSF_ERR_SAMPLE;
+            for (x = 0; x < b->width; x++) {
+                const float v = row[(size_t)x * b->pixel_stride];
+                if (!(v >= -DHPSF_SAMPLE_MAX && v <= DHPSF_SAMPLE_MAX)) return DHPSF_ERR_SAMPLE;
+            }
         }
     return DHPSF_OK;
 }
@@ -350,9 +354,6 @@ static dhpsf_err check_band(const dhpsf_ctx *ctx, const dhpsf_band *b)
             if (!b->plane[pl]) return DHPSF_ERR_ARG;
             if (((uintptr_t)b->plane[pl]) % bps || b->row_stride % bps) return DHPSF_ERR_ALIGN;
         }
-#if !DHPSF_FIXED
-        if (b->type == DHPSF_SAMPLE_F32) return check_finite(b);
-#endif
     }
     return DHPSF_OK;
 }
@@ -361,12 +362,16 @@ dhpsf_err dhpsf_push_rows(dhpsf_ctx *ctx, const dhpsf_band *b)
 {
     dhpsf_err e;
     int i;
-    if (!ctx) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx)) return DHPSF_ERR_ARG;
     if (!ctx->in_frame) return DHPSF_ERR_STATE;
     e = check_band(ctx, b);
     if (e) return e;
+    /* the row count before the samples: rows past the frame are not read */
     if (b->rows > ctx->ay.len - ctx->rows_in) return DHPSF_ERR_STATE;
     if (b->rows == 0) return DHPSF_OK;
+#if !DHPSF_FIXED
+    if (b->type == DHPSF_SAMPLE_F32 && (e = check_finite(b)) != DHPSF_OK) return e;
+#endif
     /* one sample type per frame: the fixed build scales the ring by it */
     if (ctx->rows_in == 0) {
         ctx->frame_type = b->type;
@@ -391,7 +396,7 @@ dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx)
     const dhpsf_axis *a;
     dhpsf_err e;
     int k;
-    if (!ctx) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx)) return DHPSF_ERR_ARG;
     if (!ctx->in_frame || ctx->rows_in != ctx->ay.len) return DHPSF_ERR_STATE;
     a = &ctx->ay;
     e = process_ready(ctx);
@@ -407,7 +412,7 @@ dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx)
 dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhpsf_sink *sink)
 {
     dhpsf_err e;
-    if (!ctx || !frame) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx) || !frame) return DHPSF_ERR_ARG;
     e = dhpsf_frame_begin(ctx, frame->rows, sink);
     if (e) return e;
     e = dhpsf_push_rows(ctx, frame);
@@ -418,7 +423,7 @@ dhpsf_err dhpsf_process_frame(dhpsf_ctx *ctx, const dhpsf_band *frame, const dhp
 dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out)
 {
     dhpsf_est e;
-    if (!ctx || !tile || !out || stride < (size_t)ctx->n) return DHPSF_ERR_ARG;
+    if (!DHPSF_CTX_OK(ctx) || !tile || !out || stride < (size_t)ctx->n) return DHPSF_ERR_ARG;
     if (ctx->in_frame) return DHPSF_ERR_STATE;
     dhpsf_tile_load(ctx, tile, stride);
     dhpsf_fft2_forward(&ctx->fft, ctx->s.tile, ctx->s.rowspec, ctx->s.spec);

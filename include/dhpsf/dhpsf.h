@@ -61,7 +61,7 @@ typedef enum {
     DHPSF_ERR_DEVICE_LOST = -13,   /* reserved for ports: device vanished mid-stream */
     DHPSF_ERR_FRAME_SIZE = -14,    /* frame smaller than one tile, or wider than configured */
     DHPSF_ERR_CAL_CRC = -15,       /* calibration blob: checksum mismatch */
-    DHPSF_ERR_SAMPLE = -16,        /* a float input sample is NaN or infinite (the band is not taken) */
+    DHPSF_ERR_SAMPLE = -16,        /* a float input sample is NaN, infinite or beyond DHPSF_SAMPLE_MAX (the band is not taken) */
     DHPSF_ERR_RUNNER = -17         /* the runner failed, or wants more workers than the workspace holds */
 } dhpsf_err;
 
@@ -259,7 +259,9 @@ typedef struct dhpsf_ctx dhpsf_ctx;
 DHPSF_API dhpsf_err dhpsf_init(void *ws, size_t size, const dhpsf_config *cfg,
                      const dhpsf_calib *cal, dhpsf_ctx **ctx);
 
-/* The resolved configuration a context runs with. */
+/* The resolved configuration a context runs with; NULL for NULL or a
+ * workspace dhpsf_init did not initialise. Every call taking a context
+ * refuses such a one with DHPSF_ERR_ARG. */
 DHPSF_API const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx);
 
 /* Sample types of input bands. Values are used as they are (no scaling):
@@ -267,8 +269,12 @@ DHPSF_API const dhpsf_config *dhpsf_get_config(const dhpsf_ctx *ctx);
 typedef enum {
     DHPSF_SAMPLE_U8 = 1,
     DHPSF_SAMPLE_U16 = 2,
-    DHPSF_SAMPLE_F32 = 3
+    DHPSF_SAMPLE_F32 = 3     /* finite, |v| <= DHPSF_SAMPLE_MAX; else DHPSF_ERR_SAMPLE */
 } dhpsf_sample;
+
+/* The largest magnitude of an F32 sample: a 1024² tile of it keeps its power
+ * spectrum (about 1e30) inside float's range. */
+#define DHPSF_SAMPLE_MAX 1e9f
 
 /*
  * A horizontal band of `rows` consecutive rows of the frame, all planes.
@@ -416,8 +422,10 @@ DHPSF_API dhpsf_err dhpsf_process_frame_int(dhpsf_ctx *ctx, const dhpsf_band *fr
  * round half up of z·codes_per_mm; 0 for an invalid depth (NaN, infinite,
  * <= 0); 1 for a valid depth that would round to 0; 65535 from there on
  * (saturating). n values from z_mm to out (host order); codes_per_mm > 0.
+ * DHPSF_ERR_ARG (nothing written) for a NULL array with n > 0 or
+ * codes_per_mm not above 0.
  */
-DHPSF_API void dhpsf_depth_to_u16(const float *z_mm, size_t n, float codes_per_mm, uint16_t *out);
+DHPSF_API dhpsf_err dhpsf_depth_to_u16(const float *z_mm, size_t n, float codes_per_mm, uint16_t *out);
 
 /* ------------------------------------------------------------ parallelism */
 
