@@ -7,7 +7,7 @@
 #   B=build sh tests/ports/test_layers.sh
 
 B=${B:-build}
-P=$B/ports
+P=$B/ports/capture
 for o in "$P/capture.o" "$P/capture_handle.o" "$P/v4l2/v4l2.o"; do
     [ -f "$o" ] || {
         echo "SKIP: $o not built (make $B/libdhpsf_capture.a)"
