@@ -89,6 +89,8 @@ static inline uint64_t s_power(dhpsf_cpx z)
 {
     return (uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i);
 }
+/* log2 |z|² in Q24 (the Wiener rings' statistics, per bin) */
+static inline int64_t s_bin_log_power(dhpsf_cpx z) { return dhpsf_log2_q24(s_power(z)); }
 /* The tile's inverse scale for the overlap-add (tile_q31.c) and one sample. */
 typedef int dhpsf_oa;
 #define S_OA(t, k) dhpsf_shr_round((t), (k))
@@ -146,6 +148,8 @@ static inline float s_abs_diff(float a, float b) { return fabsf(a - b); }
 static inline double s_dabs(double v) { return fabs(v); }
 typedef float dhpsf_pow;
 static inline float s_power(dhpsf_cpx z) { return z.r * z.r + z.i * z.i; }
+/* ln |z|² in double (the Wiener rings' statistics, per bin) */
+static inline double s_bin_log_power(dhpsf_cpx z) { return log((double)z.r * z.r + (double)z.i * z.i + 1e-30); }
 typedef float dhpsf_oa;
 #define S_OA(t, k) ((t) * (k))
 #define S_IM_TERM(v, wm, wn) ((double)(v) * (wn))

@@ -4,11 +4,6 @@
 #include <math.h>
 #include "internal.h"
 
-double dhpsf_bin_log_power(dhpsf_cpx z)
-{
-    return log((double)z.r * z.r + (double)z.i * z.i + 1e-30);
-}
-
 double dhpsf_ratio_of(double d) { return exp(-d); }
 
 /* 1/SNR = Ĥ0²·r/(2(1 − r)) plus the model's floor */

@@ -7,12 +7,6 @@
  * just below 2^30: spec2 = gain · spec · 2^wiener_exp. */
 #include "internal.h"
 
-/* log2 |z|², Q24 */
-int64_t dhpsf_bin_log_power(dhpsf_cpx z)
-{
-    return dhpsf_log2_q24((uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i));
-}
-
 /* N/P = 2^-d, Q30, for d = log2(P/N) in Q24 */
 int64_t dhpsf_ratio_of(int64_t d)
 {
