@@ -5,22 +5,48 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-/* Temporaries still open, removed at exit (a tool that dies half-way through
- * a write leaves no ".NAME.XXXXXX" behind). */
+/* Temporaries still open, removed at exit and on a fatal signal (a tool
+ * that dies half-way through a write leaves no ".NAME.XXXXXX" behind). */
 static outfile *pending[16];
 static int pending_hooked;
 static int default_flags;
+static int stdout_closed; /* fd 1 was closed when the program started */
 
 void outfile_set_default_flags(int flags)
 {
     default_flags = flags;
 }
 
+/* Every tool links this file: before main, a closed fd 0, 1 or 2 gets
+ * /dev/null, so the next file a tool opens cannot take it (and receive
+ * what the tool prints, or a "-" output); "-" is then refused. */
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((constructor))
+#endif
+static void guard_std_fds(void)
+{
+    int fd;
+    for (fd = 0; fd <= 2; fd++) {
+        int n;
+        if (fcntl(fd, F_GETFD) != -1 || errno != EBADF)
+            continue;
+        if (fd == STDOUT_FILENO)
+            stdout_closed = 1;
+        n = open("/dev/null", fd == 0 ? O_RDONLY : O_WRONLY);
+        if (n >= 0 && n != fd) { /* cannot happen: the lowest free fd is fd */
+            dup2(n, fd);
+            close(n);
+        }
+    }
+}
+
+/* async-signal-safe: unlink only */
 static void remove_pending(void)
 {
     size_t i;
@@ -29,11 +55,55 @@ static void remove_pending(void)
             unlink(pending[i]->tmp);
 }
 
+void outfile_fatal_signal(int sig)
+{
+    struct sigaction sa;
+    remove_pending();
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = SIG_DFL;
+    sigemptyset(&sa.sa_mask);
+    sigaction(sig, &sa, NULL);
+    raise(sig); /* delivered when the handler returns: the default action */
+}
+
+/* The signals whose default action ends the program and that a tool can be
+ * sent or get from its surroundings (a terminal hanging up, a timer, a
+ * reader gone, a CPU limit); program errors (SEGV, ABRT, ...) are not
+ * caught. Only those left at their default are taken: a tool's own handler
+ * (dhpsf-stream's INT/TERM) and an ignored signal stay as they are. SIGXFSZ
+ * (a write beyond ulimit -f) is ignored instead, so the write fails with
+ * EFBIG and is reported like any other write error. */
+static void hook_signals(void)
+{
+    static const int fatal[] = {SIGHUP, SIGINT,  SIGQUIT,   SIGTERM, SIGUSR1, SIGUSR2,
+                                SIGALRM, SIGPIPE, SIGVTALRM, SIGPROF, SIGXCPU,
+#ifdef SIGPOLL
+                                SIGPOLL,
+#endif
+#ifdef SIGPWR
+                                SIGPWR,
+#endif
+    };
+    struct sigaction sa, old;
+    size_t i;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = outfile_fatal_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    for (i = 0; i < sizeof fatal / sizeof *fatal; i++)
+        if (sigaction(fatal[i], NULL, &old) == 0 && old.sa_handler == SIG_DFL)
+            sigaction(fatal[i], &sa, NULL);
+    if (sigaction(SIGXFSZ, NULL, &old) == 0 && old.sa_handler == SIG_DFL)
+        signal(SIGXFSZ, SIG_IGN);
+}
+
 static void track(outfile *o, int on)
 {
     size_t i;
-    if (on && !pending_hooked)
+    if (on && !pending_hooked) {
         pending_hooked = atexit(remove_pending) == 0;
+        hook_signals();
+    }
     for (i = 0; i < sizeof pending / sizeof *pending; i++)
         if (on ? pending[i] == NULL : pending[i] == o) {
             pending[i] = on ? o : NULL;
@@ -119,9 +189,14 @@ int outfile_open(outfile *o, const char *path, int flags, char *err, size_t errl
     strcpy(o->path, path);
 
     if (strcmp(path, "-") == 0) {
+        if (stdout_closed)
+            return fail(o, 0, err, errlen, "standard output was closed when the program started: not written");
         fflush(stdout);
         o->kind = "standard output";
         o->fd = STDOUT_FILENO;
+        /* a pipe, a terminal or /dev/null cannot be synced; a file can */
+        if (fstat(o->fd, &st) != 0 || !S_ISREG(st.st_mode))
+            o->sync = 0;
         return open_stream(o, err, errlen);
     }
     if (lstat(path, &st) == 0) {
@@ -129,8 +204,16 @@ int outfile_open(outfile *o, const char *path, int flags, char *err, size_t errl
         if (S_ISLNK(st.st_mode)) {
             char real[PATH_MAX];
             if (realpath(path, real) == NULL) {
+                int e = errno;
+                /* /dev/stdout, /proc/self/fd/N: a link to a pipe or a
+                 * socket ("pipe:[123]") that no path names; open() follows
+                 * it, so it is written in place like the node itself */
+                if (stat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+                    strcpy(o->dest, path);
+                    goto in_place;
+                }
                 snprintf(err, errlen, "%s: a symbolic link to a missing file (%s): not written", path,
-                         strerror(errno));
+                         strerror(e));
                 return -1;
             }
             if (strlen(real) >= sizeof o->dest || stat(real, &st) != 0)
@@ -149,6 +232,7 @@ int outfile_open(outfile *o, const char *path, int flags, char *err, size_t errl
     if (have && S_ISDIR(st.st_mode))
         return fail(o, EISDIR, err, errlen, NULL);
     if (have && !S_ISREG(st.st_mode)) {
+in_place:
         o->kind = kind_of(st.st_mode);
         if (o->kind == NULL) /* a block device: never written over */
             return fail(o, 0, err, errlen, "a block device: not written");
@@ -213,7 +297,8 @@ int outfile_commit(outfile *o, char *err, size_t errlen)
         return fail(o, EBADF, err, errlen, NULL);
     if (fflush(o->f) != 0 || ferror(o->f))
         e = o->err ? o->err : EIO;
-    if (e == 0 && o->sync && o->fd >= 0 && fsync(o->fd) != 0)
+    /* EINVAL, EROFS: a file that cannot be synced (not an error to report) */
+    if (e == 0 && o->sync && o->fd >= 0 && fsync(o->fd) != 0 && errno != EINVAL && errno != EROFS)
         e = errno;
     if (fclose(o->f) != 0 && e == 0)
         e = o->err ? o->err : EIO;
@@ -247,6 +332,16 @@ void outfile_abort(outfile *o)
         unlink(o->tmp);
     o->tmp[0] = '\0';
     track(o, 0);
+}
+
+int outfile_is_stdout(const char *path)
+{
+    struct stat a, b;
+    if (strcmp(path, "-") == 0)
+        return 1;
+    /* a character device (/dev/null, a terminal) takes whatever comes */
+    return !stdout_closed && stat(path, &a) == 0 && fstat(STDOUT_FILENO, &b) == 0 && a.st_dev == b.st_dev &&
+           a.st_ino == b.st_ino && !S_ISCHR(b.st_mode);
 }
 
 int outfile_write_all(const char *path, const void *data, size_t len, int flags, char *err, size_t errlen)

@@ -11,8 +11,17 @@
  *     stays); a link to nothing is refused;
  *   - a character device, a FIFO or a socket (/dev/null, /dev/stdout, a
  *     pipe) is written in place, and an error says so;
- *   - "-" is standard output, written in place;
+ *   - "-" is standard output, written in place; refused when fd 1 was
+ *     closed when the program started (fds 0, 1 and 2 get /dev/null then,
+ *     before main, so no file a tool opens can take their place);
+ *   - a symlink no path resolves that names a pipe or a socket
+ *     (/dev/stdout, /proc/self/fd/1 into a pipe) is written in place;
  *   - a directory is refused.
+ * Only a regular file is synced (a pipe, a terminal, /dev/null cannot be).
+ * While a temporary exists, a fatal signal left at its default (HUP, INT,
+ * QUIT, TERM, USR1, USR2, ALRM, PIPE, VTALRM, PROF, XCPU, ...) removes every
+ * temporary, then ends the program as the signal would; SIGXFSZ is ignored,
+ * so a write beyond ulimit -f fails with EFBIG like any write error.
  * Every error message is one line "PATH: reason" with the errno text. */
 #ifndef DHPSF_TOOLS_OUTFILE_H
 #define DHPSF_TOOLS_OUTFILE_H
@@ -52,6 +61,15 @@ int outfile_commit(outfile *o, char *err, size_t errlen);
 
 /* Gives up: closes and removes the temporary; the target is untouched. */
 void outfile_abort(outfile *o);
+
+/* For a tool's own signal handler (async-signal-safe): removes every
+ * temporary, restores sig's default action and raises it again. */
+void outfile_fatal_signal(int sig);
+
+/* 1 if path is "-" or names the pipe, socket or file fd 1 is open on
+ * (/dev/stdout, /proc/self/fd/1, the file stdout was redirected to); a
+ * character device (/dev/null, a terminal) is not counted. */
+int outfile_is_stdout(const char *path);
 
 /* The whole of data[0..len) to path through outfile_open/commit. */
 int outfile_write_all(const char *path, const void *data, size_t len, int flags, char *err, size_t errlen);
