@@ -440,25 +440,32 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
     return 0;
 }
 
-static void print_summary(const char *in, int w, int h, const dhpsf_tile *t, int n)
+/* The summary line goes to stdout, or to stderr when an output is standard
+ * output ("-", /dev/stdout): it must not end up inside that file. */
+static void print_summary(const out_paths *op, const char *in, int w, int h, const dhpsf_tile *t, int n)
 {
+    const char *paths[] = {op->depth, op->conf,        op->restored, op->grid,
+                           op->depth_png, op->depth_png16, op->ply,      op->tiles};
     float *z = malloc(((size_t)n + 1) * sizeof *z);
+    FILE *f = stdout;
     int i, k = 0;
+    for (i = 0; i < (int)(sizeof paths / sizeof *paths); i++)
+        if (paths[i] && outfile_is_stdout(paths[i])) f = stderr;
     if (z == NULL) {
-        printf("%s: %dx%d, %d tiles\n", in, w, h, n);
+        fprintf(f, "%s: %dx%d, %d tiles\n", in, w, h, n);
         return;
     }
     /* Valid = a depth the map actually shows (after the median filter). */
     for (i = 0; i < n; i++)
         if (isfinite(t[i].z_mm))
             z[k++] = t[i].z_mm;
-    printf("%s: %dx%d, %d tiles, %.1f%% valid", in, w, h, n, n > 0 ? 100.0 * k / n : 0.0);
+    fprintf(f, "%s: %dx%d, %d tiles, %.1f%% valid", in, w, h, n, n > 0 ? 100.0 * k / n : 0.0);
     if (k > 0) {
-        printf(", median z %.1f mm\n", tool_median(z, (size_t)k));
+        fprintf(f, ", median z %.1f mm\n", tool_median(z, (size_t)k));
     } else {
-        printf(", median z n/a\n");
+        fprintf(f, ", median z n/a\n");
     }
-    fflush(stdout);
+    fflush(f);
     free(z);
 }
 
@@ -755,7 +762,7 @@ static int process_one(const char *in, const out_paths *op, const options *o, co
         fputs("\r\033[K", stderr);
         progress_shown = 0;
     }
-    print_summary(in, img.width, img.height, b.tiles, g.cols * g.rows);
+    print_summary(&op_img, in, img.width, img.height, b.tiles, g.cols * g.rows);
     if (o->verbose)
         fprintf(stderr, PROG ": %s: read %.1f ms, init %.1f ms, process %.1f ms, write %.1f ms\n", in,
                 1e3 * (t1 - t0), 1e3 * (t2 - t1), 1e3 * (t3 - t2), 1e3 * (tool_now() - t3));
