@@ -9,7 +9,9 @@
  * little-endian uint16 in units of 0.1 mm (0 = invalid, 65535 = 6553.5 mm or
  * beyond), rows top to bottom, frames back to back with no header (the size
  * is on the first stderr line; docs/v4l2.md). Ctrl-C (SIGINT) or SIGTERM
- * stops after the current frame: exit 0, like reaching --frames.
+ * stops after the current frame: exit 0, like reaching --frames; a second
+ * one ends the program at once, as any other fatal signal does, with every
+ * temporary removed (outfile.h) and no sidecar of a file never completed.
  *
  * Every failure is one line "dhpsf-stream: ..." on stderr: exit 1 for a
  * device or processing failure, 2 for bad usage. */
@@ -23,6 +25,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "dhpsf/capture.h"
 #include "dhpsf/dhpsf.h"
@@ -58,7 +61,7 @@ static volatile sig_atomic_t stop_flag;
 
 static void on_signal(int sig)
 {
-    (void)sig;
+    if (stop_flag) outfile_fatal_signal(sig); /* the second: no temporary left */
     stop_flag = 1;
 }
 
@@ -386,6 +389,10 @@ typedef struct {
     char json[PATHLEN], csv[PATHLEN];
     outfile csvo;
     int csv_open;
+    int early;   /* the data is there under its name while the stream runs (a
+                    directory, a FIFO): the JSON from the first frame on;
+                    else (a file renamed into place at the end) only then */
+    int json_written, dropped;
 } meta_target;
 
 typedef struct {
@@ -395,8 +402,8 @@ typedef struct {
     const char *clock;
 } stream_meta;
 
-static int meta_add(stream_meta *m, const char *format, const char *data, double scale_mm, const char *json,
-                    const char *csv, char *err, size_t errlen)
+static int meta_add(stream_meta *m, const char *format, const char *data, double scale_mm, int early,
+                    const char *json, const char *csv, char *err, size_t errlen)
 {
     meta_target *t = &m->t[m->n];
     if (snprintf(t->json, sizeof t->json, "%s", json) >= (int)sizeof t->json ||
@@ -407,6 +414,8 @@ static int meta_add(stream_meta *m, const char *format, const char *data, double
     t->format = format;
     t->data = data;
     t->scale_mm = scale_mm;
+    t->early = early;
+    t->json_written = t->dropped = 0;
     if (outfile_open(&t->csvo, t->csv, OUTFILE_NOSYNC, err, errlen) != 0) return -1;
     t->csv_open = 1;
     m->n++;
@@ -422,13 +431,15 @@ static void meta_frame(stream_meta *m, long index, const dhpsf_capture_frame *f)
         fprintf(m->t[i].csvo.f, "%ld,%lu,%lld\n", index, (unsigned long)f->sequence, (long long)f->timestamp_ns);
 }
 
-/* Every sidecar, with `frames` (-1 while the stream runs). */
-static int meta_json(const stream_meta *m, const options *o, const dhpsf_capture_info *info, const char *fcc,
+/* Every sidecar, with `frames` (-1 while the stream runs: only the early
+ * ones). */
+static int meta_json(stream_meta *m, const options *o, const dhpsf_capture_info *info, const char *fcc,
                      const dhpsf_config *cfg, const dhpsf_calib *cal, long frames, char *err, size_t errlen)
 {
     int i;
     for (i = 0; i < m->n; i++) {
         sidecar_info si;
+        if (m->t[i].dropped || (frames < 0 && !m->t[i].early)) continue;
         memset(&si, 0, sizeof si);
         si.tool = PROG;
         si.format = m->t[i].format;
@@ -446,8 +457,22 @@ static int meta_json(const stream_meta *m, const options *o, const dhpsf_capture
         si.cfg = cfg;
         si.frames = frames;
         if (sidecar_write(m->t[i].json, &si, err, errlen) != 0) return -1;
+        m->t[i].json_written = 1;
     }
     return 0;
+}
+
+/* The data of target i failed (and is gone): its timestamps and sidecar go
+ * too, nothing may describe a file that is not there. */
+static void meta_drop(stream_meta *m, int i)
+{
+    meta_target *t = &m->t[i];
+    if (i < 0 || i >= m->n || t->dropped) return;
+    t->dropped = 1;
+    if (t->csv_open) outfile_abort(&t->csvo);
+    t->csv_open = 0;
+    if (t->json_written) unlink(t->json);
+    t->json_written = 0;
 }
 
 /* The timestamp files: complete (committed) or, with keep == 0, dropped. */
@@ -473,6 +498,7 @@ typedef struct {
     dhpsf_tile *tiles;
     FILE *z16f;  /* z16o.f while the stream is open */
     outfile z16o;
+    int z16_meta; /* the z16's index in meta, -1 if none */
     dhpsf_threads *pool;
     window sec, all;
     stream_meta meta;
@@ -518,6 +544,7 @@ int main(int argc, char **argv)
 
     if (rc != 0) return rc == 1 ? 0 : 2;
     memset(&r, 0, sizeof r);
+    r.z16_meta = -1;
     cb = malloc(sizeof *cb);
     if (!cb) {
         report("out of memory");
@@ -536,8 +563,9 @@ int main(int argc, char **argv)
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
-    /* A second Ctrl-C kills at once; writes restart, poll reports EINTR. */
-    sa.sa_flags = SA_RESTART | SA_RESETHAND;
+    /* A second Ctrl-C kills at once (on_signal); writes restart, poll
+     * reports EINTR. */
+    sa.sa_flags = SA_RESTART;
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
@@ -631,7 +659,8 @@ int main(int argc, char **argv)
         if (o.z16 && strcmp(o.z16, "-") != 0) {
             bad = snprintf(json, sizeof json, "%s.json", o.z16) >= (int)sizeof json ||
                   snprintf(csv, sizeof csv, "%s.frames.csv", o.z16) >= (int)sizeof csv;
-            if (bad || meta_add(&r.meta, "z16", o.z16, 0.1, json, csv, err, sizeof err) != 0) {
+            r.z16_meta = r.meta.n;
+            if (bad || meta_add(&r.meta, "z16", o.z16, 0.1, r.z16o.tmp[0] == '\0', json, csv, err, sizeof err) != 0) {
                 report("%s", bad ? "--z16: path too long for its sidecar" : err);
                 goto done;
             }
@@ -639,7 +668,7 @@ int main(int argc, char **argv)
         if (o.png16_dir) {
             bad = tool_path_join(json, sizeof json, o.png16_dir, "stream.json") != 0 ||
                   tool_path_join(csv, sizeof csv, o.png16_dir, "frames.csv") != 0;
-            if (bad || meta_add(&r.meta, "png16", o.png16_dir, 1.0, json, csv, err, sizeof err) != 0) {
+            if (bad || meta_add(&r.meta, "png16", o.png16_dir, 1.0, 1, json, csv, err, sizeof err) != 0) {
                 report("%s", bad ? "--depth-png16: path too long" : err);
                 goto done;
             }
@@ -753,6 +782,7 @@ int main(int argc, char **argv)
                     break;
                 }
                 report("%s: %s", o.z16, strerror(we));
+                meta_drop(&r.meta, r.z16_meta);
                 goto done;
             }
         }
@@ -810,6 +840,7 @@ done:
         r.z16f = NULL;
         if (outfile_commit(&r.z16o, err, sizeof err) != 0) {
             report("%s", err);
+            meta_drop(&r.meta, r.z16_meta);
             exit_code = 1;
         }
     }
