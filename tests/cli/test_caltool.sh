@@ -86,6 +86,26 @@ for cal in rgb mono; do
         "$B/libdhpsf.a" -lm && "$T/tu"; then ok "$cal: header usable from two files"; else ko "$cal: header in two files"; fi
 done
 
+# A negative zero survives text -> text bit for bit (docs/calibration.md), in
+# the table and in the suggestions. KNOWN FAILURE (issue 20 #12): the core's
+# writer (src/calib.c, dhpsf_calib_format) leaves out a suggestion that is
+# not > 0, so "suggest wiener_snr -0" reads back as +0; reported, not counted,
+# until the core is fixed (then this passes; make it a ko).
+sed -e 's/^suggest wiener_snr 33$/suggest wiener_snr -0/' -e 's/^suggest smooth .*/suggest smooth -0/' \
+    -e 's/^suggest conf_min 6$/suggest conf_min -0/' "$T/rgb.txt" >"$T/negz.txt"
+printf 'dhpsf-calibration 1\nsigma_px 1.25\ntheta_range -80 -0\np_range 6 7\nsamples 2\n950 -80 6\n1050 -0 7\nend\n' \
+    >"$T/negz_table.txt"
+for f in negz_table negz; do
+    if "$TOOL" convert "$T/$f.txt" "$T/$f.bin" && "$TOOL" convert "$T/$f.txt" "$T/$f.back.txt" &&
+        "$TOOL" convert "$T/$f.back.txt" "$T/$f.back.bin" && cmp -s "$T/$f.bin" "$T/$f.back.bin"; then
+        ok "$f: -0 survives text -> text bit for bit"
+    elif [ $f = negz ]; then
+        echo "XFAIL $f: a -0 suggestion reads back as +0 (src/calib.c writer; issue 20 #12, not counted)"
+    else
+        ko "$f: -0 does not survive text -> text"
+    fi
+done
+
 "$TOOL" info "$T/rgb.bin" >"$T/info" && grep -q '^channels   3' "$T/info" && grep -q 'CRC-32 0x[0-9a-f]\{8\} (verified)' "$T/info" &&
     ok "info: $(grep '^form' "$T/info")" || { ko "info output"; cat "$T/info"; }
 "$TOOL" --check "$T/rgb.bin" "$T/mono.txt" >"$T/out" && [ "$(wc -l <"$T/out")" -eq 2 ] && ok "--check: valid files pass" || ko "--check"
@@ -100,8 +120,22 @@ cp "$T/rgb.bin" "$T/flip.bin"
 printf '\001' | dd of="$T/flip.bin" bs=1 seek=300 conv=notrunc 2>/dev/null
 expect_error 1 "$TOOL" --check "$T/flip.bin"
 grep -q CRC "$T/err" || ko "a flipped byte should be reported as a CRC mismatch"
+# bytes after the blob's end (flash padding) are ignored, as by the library
+# (docs/calibration-blob.md): --check, info and convert accept the blob and
+# say how many there are
 cat "$T/rgb.bin" "$T/rgb.bin" >"$T/long.bin"
-expect_error 1 "$TOOL" convert "$T/long.bin" "$T/x.txt"
+head -c 4096 /dev/zero | tr '\000' '\377' >"$T/ff"
+cat "$T/rgb.bin" "$T/ff" >"$T/padded.bin"
+if "$TOOL" --check "$T/long.bin" "$T/padded.bin" >"$T/out" 2>"$T/err" &&
+    grep -q "long.bin: ok (blob, 31 samples, 3 channels; $size bytes after the blob's end, ignored)" "$T/out" &&
+    grep -q "padded.bin: ok (blob, 31 samples, 3 channels; 4096 bytes after the blob's end, ignored)" "$T/out" &&
+    "$TOOL" info "$T/padded.bin" >"$T/info" 2>>"$T/err" && grep -q "4096 bytes of padding after it" "$T/info" &&
+    "$TOOL" convert "$T/padded.bin" "$T/unpadded.bin" 2>>"$T/err" && cmp -s "$T/unpadded.bin" "$T/rgb.bin" &&
+    "$TOOL" convert "$T/long.bin" "$T/x.txt" 2>>"$T/err" && cmp -s "$T/x.txt" "$T/rgb.norm.txt"; then
+    ok "a blob with trailing bytes: accepted like the library ($(grep padded "$T/out"))"
+else
+    ko "a blob with trailing bytes must be accepted, the count noted:"; cat "$T/out" "$T/err"
+fi
 sed 's/^samples 31$/samples 32/' "$T/rgb.txt" >"$T/bad.txt"
 expect_error 1 "$TOOL" convert "$T/bad.txt" "$T/x.bin"
 [ -e "$T/x.bin" ] && ko "no output file may be left after an error"
@@ -116,14 +150,17 @@ expect_error 1 "$TOOL" convert "$T/rgb.txt" "$T/no/such/dir/x.bin"
 # or one of the library's or <stdint.h>'s as --name is refused; as OUT's base
 # name it gets the prefix cal_; a source path holding comment delimiters is
 # escaped in the header's comment.
-for n in int while _Bool __x size_t uint8_t INT8_MAX dhpsf dhpsf_calib DHPSF_X; do
+for n in int while _Bool __x _abc _ size_t uint8_t INT8_MAX dhpsf dhpsf_calib DHPSF_X main printf exit errno \
+    stdin EOF inline restrict; do
     expect_error 2 "$TOOL" convert "$T/mono.txt" "$T/x.h" --name $n
 done
 odd="$T/odd/a*/*b"
 mkdir -p "$odd" "$T/gen"
 cp "$T/mono.txt" "$odd/x.txt"
-for out in int _Bool dhpsf size_t; do
-    want=cal_${out#_}
+# a name from a file starting with a digit or "_" gets the letter prefix
+# cal_ (never a leading "_"); main.h is no function's name
+for out in int _Bool dhpsf size_t main 1x _abc __x; do
+    want=cal_$(echo "$out" | sed 's/^_*//')
     for form in header blob-header; do
         if [ $form = header ]; then
             use="const dhpsf_calib *use(void) { return &$want; }"
