@@ -129,7 +129,7 @@ cat "$T/rgb.bin" "$T/ff" >"$T/padded.bin"
 if "$TOOL" --check "$T/long.bin" "$T/padded.bin" >"$T/out" 2>"$T/err" &&
     grep -q "long.bin: ok (blob, 31 samples, 3 channels; $size bytes after the blob's end, ignored)" "$T/out" &&
     grep -q "padded.bin: ok (blob, 31 samples, 3 channels; 4096 bytes after the blob's end, ignored)" "$T/out" &&
-    "$TOOL" info "$T/padded.bin" >"$T/info" 2>>"$T/err" && grep -q "4096 bytes of padding after it" "$T/info" &&
+    "$TOOL" info "$T/padded.bin" >"$T/info" 2>>"$T/err" && grep -q "4096 bytes of padding after it (ignored)" "$T/info" &&
     "$TOOL" convert "$T/padded.bin" "$T/unpadded.bin" 2>>"$T/err" && cmp -s "$T/unpadded.bin" "$T/rgb.bin" &&
     "$TOOL" convert "$T/long.bin" "$T/x.txt" 2>>"$T/err" && cmp -s "$T/x.txt" "$T/rgb.norm.txt"; then
     ok "a blob with trailing bytes: accepted like the library ($(grep padded "$T/out"))"

@@ -63,6 +63,7 @@ static void usage(FILE *f)
 typedef struct {
     enum form form;
     size_t bytes;        /* file size */
+    size_t padding;      /* blob only: bytes after its end, ignored */
     uint32_t crc;        /* blob only */
     dhpsf_calib_buf *buf;
 } input;
@@ -94,13 +95,12 @@ static int load(const char *path, input *in)
                  e == DHPSF_CALIB_BLOB_ERR_CRC ? "CRC mismatch (corrupted)" : dhpsf_strerror(e));
             goto bad;
         }
+        /* bytes after the blob's end (erased flash, sector padding) are
+         * ignored, as by the library: what it loads, this tool accepts */
         want = dhpsf_calib_blob_size(&in->buf->cal);
-        if (len != want) {
-            /* the library ignores padding after the blob; a file has none */
-            fail("%s: %zu bytes after the blob's end (%zu bytes)", path, len - want, want);
-            goto bad;
-        }
-        in->crc = dhpsf_calib_blob_crc32(data, len - 4);
+        if (want < 4 || want > len) want = len; /* cannot be: the loader checked total_bytes */
+        in->padding = len - want;
+        in->crc = dhpsf_calib_blob_crc32(data, want - 4);
     } else {
         int line = 0;
         in->form = FORM_TEXT;
@@ -387,12 +387,15 @@ static void info(const char *path, const input *in)
     static const char *cn[3] = {"R", "G", "B"};
     int n = c->n, k;
     printf("file       %s\n", path);
-    if (in->form == FORM_BLOB)
+    if (in->form == FORM_BLOB) {
         printf("form       blob version %d, %zu bytes, CRC-32 0x%08lx (verified)\n", DHPSF_CALIB_BLOB_VERSION,
-               in->bytes, (unsigned long)in->crc);
-    else
+               in->bytes - in->padding, (unsigned long)in->crc);
+        if (in->padding)
+            printf("           the file has %zu bytes of padding after it (ignored)\n", in->padding);
+    } else {
         printf("form       text version %d, %zu bytes (blob: %zu bytes)\n", DHPSF_CAL_VERSION, in->bytes,
                dhpsf_calib_blob_size(c));
+    }
     printf("samples    %d, z %.6g .. %.6g mm\n", n, (double)c->z_mm[0], (double)c->z_mm[n - 1]);
     printf("channels   %s\n", c->channels == 3 ? "3 (R, G, B tables; depth from G)" : "1 (one table for every plane)");
     printf("theta      %.4g .. %.4g deg unwrapped (%+.2f deg over the table), valid %.6g .. %.6g deg\n",
@@ -599,8 +602,10 @@ int main(int argc, char **argv)
                 rc = 1;
                 continue;
             }
-            printf("%s: ok (%s, %d samples, %d channel%s)\n", argv[i], form_name(in.form), in.buf->cal.n,
+            printf("%s: ok (%s, %d samples, %d channel%s", argv[i], form_name(in.form), in.buf->cal.n,
                    in.buf->cal.channels == 3 ? 3 : 1, in.buf->cal.channels == 3 ? "s" : "");
+            if (in.padding) printf("; %zu bytes after the blob's end, ignored", in.padding);
+            printf(")\n");
             free(in.buf);
         }
         return rc;
