@@ -444,9 +444,27 @@ static int valid_ident(const char *s)
 
 /* Why the generated header would not compile with NAME (and the names
  * derived from it: NAME_z_mm, NAME_blob, NAME_load, the guard NAME_H), or
- * NULL when it would. */
+ * would break the program that includes it, or NULL when it is safe. The
+ * rule (docs/calibration-blob.md): a C identifier that does not begin with
+ * '_' (reserved at file scope), is no C keyword, no name of <stddef.h> or
+ * <stdint.h>, no standard-library name a program is likely to use (main,
+ * printf, exit, errno, ...) and not in the library's dhpsf namespace. */
 static const char *ident_clash(const char *s)
 {
+    /* the C library's names a program most likely has in scope beside the
+     * header: <stdio.h>, <stdlib.h>, <string.h>, <math.h>, <errno.h>,
+     * <assert.h>, <stdbool.h>, <complex.h>, <time.h>, <signal.h> */
+    static const char *const libc[] = {
+        "main", "abort", "abs", "assert", "atexit", "atof", "atoi", "atol", "bsearch", "calloc", "div", "errno",
+        "exit", "free", "getenv", "labs", "malloc", "qsort", "rand", "realloc", "srand", "strtod", "strtol",
+        "system", "EXIT_SUCCESS", "EXIT_FAILURE", "RAND_MAX", "FILE", "EOF", "BUFSIZ", "stdin", "stdout",
+        "stderr", "printf", "fprintf", "sprintf", "snprintf", "scanf", "sscanf", "puts", "fputs", "fgets",
+        "putchar", "getchar", "fopen", "fclose", "fread", "fwrite", "fflush", "fseek", "ftell", "remove",
+        "rename", "perror", "memcpy", "memmove", "memset", "memcmp", "memchr", "strlen", "strcpy", "strncpy",
+        "strcat", "strcmp", "strncmp", "strchr", "strrchr", "strstr", "strtok", "strerror", "sin", "cos", "tan",
+        "asin", "acos", "atan", "atan2", "exp", "log", "log10", "log2", "pow", "sqrt", "floor", "ceil", "round",
+        "fabs", "fmod", "fmin", "fmax", "hypot", "HUGE_VAL", "INFINITY", "NAN", "complex", "imaginary", "I",
+        "time", "clock", "signal", "raise", "setjmp", "longjmp", "va_list", "va_start", "va_arg", "va_end"};
     /* C89 to C23, and what <stddef.h> and <stdint.h> (included by the
      * header) declare besides the *int*_t family checked below */
     static const char *const taken[] = {
@@ -460,8 +478,9 @@ static const char *ident_clash(const char *s)
     char low[NAME_MAX_LEN + 1];
     for (i = 0; i < sizeof taken / sizeof *taken; i++)
         if (strcmp(s, taken[i]) == 0) return "is a C keyword or a name the header's includes define";
-    if (s[0] == '_' && (s[1] == '_' || isupper((unsigned char)s[1])))
-        return "is reserved for the compiler (_X, __x; e.g. _Bool)";
+    for (i = 0; i < sizeof libc / sizeof *libc; i++)
+        if (strcmp(s, libc[i]) == 0) return "is a C standard library name (the program's own main, printf, ...)";
+    if (s[0] == '_') return "begins with '_' (reserved at file scope: _abc, _Bool, __x)";
     /* int8_t, uint_least16_t, INT8_MAX, UINT64_C, SIZE_MAX, ...: a leading
      * "int"/"uint" and a trailing "_t", or a capitalised standard macro */
     if ((strncmp(s, "int", 3) == 0 || strncmp(s, "uint", 4) == 0) && n > 2 && strcmp(s + n - 2, "_t") == 0)
@@ -479,25 +498,33 @@ static const char *ident_clash(const char *s)
     return NULL;
 }
 
-/* OUT's base name without extension, as a C identifier. */
+/* OUT's base name without extension, as a C identifier: other characters
+ * become '_', leading '_'s are dropped; a name that then does not start
+ * with a letter (1x.h, _abc.h) or clashes (int.h, main.h, dhpsf.h) gets the
+ * prefix cal_ (cal_1x, cal_abc, cal_main), never a leading '_'; nothing
+ * left gives dhpsf_cal. At most NAME_MAX_LEN characters. */
 static void default_name(const char *out, char *name, size_t cap)
 {
     const char *b = strrchr(out, '/');
+    char base[NAME_MAX_LEN + 1];
     size_t k = 0;
+    int dropped = 0, prefix;
     b = b ? b + 1 : out;
-    if (!(isalpha((unsigned char)*b) || *b == '_')) name[k++] = '_';
-    for (; *b && *b != '.' && k + 1 < cap; b++) name[k++] = isalnum((unsigned char)*b) ? *b : '_';
-    name[k] = '\0';
-    if (k == 0 || (k == 1 && name[0] == '_')) snprintf(name, cap, "dhpsf_cal");
-    /* int.h, _Bool.h, dhpsf.h: a prefix makes the name usable */
-    if (ident_clash(name) != NULL) {
-        char tmp[NAME_MAX_LEN + 8];
-        size_t m;
-        snprintf(tmp, sizeof tmp, "cal_%.*s", NAME_MAX_LEN, name[0] == '_' ? name + 1 : name);
-        m = strlen(tmp) < cap - 1 ? strlen(tmp) : cap - 1;
-        memcpy(name, tmp, m);
-        name[m] = '\0';
+    for (; *b && *b != '.' && k < NAME_MAX_LEN; b++) {
+        char c = isalnum((unsigned char)*b) ? *b : '_';
+        if (c == '_' && k == 0) {
+            dropped = 1;
+            continue;
+        }
+        base[k++] = c;
     }
+    base[k] = '\0';
+    if (k == 0) {
+        snprintf(name, cap, "dhpsf_cal");
+        return;
+    }
+    prefix = dropped || !isalpha((unsigned char)base[0]) || ident_clash(base) != NULL;
+    snprintf(name, cap, "%s%.*s", prefix ? "cal_" : "", prefix ? NAME_MAX_LEN - 4 : NAME_MAX_LEN, base);
 }
 
 static int cmd_convert(int argc, char **argv)
@@ -523,13 +550,13 @@ static int cmd_convert(int argc, char **argv)
             } else {
                 name_arg = argv[++i];
                 if (!valid_ident(name_arg)) {
-                    fail("--name: '%s' is not a C identifier (letters, digits, _; at most %d)", name_arg,
-                         NAME_MAX_LEN);
+                    fail("--name: '%s' is not a C identifier (a letter, then letters, digits, _; at most %d)",
+                         name_arg, NAME_MAX_LEN);
                     return 2;
                 }
                 if (ident_clash(name_arg) != NULL) {
-                    fail("--name: '%s' %s; the header would not compile (choose another)", name_arg,
-                         ident_clash(name_arg));
+                    fail("--name: '%s' %s; the header would not compile or would clash (choose another)",
+                         name_arg, ident_clash(name_arg));
                     return 2;
                 }
             }
