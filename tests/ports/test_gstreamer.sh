@@ -43,7 +43,14 @@ trap 'rm -rf "$tmp"' EXIT INT TERM
 export GST_REGISTRY="$tmp/registry.bin"
 
 . "$(dirname "$0")/../support/shelltest.sh"
-launch() { timeout 120 gst-launch-1.0 -q "$@" >"$tmp/out" 2>"$tmp/err"; }
+# LAUNCH_TIMEOUT (s, default 120) and LAUNCH_VMEM (KiB, ulimit -v; none by
+# default) bound a run that must fail fast
+launch() {
+    (
+        [ -n "${LAUNCH_VMEM:-}" ] && ulimit -v "$LAUNCH_VMEM"
+        exec timeout "${LAUNCH_TIMEOUT:-120}" gst-launch-1.0 -q "$@"
+    ) >"$tmp/out" 2>"$tmp/err"
+}
 
 # ------------------------------------------------------------ unit tests
 if "$BD/tests/test_gstreamer" >"$tmp/err" 2>&1; then ok "GstHarness unit tests ($(grep -c '\[       OK' "$tmp/err") passed)"
@@ -212,6 +219,24 @@ expect_error "missing calibration file" "Cannot read the calibration" \
     filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$tmp/none.txt" ! fakesink
 expect_error "frame smaller than a tile" "Frame 64x48 is smaller than the 128x128 tile" \
     videotestsrc num-buffers=2 ! video/x-raw,format=GRAY8,width=64,height=48 ! dhpsfdepth calibration="$CAL" ! fakesink
+
+# the calibration is read as the CLI reads it: at most 4 MiB, from a regular
+# file; an endless device or a FIFO nobody writes is an error on the bus, not
+# a pipeline eating memory or blocked (the limits only keep a regression from
+# taking the machine down)
+mkfifo "$tmp/cal.fifo"
+head -c 5000000 /dev/zero | tr '\000' '#' >"$tmp/big.txt"
+LAUNCH_TIMEOUT=20
+LAUNCH_VMEM=1500000
+expect_error "calibration=/dev/zero" "Cannot read the calibration: /dev/zero: not a regular file (a character device)" \
+    videotestsrc num-buffers=1 ! video/x-raw,format=GRAY8,width=256,height=256 ! dhpsfdepth calibration=/dev/zero ! fakesink
+expect_error "calibration=FIFO" "Cannot read the calibration: .*cal.fifo: not a regular file (a FIFO)" \
+    videotestsrc num-buffers=1 ! video/x-raw,format=GRAY8,width=256,height=256 ! dhpsfdepth calibration="$tmp/cal.fifo" ! fakesink
+expect_error "calibration=a directory" "Cannot read the calibration: .*: not a regular file (a directory)" \
+    videotestsrc num-buffers=1 ! video/x-raw,format=GRAY8,width=256,height=256 ! dhpsfdepth calibration="$tmp" ! fakesink
+expect_error "calibration over 4 MiB" "Cannot read the calibration: .*big.txt: larger than 4194304 bytes" \
+    videotestsrc num-buffers=1 ! video/x-raw,format=GRAY8,width=256,height=256 ! dhpsfdepth calibration="$tmp/big.txt" ! fakesink
+unset LAUNCH_TIMEOUT LAUNCH_VMEM
 
 [ "$failed" -eq 0 ] || { echo "$failed failed"; exit 1; }
 echo "all passed"
