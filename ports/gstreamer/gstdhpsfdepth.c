@@ -9,9 +9,12 @@
 #include "gstdhpsfdepth.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "dhpsf/calib_blob.h"
 #include "dhpsf/capture.h"
@@ -76,14 +79,82 @@ GType gst_dhpsf_depth_unit_get_type(void)
 
 /* ------------------------------------------------------------ calibration */
 
+/* The largest calibration file read: the CLI's bound (TOOL_CAL_MAX_BYTES in
+ * tools/common/toolutil.h); a 1024-sample RGB table is under 100 KiB. */
+#define CAL_MAX_BYTES ((gsize)4 << 20)
+
+static const char *file_kind(mode_t m)
+{
+    if (S_ISDIR(m)) return "a directory";
+    if (S_ISFIFO(m)) return "a FIFO";
+    if (S_ISCHR(m)) return "a character device";
+    if (S_ISBLK(m)) return "a block device";
+    if (S_ISSOCK(m)) return "a socket";
+    return "not a file";
+}
+
+/* The bytes of the regular file path, at most CAL_MAX_BYTES, NUL-terminated
+ * (g_free). NULL with "PATH: reason" in *why (g_free) for anything else: a
+ * device such as /dev/zero would never end, a FIFO would block the
+ * streaming thread. O_NONBLOCK: opening a FIFO does not wait for a writer. */
+static gchar *read_calibration_file(const char *path, gsize *len, gchar **why)
+{
+    struct stat st;
+    gchar *buf = NULL;
+    gsize cap, n = 0;
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0) {
+        *why = g_strdup_printf("%s: %s", path, g_strerror(errno));
+        return NULL;
+    }
+    if (fstat(fd, &st) != 0) {
+        *why = g_strdup_printf("%s: %s", path, g_strerror(errno));
+        goto fail;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        *why = g_strdup_printf("%s: not a regular file (%s)", path, file_kind(st.st_mode));
+        goto fail;
+    }
+    if ((guint64)st.st_size > CAL_MAX_BYTES) goto too_large;
+    /* the size stat gives, and one byte more to see a file that grew */
+    cap = (gsize)st.st_size + 1;
+    buf = g_malloc(cap + 1);
+    for (;;) {
+        ssize_t got;
+        if (n == cap) {
+            if (cap > CAL_MAX_BYTES) goto too_large;
+            cap = MIN(cap * 2, CAL_MAX_BYTES + 1);
+            buf = g_realloc(buf, cap + 1);
+        }
+        got = read(fd, buf + n, cap - n);
+        if (got < 0 && errno == EINTR) continue;
+        if (got < 0) {
+            *why = g_strdup_printf("%s: read error: %s", path, g_strerror(errno));
+            goto fail;
+        }
+        if (got == 0) break;
+        n += (gsize)got;
+    }
+    if (n > CAL_MAX_BYTES) goto too_large;
+    close(fd);
+    buf[n] = '\0';
+    *len = n;
+    return buf;
+too_large:
+    *why = g_strdup_printf("%s: larger than %" G_GSIZE_FORMAT " bytes", path, CAL_MAX_BYTES);
+fail:
+    g_free(buf);
+    close(fd);
+    return NULL;
+}
+
 /* Loads the calibration property (a file's path, or the text itself when it
  * starts like a calibration) into self->cb. FALSE with an element error
  * naming the cause. */
 static gboolean load_calibration(GstDhpsfDepth *self)
 {
-    gchar *spec, *bytes = NULL;
+    gchar *spec, *bytes = NULL, *why = NULL;
     gsize len = 0;
-    GError *gerr = NULL;
     dhpsf_err e;
     int line = 0;
     const char *magic = "dhpsf-calibration";
@@ -104,10 +175,10 @@ static gboolean load_calibration(GstDhpsfDepth *self)
     if (strncmp(spec, magic, strlen(magic)) == 0) {
         bytes = g_strdup(spec);
         len = strlen(bytes);
-    } else if (!g_file_get_contents(spec, &bytes, &len, &gerr)) {
-        GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot read the calibration: %s", gerr->message),
+    } else if ((bytes = read_calibration_file(spec, &len, &why)) == NULL) {
+        GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot read the calibration: %s", why),
                           ("calibration=%s", spec));
-        g_error_free(gerr);
+        g_free(why);
         g_free(spec);
         return FALSE;
     }
