@@ -41,8 +41,12 @@ IMG=$tmp/scene/coded.pgm
 "$DHPSF" --calib "$CAL" --in "$IMG" --depth "$tmp/ref.pfm" >/dev/null 2>"$tmp/err" ||
     { bad "dhpsf --depth to a file"; exit 1; }
 
+# stderr holds nothing but dhpsf's summary line (moved there from stdout
+# when stdout is an output)
+quiet_err() { ! grep -qv 'tiles, .* valid, median z' "$tmp/err"; }
+
 # pipe_case LABEL REF CMD...: CMD's stdout through a pipe must equal REF,
-# with exit 0 and nothing on stderr
+# with exit 0 and no error
 pipe_case() {
     label=$1
     ref=$2
@@ -50,7 +54,7 @@ pipe_case() {
     cases=$((cases + 1))
     { "$@" 2>"$tmp/err"; echo $? >"$tmp/rc"; } | cat >"$tmp/piped"
     rc=$(cat "$tmp/rc")
-    if [ "$rc" -eq 0 ] && [ ! -s "$tmp/err" ] && cmp -s "$ref" "$tmp/piped"; then
+    if [ "$rc" -eq 0 ] && quiet_err && cmp -s "$ref" "$tmp/piped"; then
         ok "$label: exit 0, every byte"
     else
         bad "$label: exit $rc, $(wc -c <"$tmp/piped") of $(wc -c <"$ref") bytes"
@@ -64,7 +68,7 @@ pipe_case "dhpsf --depth /dev/stdout into a pipe" "$tmp/ref.pfm" \
 
 cases=$((cases + 1))
 if "$CALTOOL" convert "$CAL" - --to blob >/dev/null 2>"$tmp/err" &&
-    "$DHPSF" --calib "$CAL" --in "$IMG" --depth - >/dev/null 2>>"$tmp/err" && [ ! -s "$tmp/err" ]; then
+    "$DHPSF" --calib "$CAL" --in "$IMG" --depth - >/dev/null 2>>"$tmp/err" && quiet_err; then
     ok "- onto /dev/null: exit 0"
 else
     bad "- onto /dev/null"
