@@ -9,15 +9,11 @@
 #include "dhpsf/calib_blob.h"
 #include "dhpsf/dhpsf.h"
 
-/* Two known ways the text form is not bit-exact, tolerated unless
- * FUZZ_STRICT_TEXT=1 (make fuzz FUZZ_DEFS=-DFUZZ_STRICT_TEXT=1):
- *  - the number writer (src/numtext.c) prints -0.0 as "0", so a negative zero
- *    anywhere (table or header) reads back as +0.0;
- *  - the writer omits an annulus whose upper end is 0 ("no suggestion"), so
- *    "suggest annulus LO 0" reads back with LO = 0.
- * Both are reported to the lead; the blob form is compared bit for bit. */
+/* The text form of a valid table reads back bit for bit (-0 included,
+ * issue #20); FUZZ_STRICT_TEXT=0 (make fuzz FUZZ_DEFS=-DFUZZ_STRICT_TEXT=0)
+ * compares it by value only, as before that fix. */
 #ifndef FUZZ_STRICT_TEXT
-#define FUZZ_STRICT_TEXT 0
+#define FUZZ_STRICT_TEXT 1
 #endif
 
 static void fuzz_fail(const char *what)

@@ -384,6 +384,16 @@ static void puti(writer *w, long v)
     put(w, b);
 }
 
+/* A suggestion is written unless it is +0 ("none"): a valid one is >= 0,
+ * so this is v > 0 or a negative zero, which then reads back bit for bit. */
+static int suggested(float v)
+{
+    unsigned char b[sizeof v], i, any = 0;
+    memcpy(b, &v, sizeof v);
+    for (i = 0; i < sizeof v; i++) any |= b[i];
+    return any != 0;
+}
+
 int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap)
 {
     writer w;
@@ -402,12 +412,12 @@ int dhpsf_calib_format(const dhpsf_calib *cal, char *out, size_t cap)
     put(&w, "p_range "); putf(&w, cal->p_min_px); put(&w, " "); putf(&w, cal->p_max_px); put(&w, "\n");
     if (cal->tile) { put(&w, "suggest tile "); puti(&w, cal->tile); put(&w, "\n"); }
     if (cal->q) { put(&w, "suggest q "); puti(&w, cal->q); put(&w, "\n"); }
-    if (cal->annulus_hi_px > 0.0f) {
+    if (suggested(cal->annulus_hi_px) || suggested(cal->annulus_lo_px)) {
         put(&w, "suggest annulus "); putf(&w, cal->annulus_lo_px); put(&w, " "); putf(&w, cal->annulus_hi_px); put(&w, "\n");
     }
-    if (cal->smooth_px > 0.0f) { put(&w, "suggest smooth "); putf(&w, cal->smooth_px); put(&w, "\n"); }
-    if (cal->wiener_snr > 0.0f) { put(&w, "suggest wiener_snr "); putf(&w, cal->wiener_snr); put(&w, "\n"); }
-    if (cal->conf_min > 0.0f) { put(&w, "suggest conf_min "); putf(&w, cal->conf_min); put(&w, "\n"); }
+    if (suggested(cal->smooth_px)) { put(&w, "suggest smooth "); putf(&w, cal->smooth_px); put(&w, "\n"); }
+    if (suggested(cal->wiener_snr)) { put(&w, "suggest wiener_snr "); putf(&w, cal->wiener_snr); put(&w, "\n"); }
+    if (suggested(cal->conf_min)) { put(&w, "suggest conf_min "); putf(&w, cal->conf_min); put(&w, "\n"); }
     put(&w, "samples "); puti(&w, cal->n); put(&w, "\n");
     for (i = 0; i < cal->n; i++) {
         putf(&w, cal->z_mm[i]);

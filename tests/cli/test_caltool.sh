@@ -99,8 +99,6 @@ for f in negz_table negz; do
     if "$TOOL" convert "$T/$f.txt" "$T/$f.bin" && "$TOOL" convert "$T/$f.txt" "$T/$f.back.txt" &&
         "$TOOL" convert "$T/$f.back.txt" "$T/$f.back.bin" && cmp -s "$T/$f.bin" "$T/$f.back.bin"; then
         ok "$f: -0 survives text -> text bit for bit"
-    elif [ $f = negz ]; then
-        echo "XFAIL $f: a -0 suggestion reads back as +0 (src/calib.c writer; issue 20 #12, not counted)"
     else
         ko "$f: -0 does not survive text -> text"
     fi
