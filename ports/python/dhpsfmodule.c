@@ -933,13 +933,18 @@ static int frame_band(ProcObject *self, PyArrayObject *a, dhpsf_band *band)
         return -1;
     }
     /* What a band can say: rows and pixels forward, whole samples apart, aligned. */
+    /* What a band can say: pixels and rows forward by whole aligned samples, a
+     * row at least one row's span after the previous (row-major order); the
+     * planes anywhere (a channel axis may even run backwards). */
     if (st[0] <= 0 || st[1] <= 0 || st[0] % is != 0 || st[1] % is != 0 || !PyArray_ISALIGNED(a) ||
-        (nd == 3 && planes == 3 && st[2] % is != 0) || (self->cfa && st[1] != is)) {
+        (nd == 3 && planes == 3 && st[2] % is != 0) || (self->cfa && st[1] != is) ||
+        (dims[0] > 1 && st[0] < (dims[1] - 1) * st[1] + is)) {
         PyErr_Format(PyExc_ValueError,
-                     "frame strides (%zd, %zd%s) cannot be read in place: rows and %s must advance by whole, "
-                     "positive, aligned samples; pass np.ascontiguousarray(frame)",
+                     "frame strides (%zd, %zd%s) cannot be read in place: %s must advance by whole, "
+                     "positive, aligned samples, rows at least a row apart (row-major); pass "
+                     "np.ascontiguousarray(frame)",
                      (Py_ssize_t)st[0], (Py_ssize_t)st[1], nd == 3 ? ", ..." : "",
-                     self->cfa ? "the mosaic's pixels (contiguous)" : "pixels");
+                     self->cfa ? "rows and the mosaic's pixels (contiguous)" : "rows and pixels");
         return -1;
     }
     memset(band, 0, sizeof *band);
