@@ -1,6 +1,7 @@
 # The Python module dhpsf (ports/python/, docs/python.md): a CPython extension
 # over the public C API, NumPy arrays in and out.
 #   make python      builds build/python/dhpsf.so (PYTHONPATH=build/python /usr/bin/python3 -c 'import dhpsf')
+#   make check-python   builds it and the programs its tests compare with, runs tests/python/test_python.sh
 #   pip install --no-build-isolation --no-index ports/python   into a venv (ports/python/setup.py)
 # Debian's interpreter and NumPy (python3-dev, python3-numpy), never another
 # python3 found first on PATH: PYTHON=... to choose one. The module links the
@@ -21,7 +22,7 @@ PY_INCLUDES = -I$(shell $(PYTHON) -c 'import sysconfig; print(sysconfig.get_path
 	-I$(shell $(PYTHON) -c 'import numpy; print(numpy.get_include())')
 PY_CFLAGS := -std=gnu11 -fPIC -fvisibility=hidden -Wall -Wextra -Werror -Wno-missing-field-initializers
 
-.PHONY: python python-build deps-python deps-python-build clean-python
+.PHONY: python python-build check-python deps-python deps-python-build clean-python
 
 deps-python-build:
 	@sh scripts/deps.sh $(PY_BUILD_PKGS)
@@ -34,6 +35,11 @@ python: deps-python-build kissfft-fetch
 	@$(MAKE) --no-print-directory python-build
 
 python-build: $(PY_MODULE)
+
+# the module's tests alone: the module and the programs they compare it with
+check-python: deps-python kissfft-fetch
+	@$(MAKE) --no-print-directory python-build $(B)/dhpsf $(B)/dhpsf-sim $(B)/dhpsf-calib $(B)/dhpsf-caltool
+	@B=$(B) sh tests/python/test_python.sh
 
 $(PY_OBJ): ports/python/dhpsfmodule.c $(PY_HDRS) mk/python.mk
 	@mkdir -p $(@D)

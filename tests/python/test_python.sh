@@ -1,8 +1,9 @@
 #!/bin/sh
 # The Python module (ports/python/, docs/python.md): pytest on tests/python/test_*.py
 # with Debian's interpreter, against $B/python/dhpsf.so (make python; make check
-# builds it). Exit 77 (skipped) while the module is not built or pytest is not
-# installed; pytest finding no test (its exit 5) is a failure.
+# builds it; so does make check-python, with the programs the tests compare with).
+# Exit 77 (skipped) while the module or those programs are not built or pytest is
+# not installed; pytest finding no test (its exit 5) is a failure.
 #   B=build sh tests/python/test_python.sh [PYTEST ARGS...]
 
 B=${B:-build}
@@ -15,6 +16,12 @@ if [ ! -f "$build/python/dhpsf.so" ]; then
     echo "SKIP: $build/python/dhpsf.so not built (make python)"
     exit 77
 fi
+for t in dhpsf dhpsf-sim dhpsf-calib dhpsf-caltool; do
+    if [ ! -x "$build/$t" ]; then
+        echo "SKIP: $build/$t not built: the results are compared with the programs' (make tools, or make check-python)"
+        exit 77
+    fi
+done
 if ! "$PYTHON" -c 'import pytest' 2>/dev/null; then
     echo "SKIP: pytest is not installed for $PYTHON (make deps installs python3-pytest)"
     exit 77
