@@ -51,8 +51,11 @@ $(PY_MODULE): $(PY_OBJ) $(LIB) $(B)/libdhpsf_threads.a
 	$(CC) $(CFLAGS) $(LDFLAGS) -shared -o $@ $(PY_OBJ) $(B)/libdhpsf_threads.a $(LIB) -Wl,--exclude-libs,ALL \
 		-lpthread -lm
 
+# the host's interpreter: not for a cross build
+ifeq ($(CROSS_COMPILE),)
 EXTRA_CHECK_DEPS += $(PY_MODULE)
+endif
 
 clean: clean-python
 clean-python:
-	rm -rf $(PY_DIR) ports/python/build ports/python/*.egg-info
+	rm -rf $(PY_DIR) build/python-setup
