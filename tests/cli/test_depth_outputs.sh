@@ -19,12 +19,8 @@
 #   B=build sh tests/cli/test_depth_outputs.sh
 
 B=${B:-build}
-for t in dhpsf dhpsf-stream dhpsf-sim dhpsf-calib dhpsf-caltool tests/fakev4l2.so; do
-    if [ ! -e "$B/$t" ]; then
-        echo "SKIP: $B/$t not built"
-        exit 77
-    fi
-done
+. "$(dirname "$0")/../support/built.sh"
+need_built "$B" dhpsf dhpsf-stream dhpsf-sim dhpsf-calib dhpsf-caltool tests/fakev4l2.so || exit 77
 BD=$(cd "$B" && pwd)
 PY=/usr/bin/python3
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/dhpsf-outputs.XXXXXX") || exit 1

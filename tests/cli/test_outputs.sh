@@ -15,13 +15,8 @@
 B=${B:-build}
 here=$(cd "$(dirname "$0")" && pwd)
 DATA=$here/../data
-for t in dhpsf dhpsf-calib dhpsf-caltool dhpsf-sim dhpsf-stream; do
-    if [ ! -x "$B/$t" ]; then
-        echo "SKIP: $B/$t not built (make tools)"
-        exit 77
-    fi
-done
-abs() { (cd "$(dirname "$1")" && echo "$(pwd -P)/$(basename "$1")"); }
+. "$(dirname "$0")/../support/built.sh"
+need_built "$B" dhpsf dhpsf-calib dhpsf-caltool dhpsf-sim dhpsf-stream || exit 77
 DHPSF=$(abs "$B/dhpsf")
 CALIB=$(abs "$B/dhpsf-calib")
 CALTOOL=$(abs "$B/dhpsf-caltool")

@@ -11,13 +11,8 @@
 #   B=build sh tests/cli/test_stdio_signals.sh
 
 B=${B:-build}
-for t in dhpsf dhpsf-calib dhpsf-caltool dhpsf-sim dhpsf-stream tests/fakev4l2.so; do
-    if [ ! -e "$B/$t" ]; then
-        echo "SKIP: $B/$t not built (make tools $B/tests/fakev4l2.so)"
-        exit 77
-    fi
-done
-abs() { (cd "$(dirname "$1")" && echo "$(pwd -P)/$(basename "$1")"); }
+. "$(dirname "$0")/../support/built.sh"
+need_built "$B" dhpsf dhpsf-calib dhpsf-caltool dhpsf-sim dhpsf-stream tests/fakev4l2.so || exit 77
 DHPSF=$(abs "$B/dhpsf")
 CALTOOL=$(abs "$B/dhpsf-caltool")
 STREAM=$(abs "$B/dhpsf-stream")

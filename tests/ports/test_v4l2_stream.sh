@@ -18,13 +18,8 @@
 #   B=build sh tests/ports/test_v4l2_stream.sh
 
 B=${B:-build}
-for t in dhpsf-stream dhpsf dhpsf-sim dhpsf-calib tests/fakev4l2.so tests/z16tool; do
-    if [ ! -e "$B/$t" ]; then
-        echo "SKIP: $B/$t not built (make tools $B/tests/fakev4l2.so $B/tests/z16tool)"
-        exit 77
-    fi
-done
-abs() { (cd "$(dirname "$1")" && echo "$(pwd)/$(basename "$1")"); }
+. "$(dirname "$0")/../support/built.sh"
+need_built "$B" dhpsf-stream dhpsf dhpsf-sim dhpsf-calib tests/fakev4l2.so tests/z16tool || exit 77
 STREAM=$(abs "$B/dhpsf-stream")
 DHPSF=$(abs "$B/dhpsf")
 SIM=$(abs "$B/dhpsf-sim")

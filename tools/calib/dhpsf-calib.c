@@ -64,13 +64,14 @@ typedef struct {
     void *ws;
     dhpsf_ctx *ctx;
     float *tile;
+    float plane_sigma;   /* > 0: the stack is of a textured plane, lobes of this sd (px) */
 } probe;
 
 #define fail(...) tool_report(PROG, __VA_ARGS__)
 
 static void usage(FILE *f)
 {
-    fputs("usage: dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N] [--rgb] [-v]\n"
+    fputs("usage: dhpsf-calib --stack STACK.csv --out CAL.txt [--tile N] [--rgb] [--plane --sigma S] [-v]\n"
           "       dhpsf-calib --stack R.csv,G.csv,B.csv --out CAL.txt [--tile N] [-v]\n"
           "  STACK.csv: header 'file,z_mm', then one row per point-source image (PGM or\n"
           "             PPM, 8/16 bit), path relative to the CSV's directory, z in mm;\n"
@@ -81,8 +82,14 @@ static void usage(FILE *f)
           "             an index with header 'channel,...,stack' and rows R, G, B (what\n"
           "             dhpsf-sim stack --rgb writes as channels.csv)\n"
           "  --rgb      the stack's PPMs hold all three colours: measure each plane\n"
-          "  --tile N   measurement tile, power of two 32..1024 (default 128);\n"
-          "             the lobe half-separation p must stay below about N/5\n"
+          "  --tile N   the tile, power of two 32..1024; default: 128 to find p, then the\n"
+          "             tile the table suggests, so that theta(z) is measured with the\n"
+          "             window the processing uses; p must stay below about N/5\n"
+          "  --plane    the images are of a textured plane (a printed random pattern\n"
+          "             moved along z), not of a point source: every tile of each image\n"
+          "             is measured and their median taken; needs --sigma\n"
+          "  --sigma S  the lobe's sd in px, which a texture cannot show (from the lens\n"
+          "             design, or one point-source image); 0.2..64\n"
           "  -v         per-image measurements on stderr\n"
           "Prints per table the rotation, p, sigma and the residual of z(theta) in mm:\n"
           "of a straight line (the paper's linear model), of a cubic (the measurement\n"
@@ -545,6 +552,92 @@ out:
     return rc;
 }
 
+/* Orientation difference a − b folded into [-90, 90) degrees. */
+static float fold90(float d)
+{
+    while (d >= 90.0f) d -= 180.0f;
+    while (d < -90.0f) d += 180.0f;
+    return d;
+}
+
+/* A textured plane at one z: every tile of the image (step M/2, windows
+ * inside the image) through the same estimator as the point sources; the
+ * tiles whose peak is clear vote, θ as the median of orientations around
+ * their circular mean (θ is an orientation: mod 180°), p as the median. At
+ * least a quarter of the tiles, and 3, must agree. */
+static int measure_textured(probe *pr, const img_t *img, int c, const char *what, const sample *s, meas *out,
+                            int verbose)
+{
+    plane pl;
+    dhpsf_tile t;
+    const int m = pr->m, step = m / 2;
+    float *th = NULL, *pv = NULL, *cv = NULL;
+    int nx, ny, n = 0, total = 0, i, j, x0, y0, rc = -1;
+    double cs = 0.0, sn = 0.0;
+    float ref;
+
+    memset(&pl, 0, sizeof pl);
+    if (make_plane(img, c, &pl) != 0) {
+        fail("%s: out of memory", what);
+        goto out;
+    }
+    if (pl.w < m || pl.h < m) {
+        fail("%s: a %dx%d image holds no %dx%d tile", what, pl.w, pl.h, m, m);
+        goto out;
+    }
+    nx = (pl.w - m) / step + 1;
+    ny = (pl.h - m) / step + 1;
+    th = malloc((size_t)nx * (size_t)ny * sizeof *th);
+    pv = malloc((size_t)nx * (size_t)ny * sizeof *pv);
+    cv = malloc((size_t)nx * (size_t)ny * sizeof *cv);
+    if (!th || !pv || !cv) {
+        fail("%s: out of memory", what);
+        goto out;
+    }
+    for (y0 = 0; y0 + m <= pl.h; y0 += step)
+        for (x0 = 0; x0 + m <= pl.w; x0 += step) {
+            for (i = 0; i < m; i++)
+                for (j = 0; j < m; j++)
+                    pr->tile[(size_t)i * (size_t)m + (size_t)j] = pl.v[(size_t)(y0 + i) * (size_t)pl.w + (size_t)(x0 + j)];
+            total++;
+            if (dhpsf_estimate_tile(pr->ctx, pr->tile, (size_t)m, &t) != DHPSF_OK) continue;
+            if (!isfinite(t.theta_deg) || !isfinite(t.p_px) || !(t.conf >= MIN_CONF)) continue;
+            th[n] = t.theta_deg;
+            pv[n] = t.p_px;
+            cv[n] = t.conf;
+            cs += t.conf * cos(2.0 * t.theta_deg * RAD_PER_DEG);
+            sn += t.conf * sin(2.0 * t.theta_deg * RAD_PER_DEG);
+            n++;
+        }
+    if (n < 3 || 4 * n < total) {
+        fail("%s: no clear lobe pair in the texture: %d of %d %dx%d tiles have a peak of confidence >= %g"
+             " (too little texture, or p beyond what the tile measures: use a larger --tile)",
+             what, n, total, m, m, MIN_CONF);
+        goto out;
+    }
+    ref = (float)(0.5 * atan2(sn, cs) / RAD_PER_DEG);
+    for (i = 0; i < n; i++) th[i] = fold90(th[i] - ref);
+    qsort(th, (size_t)n, sizeof *th, tool_cmp_float);
+    qsort(pv, (size_t)n, sizeof *pv, tool_cmp_float);
+    qsort(cv, (size_t)n, sizeof *cv, tool_cmp_float);
+    out->theta = ref + th[n / 2];
+    while (out->theta < 0.0f) out->theta += 180.0f;
+    while (out->theta >= 180.0f) out->theta -= 180.0f;
+    out->p = pv[n / 2];
+    out->conf = cv[n / 2];
+    out->sigma = pr->plane_sigma;
+    if (verbose)
+        fprintf(stderr, PROG ": %s: z %g mm, %d of %d tiles, theta %.2f deg (spread %.2f), p %.2f px, "
+                "confidence %.1f\n", what, s->z, n, total, out->theta, th[(3 * n) / 4] - th[n / 4], out->p, out->conf);
+    rc = 0;
+out:
+    free(th);
+    free(pv);
+    free(cv);
+    free(pl.v);
+    return rc;
+}
+
 enum { PLANE_DEFAULT = -1, PLANE_ALL = 3 };
 
 /* Measures the image of s: which = PLANE_DEFAULT (grey, or green of a PPM)
@@ -581,7 +674,8 @@ static int measure(probe *pr, const stack *st, const sample *s, int which, meas 
             snprintf(what, sizeof what, "%s:%d: %s (%s plane)", st->csv, s->line, path, colour_name[first + k]);
         else
             snprintf(what, sizeof what, "%s:%d: %s", st->csv, s->line, path);
-        rc = measure_plane(pr, &img, first + k, what, s, &out[k], verbose);
+        rc = pr->plane_sigma > 0.0f ? measure_textured(pr, &img, first + k, what, s, &out[k], verbose)
+                                    : measure_plane(pr, &img, first + k, what, s, &out[k], verbose);
     }
     img_free(&img);
     return rc;
@@ -829,7 +923,7 @@ static float median_sigma(const meas *m, int n, float *scratch, int *count)
 
 /* nch = 1: m[0] is the table. nch = 3: m[c] is colour c's, measured in the
  * images of st[c] (all the same stack with --rgb). */
-static int build_and_write(const stack *st, int nch, meas *const *m, const char *out)
+static int build_and_write(const stack *st, int nch, meas *const *m, const char *out, int tile)
 {
     const int n = st[0].n, g = nch == 3 ? 1 : 0;
     float *z = malloc((size_t)n * sizeof *z), *sig = malloc((size_t)n * sizeof *sig);
@@ -897,8 +991,12 @@ static int build_and_write(const stack *st, int nch, meas *const *m, const char 
     cal.sigma_px = sigma[g];
     cal.theta_min_deg = fminf(th[g][0], th[g][n - 1]);
     cal.theta_max_deg = fmaxf(th[g][0], th[g][n - 1]);
-    /* the restoration tiles must hold every colour's lobe pair */
-    cal.tile = suggested_tile(pmax_all);
+    /* the tile the table was measured with (main: the one suggested_tile
+     * gives for every colour's p, unless --tile said another), so that the
+     * processing's window is the calibration's: θ(z) measured with another
+     * window size moves by 1.7–3°, over a millimetre */
+    cal.tile = tile;
+    (void)pmax_all;
     cal.q = 4;
     cal.annulus_lo_px = 0.85f * cal.p_min_px;
     cal.annulus_hi_px = 1.15f * cal.p_max_px;
@@ -1057,7 +1155,7 @@ static int split_stacks(const char *arg, char paths[3][PATHLEN])
 }
 
 static int parse_args(int argc, char **argv, const char **stack, const char **out, int *tile,
-                      int *verbose, int *rgb)
+                      int *verbose, int *rgb, int *textured, float *sigma)
 {
     int i;
     for (i = 1; i < argc; i++) {
@@ -1074,7 +1172,12 @@ static int parse_args(int argc, char **argv, const char **stack, const char **ou
             *rgb = 1;
             continue;
         }
-        if (strcmp(a, "--stack") != 0 && strcmp(a, "--out") != 0 && strcmp(a, "--tile") != 0) {
+        if (strcmp(a, "--plane") == 0) {
+            *textured = 1;
+            continue;
+        }
+        if (strcmp(a, "--stack") != 0 && strcmp(a, "--out") != 0 && strcmp(a, "--tile") != 0 &&
+            strcmp(a, "--sigma") != 0) {
             fail("unknown option '%s' (see --help)", a);
             return 2;
         }
@@ -1086,7 +1189,14 @@ static int parse_args(int argc, char **argv, const char **stack, const char **ou
             *stack = argv[++i];
         else if (strcmp(a, "--out") == 0)
             *out = argv[++i];
-        else {
+        else if (strcmp(a, "--sigma") == 0) {
+            double v;
+            if (tool_parse_float(argv[++i], 0.2, 64.0, &v) != 0) {
+                fail("--sigma: invalid value '%s' (expected a lobe sd in px, 0.2..64)", argv[i]);
+                return 2;
+            }
+            *sigma = (float)v;
+        } else {
             long v;
             if (tool_parse_int(argv[++i], 32, 1024, &v) != 0 || (v & (v - 1)) != 0) {
                 fail("--tile: invalid value '%s' (expected a power of two in 32..1024)", argv[i]);
@@ -1097,6 +1207,15 @@ static int parse_args(int argc, char **argv, const char **stack, const char **ou
     }
     if (*stack == NULL || *out == NULL) {
         fail("--stack STACK.csv and --out CAL.txt are required (see --help)");
+        return 2;
+    }
+    if (*textured && !(*sigma > 0.0f)) {
+        fail("--plane needs --sigma S: a texture does not show the lobe's width (take the lens design's, "
+             "or measure one point-source image)");
+        return 2;
+    }
+    if (!*textured && *sigma > 0.0f) {
+        fail("--sigma is for --plane: a point-source stack measures the lobe's width itself");
         return 2;
     }
     return 0;
@@ -1126,14 +1245,17 @@ int main(int argc, char **argv)
 {
     static char paths[3][PATHLEN];
     const char *arg = NULL, *out = NULL;
-    int tile = 128, i, c, rc, verbose = 0, rgb = 0, nst = 1, nch = 1, idx = 0;
+    int tile = 0, i, c, rc, verbose = 0, rgb = 0, textured = 0, nst = 1, nch = 1, idx = 0, tile_given;
+    float plane_sigma = 0.0f;
     stack st[3];
     meas *m[3] = {NULL, NULL, NULL};
     probe pr;
 
-    rc = parse_args(argc, argv, &arg, &out, &tile, &verbose, &rgb);
+    rc = parse_args(argc, argv, &arg, &out, &tile, &verbose, &rgb, &textured, &plane_sigma);
     if (rc != 0)
         return rc == 1 ? 0 : 2;
+    tile_given = tile != 0;
+    if (!tile_given) tile = 128;   /* to find p; the table's own tile measures it again */
     memset(st, 0, sizeof st);
     if (strchr(arg, ',') != NULL) {
         if (split_stacks(arg, paths) != 0)
@@ -1163,9 +1285,11 @@ int main(int argc, char **argv)
     if (rgb)
         st[1] = st[2] = st[0]; /* the same images, another plane each */
     {
-        float ext = stack_extent(&st[rgb ? 0 : (nst == 3 ? 1 : 0)], tile);
+        /* a point source's extent bounds p from below; a texture has none */
+        float ext = textured ? NAN : stack_extent(&st[rgb ? 0 : (nst == 3 ? 1 : 0)], tile);
         if (probe_init(&pr, tile, 0.0f, isfinite(ext) ? 0.5f * ext : 0.0f, 0.0f) != 0)
             goto fail_read;
+        pr.plane_sigma = plane_sigma;
     }
     for (c = 0; c < nch; c++)
         if (!(m[c] = calloc((size_t)st[0].n, sizeof *m[c]))) {
@@ -1190,16 +1314,23 @@ int main(int argc, char **argv)
         smooth = isfinite(smooth) ? fmaxf(0.5f, 0.75f * smooth) : 0.0f;
         lo = 0.85f * plo;
         hi = 1.15f * phi;
+        /* the processing's tile (the table will suggest it) unless --tile */
+        if (!tile_given) tile = suggested_tile(phi);
         if (smooth > 0.0f && 2.0f * hi + 3.0f * smooth + 2.0f < 0.5f * (float)tile) {
             probe_free(&pr);
             if (probe_init(&pr, tile, smooth, lo, hi) != 0) {
                 rc = 1;
                 goto done;
             }
+            pr.plane_sigma = plane_sigma;
             rc = measure_all(&pr, st, nch, rgb, m, verbose);
+        } else {
+            tile = pr.m;
         }
+        if (verbose && rc == 0)
+            fprintf(stderr, PROG ": measured with the %dx%d tile the table suggests\n", tile, tile);
     }
-    if (rc == 0 && build_and_write(st, nch, m, out) != 0)
+    if (rc == 0 && build_and_write(st, nch, m, out, tile) != 0)
         rc = 1;
 done:
     probe_free(&pr);
