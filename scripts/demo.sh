@@ -57,7 +57,7 @@ t0=$(now)
 step "CGH design" "$SIM" design --out "$OUT/cgh"
 CGH=$OUT/cgh/cgh.pfm
 step "calibration stack" "$SIM" stack --out "$OUT/stack" --cgh "$CGH" --z0 $Z0 --z1 $Z1 --step 2
-step "calibration" "$CALIB" --stack "$OUT/stack/stack.csv" --out "$OUT/cal.txt"
+step "calibration" "$CALIB" --stack "$OUT/stack/stack.csv" --out "$OUT/cal.txt" --tile $TILE
 step "scene" "$SIM" scene --out "$OUT/scene" --cgh "$CGH" --texture leaves --shape steps --bands 4 \
     --size 1024x512 --z-near 950 --z-far 1050
 step "depth + restoration" "$DHPSF" --calib "$OUT/cal.txt" --in "$OUT/scene/coded.pgm" --tile $TILE --q 4 \
