@@ -564,7 +564,7 @@ static float fold90(float d)
  * inside the image) through the same estimator as the point sources; the
  * tiles whose peak is clear vote, θ as the median of orientations around
  * their circular mean (θ is an orientation: mod 180°), p as the median. At
- * least a quarter of the tiles, and 3, must agree. */
+ * least an eighth of the tiles, and 3, must have a clear peak. */
 static int measure_textured(probe *pr, const img_t *img, int c, const char *what, const sample *s, meas *out,
                             int verbose)
 {
@@ -609,7 +609,7 @@ static int measure_textured(probe *pr, const img_t *img, int c, const char *what
             sn += t.conf * sin(2.0 * t.theta_deg * RAD_PER_DEG);
             n++;
         }
-    if (n < 3 || 4 * n < total) {
+    if (n < 3 || 8 * n < total) {
         fail("%s: no clear lobe pair in the texture: %d of %d %dx%d tiles have a peak of confidence >= %g"
              " (too little texture, or p beyond what the tile measures: use a larger --tile)",
              what, n, total, m, m, MIN_CONF);
@@ -1285,8 +1285,11 @@ int main(int argc, char **argv)
     if (rgb)
         st[1] = st[2] = st[0]; /* the same images, another plane each */
     {
-        /* a point source's extent bounds p from below; a texture has none */
-        float ext = textured ? NAN : stack_extent(&st[rgb ? 0 : (nst == 3 ? 1 : 0)], tile);
+        /* A point source's extent bounds p from below. A texture has none:
+         * there the lobe width does, since a pair closer than 2.5σ is not
+         * resolved and a single lobe's own structure (rings, halo) fills
+         * the smallest lags, where it can outrank the pair. */
+        float ext = textured ? 5.0f * plane_sigma : stack_extent(&st[rgb ? 0 : (nst == 3 ? 1 : 0)], tile);
         if (probe_init(&pr, tile, 0.0f, isfinite(ext) ? 0.5f * ext : 0.0f, 0.0f) != 0)
             goto fail_read;
         pr.plane_sigma = plane_sigma;
