@@ -8,6 +8,10 @@
 B=${B:-build}
 TOOL=$B/dhpsf-caltool
 CC=${CC:-cc}
+# the compilers the headers are tried with, and flags for linking the library
+# (make check-sanitize: its sanitizer runtime, gcc only; scripts/sanitize-run.sh)
+CALTOOL_CCS=${CALTOOL_CCS:-"$CC clang"}
+TEST_LDFLAGS=${TEST_LDFLAGS:-}
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$(dirname "$here")")
 [ -x "$TOOL" ] && [ -f "$B/libdhpsf.a" ] || { echo "caltool_test: build $TOOL and $B/libdhpsf.a first"; exit 1; }
@@ -66,12 +70,12 @@ for cal in rgb mono; do
     cp "$T/h_blob.h" "$T/inc/calform.h"
     "$TOOL" convert "$src" "$T/inc/calblobh.h" --to blob-header --name calblobh || ko "$cal: blob-header failed"
     ncc=0
-    for cc in "$CC" clang; do
+    for cc in $CALTOOL_CCS; do
         command -v "$cc" >/dev/null 2>&1 || continue
         ncc=$((ncc + 1))
         exe=$T/forms_${cal}_$ncc
         if "$cc" -std=c99 -Wall -Wextra -Wpedantic -Werror -O2 -I"$root/include" -I"$T/inc" \
-            -o "$exe" "$here/caltool_forms.c" "$B/libdhpsf.a" -lm 2>"$T/ccerr"; then
+            -o "$exe" "$here/caltool_forms.c" "$B/libdhpsf.a" -lm $TEST_LDFLAGS 2>"$T/ccerr"; then
             ok "$cal: headers compile with $cc -std=c99 -Wall -Wextra -Wpedantic -Werror"
             if "$exe" "$T/$cal.norm.txt" "$T/$cal.bin"; then ok "$cal: five forms identical ($cc)"; else ko "$cal: forms differ ($cc)"; fi
         else
@@ -83,7 +87,7 @@ for cal in rgb mono; do
     printf '#include "calform.h"\n#include "calblobh.h"\nconst dhpsf_calib *other(void) { return &calform; }\n' >"$T/tu2.c"
     printf '#include "calform.h"\nconst dhpsf_calib *other(void);\nint main(void) { return other() != &calform ? 0 : 1; }\n' >"$T/tu1.c"
     if "$CC" -std=c99 -Wall -Wextra -Wpedantic -Werror -I"$root/include" -I"$T/inc" -o "$T/tu" "$T/tu1.c" "$T/tu2.c" \
-        "$B/libdhpsf.a" -lm && "$T/tu"; then ok "$cal: header usable from two files"; else ko "$cal: header in two files"; fi
+        "$B/libdhpsf.a" -lm $TEST_LDFLAGS && "$T/tu"; then ok "$cal: header usable from two files"; else ko "$cal: header in two files"; fi
 done
 
 "$TOOL" info "$T/rgb.bin" >"$T/info" && grep -q '^channels   3' "$T/info" && grep -q 'CRC-32 0x[0-9a-f]\{8\} (verified)' "$T/info" &&
