@@ -161,14 +161,12 @@ static void env_wxh(const char *name, int *w, int *h)
     *h = (int)b;
 }
 
-static void init(void)
+/* the C library's functions (any time: needs no environment) */
+static void resolve(void)
 {
-    fakedev_config cfg;
-    fakedev_sys sys;
-    char err[256];
-    const char *v;
-    int flag = 0;
-    state = 1;
+    static int done;
+    if (done) return;
+    done = 1;
     RESOLVE(real_open, "open");
     RESOLVE(real_open64, "open64");
     RESOLVE(real_open_2, "__open_2");
@@ -183,6 +181,17 @@ static void init(void)
     RESOLVE(real_munmap, "munmap");
     RESOLVE(real_poll, "poll");
     RESOLVE(real_poll_chk, "__poll_chk");
+}
+
+static void init(void)
+{
+    fakedev_config cfg;
+    fakedev_sys sys;
+    char err[256];
+    const char *v;
+    int flag = 0;
+    state = 1;
+    resolve();
     if (!real_open || !real_close || !real_ioctl || !real_mmap || !real_munmap || !real_poll)
         die("cannot find the C library's functions%s", "");
     fakedev_defaults(&cfg);
@@ -220,6 +229,21 @@ static void init(void)
 static int ready(void)
 {
     if (state == 0) init();
+    return state == 2;
+}
+
+/* For the calls on a descriptor or a mapping: before the device was ever set
+ * up none can be the device's, so they go to the C library without reading
+ * the environment. A sanitizer runtime (make check-sanitize) maps memory from
+ * its own start-up in _dl_init, before the C library has set up getenv: the
+ * configuration read then would silently be the defaults. Only an open of a
+ * path, or our constructor, configures the device. */
+static int ready_fd(void)
+{
+    if (state == 0) {
+        resolve();
+        return 0;
+    }
     return state == 2;
 }
 
@@ -331,15 +355,17 @@ EXPORT int openat64(int dirfd, const char *path, int flags, ...)
 
 EXPORT int close(int fd)
 {
-    if (ready() && fakedev_is_fd(fd)) return fakedev_close(fd);
+    if (ready_fd() && fakedev_is_fd(fd)) return fakedev_close(fd);
     drop_alias(fd); /* an alias's own descriptor (an eventfd copy) */
     return real_close(fd);
 }
 
 EXPORT int dup(int fd)
 {
-    int dev = fd, r = real_dup(fd);
-    if (r >= 0 && ready() && dev_fd(&dev)) {
+    int dev = fd, r;
+    resolve();
+    r = real_dup(fd);
+    if (r >= 0 && ready_fd() && dev_fd(&dev)) {
         drop_alias(r);
         if (n_aliases == MAX_ALIASES) {
             real_close(r);
@@ -359,25 +385,25 @@ EXPORT int ioctl(int fd, unsigned long req, ...)
     va_start(ap, req);
     arg = va_arg(ap, void *);
     va_end(ap);
-    if (ready() && dev_fd(&fd)) return fakedev_ioctl(fd, req, arg);
+    if (ready_fd() && dev_fd(&fd)) return fakedev_ioctl(fd, req, arg);
     return real_ioctl(fd, req, arg);
 }
 
 EXPORT void *mmap(void *addr, size_t len, int prot, int flags, int fd, off_t off)
 {
-    if (ready() && dev_fd(&fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
+    if (ready_fd() && dev_fd(&fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
     return real_mmap(addr, len, prot, flags, fd, off);
 }
 
 EXPORT void *mmap64(void *addr, size_t len, int prot, int flags, int fd, off64_t off)
 {
-    if (ready() && dev_fd(&fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
+    if (ready_fd() && dev_fd(&fd)) return fakedev_mmap(addr, len, prot, flags, fd, (int64_t)off);
     return real_mmap64 ? real_mmap64(addr, len, prot, flags, fd, off) : real_mmap(addr, len, prot, flags, fd, (off_t)off);
 }
 
 EXPORT int munmap(void *addr, size_t len)
 {
-    if (ready() && fakedev_is_mapping(addr)) return fakedev_munmap(addr, len);
+    if (ready_fd() && fakedev_is_mapping(addr)) return fakedev_munmap(addr, len);
     return real_munmap(addr, len);
 }
 
@@ -407,12 +433,12 @@ static int fake_poll(struct pollfd *fds, nfds_t n, int timeout)
 
 EXPORT int poll(struct pollfd *fds, nfds_t n, int timeout)
 {
-    if (ready() && has_fake(fds, n)) return fake_poll(fds, n, timeout);
+    if (ready_fd() && has_fake(fds, n)) return fake_poll(fds, n, timeout);
     return real_poll(fds, n, timeout);
 }
 
 EXPORT int __poll_chk(struct pollfd *fds, nfds_t n, int timeout, size_t fdslen)
 {
-    if (ready() && has_fake(fds, n)) return fake_poll(fds, n, timeout);
+    if (ready_fd() && has_fake(fds, n)) return fake_poll(fds, n, timeout);
     return real_poll_chk ? real_poll_chk(fds, n, timeout, fdslen) : real_poll(fds, n, timeout);
 }
