@@ -135,18 +135,27 @@ static void run_scene(int W, int H, int tile, const unsigned char *label, int nl
     assert_int_equal(tu_process_float(ctx, img, W, H, (size_t)W, &sink), DHPSF_OK);
     assert_true(tu_capture_complete(&cap, 0));
     memset(st, 0, sizeof *st);
-    /* every valid tile, and those whose whole window lies in one region */
+    /* every valid tile, and those whose whole window lies in one region. Tile
+     * (k, j)'s window is tile×tile centred on (g.x0 + j·step_x, g.y0 + k·step_y)
+     * (dhpsf_grid): the border tiles' windows reach past the frame, where the
+     * library mirrors the frame's own pixels, so the part inside the frame,
+     * [x0, x1) × [y0, y1), is what the tile sees. */
     for (k = 0; k < g.rows; k++)
         for (j = 0; j < g.cols; j++) {
             const dhpsf_tile *t = &cap.tiles[k * g.cols + j];
-            int x0 = j * g.step_x, y0 = k * g.step_y, lab = label[y0 * W + x0], pure = 1;
-            for (y = y0; y < y0 + tile && pure; y += 4)
-                for (x = x0; x < x0 + tile; x += 4)
+            const int cx = g.x0 + j * g.step_x, cy = g.y0 + k * g.step_y;
+            const int x0 = cx - tile / 2 < 0 ? 0 : cx - tile / 2, x1 = cx + tile / 2 > W ? W : cx + tile / 2;
+            const int y0 = cy - tile / 2 < 0 ? 0 : cy - tile / 2, y1 = cy + tile / 2 > H ? H : cy + tile / 2;
+            int lab, pure = 1;
+            assert_true(x0 < x1 && y0 < y1);
+            lab = label[y0 * W + x0];
+            for (y = y0; y < y1 && pure; y += 4)
+                for (x = x0; x < x1; x += 4)
                     if (label[y * W + x] != lab) { pure = 0; break; }
             if (t->valid) {
                 int seen[256] = {0}, ok = 0;
-                for (y = y0; y < y0 + tile; y += 4)
-                    for (x = x0; x < x0 + tile; x += 4) seen[label[y * W + x]] = 1;
+                for (y = y0; y < y1; y += 4)
+                    for (x = x0; x < x1; x += 4) seen[label[y * W + x]] = 1;
                 for (l = 0; l < nlab; l++)
                     if (seen[l] && fabs(t->z_mm - z[l]) <= 2.0) ok = 1;
                 st->valid_tiles++;
@@ -208,9 +217,10 @@ static void report(const char *what, const e2e_stats *s)
 }
 
 /* Four depth quadrants on dead leaves, tile 128, q 4 (the demo's setup).
- * Measured: 100% of the 60 pure tiles valid, all within ±2 mm, median error
- * 0.10 mm, worst 0.30 mm; same for the pixels; 100% of all valid tiles
- * within 2 mm of a depth present in their window. */
+ * Measured (float build, windows where dhpsf_grid puts them): 100% of the
+ * 96 pure tiles valid, all within ±2 mm, median error 0.13 mm, worst
+ * 0.43 mm; pixels median 0.11 mm; 100% of the 141 valid tiles within 2 mm
+ * of a depth present in their window. */
 static void test_quadrants_tile128(void **state)
 {
     enum { W = 512, H = 384 };
@@ -237,8 +247,8 @@ static void test_quadrants_tile128(void **state)
 
 /* Eight horizontal depth stripes across the whole range, tile 64: more
  * depths, smaller tiles (flat leaves give fewer valid tiles), looser bounds.
- * Measured: 71% of 504 pure tiles valid, all of them within ±2 mm, median
- * error 0.17 mm, worst 0.82 mm; pixels 72.6% valid. */
+ * Measured (float build): 73% of 598 pure tiles valid, all of them within
+ * ±2 mm, median error 0.18 mm, worst 1.13 mm; pixels 81.8% valid. */
 static void test_stripes_tile64(void **state)
 {
     enum { W = 384, H = 768 };
