@@ -270,12 +270,16 @@ static void test_height_independent(void **state)
     tu_ws_free(&w);
 }
 
-/* Frames go in as float in the float build, as u16 in the fixed build. */
+/* Frames go in as float in the float build, as u16 in the fixed build:
+ * rows y0 .. y0 + rows - 1 of the g_rows-row test image, never past it. */
 static const float *g_img;
 static const uint16_t *g_u16;
+static int g_rows;
 static dhpsf_band band_at(int width, int y0, int rows)
 {
-    dhpsf_band b = tu_band_f32(g_img + (size_t)y0 * width, width, rows, (size_t)width);
+    dhpsf_band b;
+    assert_true(y0 >= 0 && rows >= 0 && y0 + rows <= g_rows);
+    b = tu_band_f32(g_img + (size_t)y0 * width, width, rows, (size_t)width);
     if (tu_fixed()) {
         b.type = DHPSF_SAMPLE_U16;
         b.plane[0] = g_u16 + (size_t)y0 * width;
@@ -307,6 +311,7 @@ static void test_stream_states(void **state)
     for (i = 0; i < width * height; i++) u8[i] = (unsigned char)img[i];
     g_img = img;
     g_u16 = u16;
+    g_rows = height;
     memset(tile, 0, sizeof tile);
     ctx = tu_ctx_new(&w, &cfg, &tc.cal, NULL);
     assert_non_null(ctx);
@@ -333,9 +338,10 @@ static void test_stream_states(void **state)
     assert_int_equal(dhpsf_push_rows(ctx, &band), DHPSF_OK);
     assert_int_equal(dhpsf_frame_end(ctx), DHPSF_ERR_STATE);                   /* 60 of 100 */
     assert_int_equal(dhpsf_estimate_tile(ctx, tile, 64, &t), DHPSF_ERR_STATE); /* busy streaming */
-    band = band_at(width, 60, 41);
-    band.rows = 41;
-    assert_int_equal(dhpsf_push_rows(ctx, &band), DHPSF_ERR_STATE);            /* 101 > 100 */
+    /* 41 rows when 40 are left: a band of 41 real rows (59..99 of the image;
+     * which rows they are does not matter to the state check) */
+    band = band_at(width, 59, 41);
+    assert_int_equal(dhpsf_push_rows(ctx, &band), DHPSF_ERR_STATE);            /* 60 + 41 > 100 */
     band = band_at(width, 60, 40);
     assert_int_equal(dhpsf_push_rows(ctx, &band), DHPSF_OK);
     band = band_at(width, 0, 1);
