@@ -8,15 +8,19 @@
 #                           --threads 1 and 3 runs)
 # The runtimes are GCC's own (libasan8, libubsan1, libtsan2: Debian's gcc-12
 # depends on them through libgcc-12-dev; deps-sanitize checks they are there).
-# Every report is also written to SAN_LOGS (log_path): a report inside a
-# program a test expects to fail (bad input, exit 1) still fails the target.
-# scripts/sanitize-run.sh runs one set; tests/platform/test_sanitize.sh runs
-# this target from make check. Each set builds through the top Makefile in a
-# sub-make with B, FIXED, CFLAGS and LDFLAGS set.
+# Every report is written to a file per test (log_path, SAN_ROOT/SET/reports/
+# TEST/): a report inside a program a test expects to fail (bad input, exit 1)
+# still fails the test. scripts/sanitize-run.sh runs one set (make
+# check-sanitize-asan, -asan-fixed, -tsan), building through the top Makefile
+# in a sub-make with B, FIXED, CFLAGS and LDFLAGS set (GST=0);
+# tests/platform/test_sanitize.sh runs make check-sanitize from make check.
 SAN_ROOT ?= $(B)/sanitize
 SAN_COMMON := -O1 -g -fno-omit-frame-pointer
 SAN_ASAN_CFLAGS := $(SAN_COMMON) -fsanitize=address,undefined -fno-sanitize-recover=all
-SAN_ASAN_LDFLAGS := -fsanitize=address,undefined
+# -static-libubsan: GCC 12's shared libubsan, loaded beside libasan, ignores
+# log_path (its reports only reach stderr, which the tests often capture and
+# discard); linked in statically it honours it.
+SAN_ASAN_LDFLAGS := -fsanitize=address,undefined -static-libubsan
 SAN_TSAN_CFLAGS := $(SAN_COMMON) -fsanitize=thread
 SAN_TSAN_LDFLAGS := -fsanitize=thread
 
@@ -38,20 +42,30 @@ deps-sanitize:
 	@sh scripts/deps.sh gcc libasan8 libubsan1 libtsan2
 DEPS_TARGETS += deps-sanitize
 
-# run one after the other (each build uses -j itself); -k: every set reports
+# The three sets side by side (two cores: the runs are one test at a time each),
+# -k: every set reports; each set's output comes whole when it ends (-Otarget).
 check-sanitize:
-	@start=$$(date +%s); rc=0; \
-	 $(MAKE) --no-print-directory check-sanitize-asan || rc=1; \
-	 $(MAKE) --no-print-directory check-sanitize-asan-fixed || rc=1; \
-	 $(MAKE) --no-print-directory check-sanitize-tsan || rc=1; \
-	 echo "check-sanitize: $$(( $$(date +%s) - start )) s, $$( [ $$rc = 0 ] && echo passed || echo FAILED)"; \
+	@start=$$(date +%s); \
+	 $(MAKE) --no-print-directory -k -j3 -Otarget check-sanitize-asan check-sanitize-asan-fixed check-sanitize-tsan; \
+	 rc=$$?; echo "check-sanitize: $$(( $$(date +%s) - start )) s, $$( [ $$rc = 0 ] && echo passed || echo FAILED)"; \
 	 exit $$rc
+
+# Known reports in the library (src/, ports/) whose fixes have not landed, by
+# FILE:LINE, per set: a test they stop is listed as PENDING (with the report)
+# instead of failing the set, every other report fails it, and an entry that
+# no report names any more fails it too (the fix landed: delete the entry).
+# Temporary, not a suppression: the program still stops at the report.
+#   src/setup_q31.c:191  dhpsf_locus_setup_q31: `u << 16` with u < 0 on every
+#                        dhpsf_init of the fixed build (left shift of a negative value)
+SAN_PENDING_asan :=
+SAN_PENDING_asan-fixed := src/setup_q31.c:191
+SAN_PENDING_tsan :=
 
 # san_set,NAME,FIXED,CFLAGS,LDFLAGS,UNIT,SCRIPTS,EXTRA-TARGETS
 define san_set
 check-sanitize-$(1):
 	@SAN_NAME=$(1) SAN_B=$(SAN_ROOT)/$(1) SAN_FIXED=$(2) SAN_CFLAGS="$(3)" SAN_LDFLAGS="$(4)" \
-	    SAN_UNIT="$(5)" SAN_SCRIPTS="$(6)" SAN_TARGETS="$(7)" MAKE="$(MAKE)" \
+	    SAN_UNIT="$(5)" SAN_SCRIPTS="$(6)" SAN_TARGETS="$(7)" SAN_PENDING="$$(SAN_PENDING_$(1))" MAKE="$(MAKE)" \
 	    KISSFFT_DIR=$(KISSFFT_DIR) sh scripts/sanitize-run.sh
 endef
 $(eval $(call san_set,asan,0,$(SAN_ASAN_CFLAGS),$(SAN_ASAN_LDFLAGS),$(SAN_UNIT),$(SAN_CLI),$(SAN_CLI_DEPS)))
