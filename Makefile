@@ -6,6 +6,7 @@
 #   make            library + tools (the tools also need libpng)
 #   make deps       installs the Debian packages of every target and fetches KissFFT (root)
 #   make check      make deps, then every test
+#   make check-sanitize  ASan+UBSan (float, FIXED=1) and TSan runs of the tests (mk/sanitize.mk)
 #   make demo       make deps, then simulated scene -> calibrate -> depth + restored image in out/demo
 #   make bench      timing figures, one "name value unit" per line
 #   make install    headers, libdhpsf.a, libdhpsf.so.*, dhpsf.pc and the tools (install-lib: no tools)
