@@ -1,8 +1,9 @@
 #!/bin/sh
 # One set of make check-sanitize (mk/sanitize.mk): builds the library, the
 # given unit tests and targets with sanitizer flags in SAN_B through the top
-# Makefile, runs the unit tests and the shell tests with tests/run.sh, and
-# fails if any test fails or any sanitizer wrote a report.
+# Makefile, runs the unit tests and the shell tests one at a time (each under
+# TEST_TIMEOUT, default 900 s, as tests/run.sh), and fails if any test fails
+# or any sanitizer wrote a report.
 # Environment (set by mk/sanitize.mk): SAN_NAME, SAN_B, SAN_FIXED, SAN_CFLAGS,
 # SAN_LDFLAGS, SAN_UNIT (test names), SAN_SCRIPTS (tests/*/test_*.sh),
 # SAN_TARGETS (more make targets; @B@ stands for SAN_B), SAN_PENDING (FILE:LINE
