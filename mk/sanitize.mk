@@ -55,10 +55,10 @@ check-sanitize:
 # instead of failing the set, every other report fails it, and an entry that
 # no report names any more fails it too (the fix landed: delete the entry).
 # Temporary, not a suppression: the program still stops at the report.
-#   src/setup_q31.c:191  dhpsf_locus_setup_q31: `u << 16` with u < 0 on every
-#                        dhpsf_init of the fixed build (left shift of a negative value)
+# (none: the fixed build's `u << 16` on a negative u, the last one, is fixed:
+# setup_q31.c's dhpsf_lag_angle multiplies)
 SAN_PENDING_asan :=
-SAN_PENDING_asan-fixed := src/setup_q31.c:191
+SAN_PENDING_asan-fixed :=
 SAN_PENDING_tsan :=
 
 # san_set,NAME,FIXED,CFLAGS,LDFLAGS,UNIT,SCRIPTS,EXTRA-TARGETS

@@ -5,13 +5,14 @@
 # line "N passed, N failed" (plus ", N skipped" when something was skipped)
 # and exits non-zero if any failed.
 #   B=build sh tests/run.sh build/tests/test_*
-# Environment: B (build dir, default build), TEST_TIMEOUT (seconds, default 900:
-# a hang guard; the qemu cross runs took over 300 s on a loaded 2-core machine),
+# Environment: B (build dir, default build), TEST_TIMEOUT (seconds, default 1800:
+# a hang guard; the qemu cross runs took over 300 s and the sanitizer builds and
+# runs (test_sanitize.sh) 650 s on a loaded 2-core machine),
 # RUN_SCRIPTS=0 (only the arguments, not the tests/KIND/test_*.sh).
 
 B=${B:-build}
 export B
-TEST_TIMEOUT=${TEST_TIMEOUT:-900}
+TEST_TIMEOUT=${TEST_TIMEOUT:-1800}
 here=$(dirname "$0")
 
 passed=0
