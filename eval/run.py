@@ -327,6 +327,62 @@ def score(sc, run_dir, set_name, case, step):
     return r
 
 
+def weighted_median(v, wt):
+    """The value at which the cumulative weight reaches half: the dominant
+    surface under a window (a mean would average across a jump)."""
+    o = np.argsort(v, kind="stable")
+    c = np.cumsum(wt[o])
+    return float(v[o][np.searchsorted(c, 0.5 * c[-1])])
+
+
+def oracle_depth(truth, m=256, step=64, stat="median"):
+    """Every tile of the core's grid (inner tiles and border tiles centred to
+    within M/4 of the edges: src/stream.c, dhpsf_axis_setup) given the true
+    depth under its window's part inside the frame, Hann-weighted: the
+    weighted median (the dominant surface) or mean; then the core's
+    interpolation to pixels (bilinear between tile centres, held beyond the
+    outermost)."""
+    h, w = truth.shape
+    e = -(-(m // 4) // step)
+    win1 = 0.5 * (1 - np.cos(2 * np.pi * np.arange(m) / (m - 1)))
+
+    def origins(n):
+        k1 = (n - m) // step
+        while m // 2 + k1 * step < n - 1 - m // 4:
+            k1 += 1
+        return [k * step for k in range(-e, k1 + 1)]
+
+    oy, ox = origins(h), origins(w)
+
+    def exact(y0, x0):
+        ys, xs = slice(max(0, y0), min(h, y0 + m)), slice(max(0, x0), min(w, x0 + m))
+        ww = np.outer(win1[ys.start - y0:ys.stop - y0], win1[xs.start - x0:xs.stop - x0])
+        t = truth[ys, xs]
+        if stat == "median":
+            return weighted_median(t.reshape(-1), ww.reshape(-1))
+        return float((t * ww).sum() / ww.sum())
+
+    t = np.array([[exact(y0, x0) for x0 in ox] for y0 in oy])
+    kr, kc = len(oy), len(ox)
+    yp = np.clip((np.arange(h) - m / 2 - oy[0]) / step, 0, kr - 1)
+    xp = np.clip((np.arange(w) - m / 2 - ox[0]) / step, 0, kc - 1)
+    y0 = np.minimum(np.floor(yp).astype(int), kr - 2)
+    x0 = np.minimum(np.floor(xp).astype(int), kc - 2)
+    fy, fx = (yp - y0)[:, None], (xp - x0)[None, :]
+    return (t[y0][:, x0] * (1 - fy) * (1 - fx) + t[y0][:, x0 + 1] * (1 - fy) * fx +
+            t[y0 + 1][:, x0] * fy * (1 - fx) + t[y0 + 1][:, x0 + 1] * fy * fx)
+
+
+def score_oracle(sc, m=256, step=64):
+    """The ceiling of a tile estimator on the core's grid: the dominant-surface
+    oracle (oracle_depth, median) scored like a method (textured pixels
+    within ±2 mm; it is valid everywhere)."""
+    truth, textured, _ = masks(sc, step)
+    z = oracle_depth(truth, m, step, "median")
+    nt = max(1, int(textured.sum()))
+    return {"textured_px": int(textured.sum()), "within2": float((textured & (np.abs(z - truth) <= 2)).sum() / nt)}
+
+
 def tile_errors(csv_path, truth, m, step):
     """(conf, |error| mm, valid, window crosses a depth jump) per depth tile,
     against the Hann-weighted mean truth under its window (the confidence
@@ -408,6 +464,7 @@ def run_case(case, cals, tex, out, logf, sets):
         if s.startswith("paper"):
             paper_border(d, s, step * 4, step)
         res[s] = score(sc, d, s, case, step)
+    res["oracle256"] = score_oracle(sc)
     return res
 
 
@@ -455,15 +512,18 @@ def num(v, dec=2):
 
 def table(cases, results, sets):
     print("| case | texture | shape | el | cal | photons/read/bits | colour | method | coverage % | "
-          "within 1 / 2 / 5 mm % | precision ±2 mm % | RMSE mm | flat rejected % | PSNR coded → restored dB | gain dB |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "within 1 / 2 / 5 mm % | oracle ±2 mm % | of oracle % | precision ±2 mm % | RMSE mm | flat rejected % | "
+          "PSNR coded → restored dB | gain dB |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for c in cases:
+        o = results[c["id"]].get("oracle256", {}).get("within2")
         for s in sets:
             r = results[c["id"]][s]
-            print("| %s | %s | %s | %s | %d mm | %d/%g/%d | %s | %s | %s | %s / %s / %s | %s | %s | %s | %s → %s | %s |" % (
+            print("| %s | %s | %s | %s | %d mm | %d/%g/%d | %s | %s | %s | %s / %s / %s | %s | %s | %s | %s | %s | %s → %s | %s |" % (
                 c["id"], c["texture"], c["shape"], c["element"], c["cal_step"], c["photons"], c["read"],
                 c["bits"], c["colour"], s, pct(r["coverage"]), pct(r["within1"]), pct(r["within2"]),
-                pct(r["within5"]), pct(r["precision2"]), num(r["rmse"]), pct(r["flat_reject"]),
+                pct(r["within5"]), pct(o), pct(r["within2"] / o) if o else "-", pct(r["precision2"]),
+                num(r["rmse"]), pct(r["flat_reject"]),
                 num(r["psnr_coded"]), num(r["psnr_restored"]), num(r["gain"])))
 
 
@@ -481,19 +541,31 @@ def pooled(cases, results, s):
 
 def summary(cases, results, label):
     print("\n**%s (%d cases), pooled over pixels:**\n" % (label, len(cases)))
-    print("| method | coverage % | within ±2 mm % of textured | precision ±2 mm % | flat rejected % | "
-          "gain mean / min dB |")
-    print("|---|---|---|---|---|---|")
-    for s in ("ours256", "paper256", "ours128"):
+    tp = sum(results[c["id"]]["oracle256"]["textured_px"] for c in cases)
+    ow = sum(results[c["id"]]["oracle256"]["within2"] * results[c["id"]]["oracle256"]["textured_px"]
+             for c in cases) / max(1, tp)
+    print("| method | coverage % | within ±2 mm % of textured | of the oracle % | precision ±2 mm % | "
+          "flat rejected % | gain mean / min dB |")
+    print("|---|---|---|---|---|---|---|")
+    print("| oracle256 (dominant surface) | 100.0 | %s | 100.0 | %s | - | - |" % (pct(ow), pct(ow)))
+    for s in ("ours256", "paper256", "ours128", "ungated256"):
         if s not in results[cases[0]["id"]]:
             continue
         p = pooled(cases, results, s)
-        print("| %s | %s | %s | %s | %s | %s / %s |" % (s, pct(p["coverage"]), pct(p["within2"]),
-              pct(p["precision2"]), pct(p["flat_reject"]), num(p["gain_mean"]), num(p["gain_min"])))
+        print("| %s | %s | %s | %s | %s | %s | %s / %s |" % (s, pct(p["coverage"]), pct(p["within2"]),
+              pct(p["within2"] / ow) if ow else "-", pct(p["precision2"]), pct(p["flat_reject"]),
+              num(p["gain_mean"]), num(p["gain_min"])))
     if "paper256" not in results[cases[0]["id"]]:
         return
     o = pooled(cases, results, "ours256")
+    low = [c["id"] for c in cases if results[c["id"]]["oracle256"]["within2"] >= 0.5 and
+           results[c["id"]]["ours256"]["within2"] < 0.8 * results[c["id"]]["oracle256"]["within2"]]
     checks = [
+        ("within ±2 mm >= 90% of the dominant-surface oracle, pooled", o["within2"] >= 0.9 * ow,
+         "%s of %s (%s%%)" % (pct(o["within2"]), pct(ow), pct(o["within2"] / ow) if ow else "-")),
+        ("within ±2 mm >= 80% of the oracle on every case whose oracle >= 50%", not low,
+         "below on " + (",".join(low) if low else "none")),
+        ("precision >= 90% within ±2 mm (issue 18)", o["precision2"] >= 0.90, pct(o["precision2"])),
         ("coverage >= 90% of textured pixels", o["coverage"] >= 0.90, pct(o["coverage"])),
         ("precision >= 95% within ±2 mm", o["precision2"] >= 0.95, pct(o["precision2"])),
         ("flat pixels invalid >= 95%", not (o["flat_reject"] < 0.95), pct(o["flat_reject"])),
@@ -545,6 +617,7 @@ def main():
     args = sys.argv[1:]
     out = "out/eval"
     only = None
+    report = False
     sets = ["ours256", "paper256", "ours128"]
     i = 0
     while i < len(args):
@@ -554,12 +627,28 @@ def main():
             only = set(args[i + 1].split(",")); i += 1
         elif args[i] == "--sets":
             sets = args[i + 1].split(","); i += 1
+        elif args[i] == "--report":
+            report = True
         else:
-            sys.exit("usage: eval/run.py [--cases ID,...] [--sets SET,...] [--out DIR]")
+            sys.exit("usage: eval/run.py [--cases ID,...] [--sets SET,...] [--out DIR] [--report]\n"
+                     "  --report: no runs, the tables again from DIR/results.json (the oracle added if missing)")
         i += 1
     for t in (SIM, CALIB, DHPSF):
         if not os.access(t, os.X_OK):
             sys.exit("eval: missing %s (build with: make B=%s tools)" % (t, B))
+    if report:
+        with open(os.path.join(out, "results.json")) as f:
+            j = json.load(f)
+        cases = [c for c in j["cases"] if only is None or c["id"] in only]
+        results = j["results"]
+        sets = [s for s in results[cases[0]["id"]] if s != "oracle256"]
+        for c in cases:
+            if "oracle256" not in results[c["id"]]:
+                results[c["id"]]["oracle256"] = score_oracle(os.path.join(out, c["id"], "scene"))
+        with open(os.path.join(out, "results.json"), "w") as f:
+            json.dump({"cases": j["cases"], "results": results}, f)
+        print_report(cases, results, sets, {}, time.time())
+        return
     os.makedirs(out, exist_ok=True)
     logf = os.path.join(out, "log")
     open(logf, "w").close()
@@ -575,6 +664,10 @@ def main():
         results[c["id"]] = run_case(c, cals, tex, out, logf, sets)
     with open(os.path.join(out, "results.json"), "w") as f:
         json.dump({"cases": cases, "results": results}, f)
+    print_report(cases, results, sets, cals, t0)
+
+
+def print_report(cases, results, sets, cals, t0):
     held = [c for c in cases if c["split"] == "held"]
     dev = [c for c in cases if c["split"] == "dev"]
     print("## Held-out third (never used to choose a default)\n")
