@@ -57,10 +57,10 @@ ELEMENTS = {
 OPTIONS = {
     "ours256": ["--tile", "256", "--q", "4"],
     "paper256": ["--tile", "256", "--q", "4", "--peak", "cog", "--wiener-sigma", "18", "--snr", "33",
-                 "--conf-min", "1e-6"],
+                 "--conf-min", "none", "--tex-min", "none"],
     "ours128": ["--tile", "128", "--q", "4"],
     # development only (--sets): every tile with a peak, for the confidence curve
-    "ungated256": ["--tile", "256", "--q", "4", "--conf-min", "1e-6"],
+    "ungated256": ["--tile", "256", "--q", "4", "--conf-min", "none", "--tex-min", "none"],
     # development only (--sets): the restoration on the q = 2 grid of the depth tiles (issue #10)
     "rq2_256": ["--tile", "256", "--q", "4", "--restore-q", "2"],
 }

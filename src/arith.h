@@ -75,6 +75,7 @@ static inline int32_t s_q(float v, int frac)
     return dhpsf_f32bits_to_q(b, frac, NULL);
 }
 #define S_CFG_PX(v) s_q((v), 16)
+#define S_CFG_Q16(v) s_q((v), 16)
 /* ⌊g²⌋ of a Q16 length, in squared lags */
 #define S_PX2_INT(g) ((int)(((int64_t)(g) * (g)) >> 32))
 static inline float s_fbits(uint32_t b)
@@ -140,6 +141,7 @@ typedef double dhpsf_d;
 #define S_LOG_INF 1e30f
 #define S_MID(a, b) (0.5f * ((a) + (b)))
 #define S_CFG_PX(v) (v)
+#define S_CFG_Q16(v) ((int32_t)((v) * 65536.0f))
 #define S_PX2_INT(g) ((int)((g) * (g)))
 
 static inline float s_abs_diff(float a, float b) { return fabsf(a - b); }

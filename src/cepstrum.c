@@ -50,6 +50,30 @@ static dhpsf_s fit_offset(dhpsf_s fl, dhpsf_s f0, dhpsf_s fr)
 #endif
 }
 
+/* Is there signal? The tile's mean log power over the rings that carry the
+ * lobe pair (tex_lo..tex_hi, setup.c) against its mean over the noise band
+ * (the rings above the optical cut-off that the Wiener filter measures the
+ * noise on: ring_noise, rings.c), from the log power the cepstrum is made
+ * of. A flat tile has noise in both (difference ≈ 0 up to a few hundredths
+ * of a nat); a textured one nats more in its band. Nothing else decides
+ * "flat". */
+static int textured(const dhpsf_ctx *ctx)
+{
+    const int total = ctx->nh * ctx->m, lo = ctx->tex_lo, hi = ctx->tex_hi, nr = ctx->ring_noise;
+    const unsigned char *ring = ctx->ring_of;
+    const dhpsf_s *lp = ctx->s.logp;
+    dhpsf_d sb = 0, sn = 0;
+    int i, nb = 0, nn = 0;
+    if (!ctx->tex_on) return 1;
+    for (i = 0; i < total; i++) {
+        const int k = ring[i];
+        if (k >= nr) { sn += lp[i]; nn++; }
+        else if (k >= lo && k <= hi) { sb += lp[i]; nb++; }
+    }
+    if (nb == 0 || nn == 0) return 1;
+    return sb / nb - sn / nn >= ctx->tex_min;
+}
+
 void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
 {
     dhpsf_scratch *s = &ctx->s;
@@ -57,7 +81,7 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
     const dhpsf_s lo2 = ctx->ann_lo2, hi2 = ctx->ann_hi2;
     dhpsf_s *cep = s->cep, best = S_MIN, med, mad, rival, su_px, sv_px;
     dhpsf_w spread;
-    int i, u, v, nsel = 0, bu = 0, bv = 0;
+    int i, u, v, nsel = 0, bu = 0, bv = 0, tex = 1, off_top = 0;
 
     {
         dhpsf_pow peak = 0;
@@ -67,6 +91,7 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
         }
         dhpsf_log_power(ctx, peak);
     }
+    if (locus) tex = textured(ctx);
     dhpsf_fft2_inverse_sym_partial(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
 
     for (v = -r; v <= r; v++)
@@ -98,10 +123,14 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
     mad = dhpsf_median(s->sel, nsel);
     spread = S_SPREAD(mad);
     if (!(best > med) || !(spread > 0)) return;
-    /* Confidence: the peak's margin over its strongest rival — any lag off
-     * the locus (an object periodicity, a straight edge) or another place
-     * on it farther than the guard — in units of the annulus's robust
-     * spread. An ambiguous tile scores near zero whatever its peak height. */
+    /* Which depth? The locus peak. Its confidence is its margin over the
+     * strongest other place on the locus (farther than the guard: another
+     * angle, so another depth), in units of the annulus's robust spread:
+     * only a second depth of equal standing makes a tile ambiguous (a
+     * periodic texture whose period falls on the locus). Lags off the locus
+     * (an object's periodicity, a straight edge, a second surface's
+     * texture) are no depth and no rival, unless one stands above the locus
+     * peak: then the pair cannot be told from the object's period (off_top). */
     rival = med;
     if (locus) {
         const int g2 = ctx->locus_guard2;
@@ -109,10 +138,11 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
             for (u = -r; u <= r; u++) {
                 const int mk = ctx->locus[(v + r) * w + (u + r)];
                 dhpsf_s val;
-                if (mk == LOCUS_NONE || mk == LOCUS_GUARD) continue;
+                if (mk == LOCUS_OFF && cep[(v + r) * w + (u + r)] > best) off_top = 1;
+                if (mk != LOCUS_BAND) continue;
                 val = cep[(v + r) * w + (u + r)];
                 if (!(val > rival)) continue;
-                if (mk == LOCUS_BAND) {
+                {
                     const int d1 = (u - bu) * (u - bu) + (v - bv) * (v - bv);
                     const int d2 = (u + bu) * (u + bu) + (v + bv) * (v + bv); /* point symmetry across v = 0 */
                     if (d1 <= g2 || d2 <= g2) continue;
@@ -150,5 +180,5 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
     }
     dhpsf_peak_polar(su_px, sv_px, &out->theta, &out->p);
     out->has_peak = 1;
-    out->valid = out->conf >= (locus ? ctx->conf_min : ctx->conf_min_annulus);
+    out->valid = tex && (!off_top || ctx->conf_min == 0) && out->conf >= (locus ? ctx->conf_min : ctx->conf_min_annulus);
 }

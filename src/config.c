@@ -11,7 +11,9 @@ static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
 /* The confidence threshold: the peak's margin over its strongest rival in
  * robust-spread units (cepstrum_*.c). Chosen on the development cases of
  * make eval (docs/accuracy.md: the confidence curve), never the held-out. */
-#define DHPSF_CONF_MIN_DEFAULT 3
+#define DHPSF_CONF_MIN_DEFAULT 1
+/* nats of band log power over the noise band's (docs/accuracy.md: chosen on the development cases) */
+#define DHPSF_TEX_MIN_DEFAULT 1.0
 
 /* Reports the rejected member; `given` is the caller's value (0 = defaulted). */
 static dhpsf_err reject(dhpsf_problem *why, dhpsf_err code, const char *field, int given, const char *rule)
@@ -32,7 +34,7 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
 {
     dhpsf_err e;
     int big, small;
-    dhpsf_real lo, hi, sm, sig, snr, conf;
+    dhpsf_real lo, hi, sm, sig, snr, conf, tex;
     const dhpsf_config u = *c;   /* what the caller gave */
     if (why) { why->field = NULL; why->index = -1; why->calib = 0; why->defaulted = 0; why->rule = NULL; }
     e = dhpsf_calib_check(cal, why);
@@ -66,7 +68,10 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     if (real_is_zero(c->wiener_snr)) snr = G(cal->wiener_snr) > 0 ? G(cal->wiener_snr) : 0;
     conf = G(c->conf_min);
     if (real_is_zero(c->conf_min)) conf = G(cal->conf_min) > 0 ? G(cal->conf_min) : REAL(DHPSF_CONF_MIN_DEFAULT);
-    else if (conf < 0 && real_finite(c->conf_min)) conf = 0;
+    else if (conf < 0 && real_finite(c->conf_min)) conf = REAL(-1);   /* stays negative: resolving twice keeps it */
+    tex = G(c->tex_min);
+    if (real_is_zero(c->tex_min)) tex = REAL(DHPSF_TEX_MIN_DEFAULT);
+    else if (tex < 0 && real_finite(c->tex_min)) tex = REAL(-1);
     if (c->restore_q == 0 || c->depth_only) c->restore_q = c->q;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
@@ -77,6 +82,7 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     c->wiener_sigma = real_put(sig);
     c->wiener_snr = real_put(snr);
     c->conf_min = real_put(conf);
+    c->tex_min = real_put(tex);
 
     if (c->width < 1 || c->width > 65536) BAD(DHPSF_ERR_ARG, "width", 1, "in [1, 65536] px");
     if (c->planes != 1 && c->planes != 3) BAD(DHPSF_ERR_FORMAT, "planes", u.planes, "1 or 3");
@@ -105,7 +111,9 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     if (c->median != 1 && c->median != 3 && c->median != 5) BAD(DHPSF_ERR_ARG, "median", u.median, "1, 3 or 5");
     if (c->peak != DHPSF_PEAK_FIT && c->peak != DHPSF_PEAK_COG)
         BAD(DHPSF_ERR_ARG, "peak", u.peak, "DHPSF_PEAK_FIT or DHPSF_PEAK_COG");
-    if (!(conf >= 0 && conf <= REAL(1e6))) BAD(DHPSF_ERR_ARG, "conf_min", !real_is_zero(u.conf_min), "in [0, 1e6]");
+    if (!(tex == REAL(-1) || (tex > 0 && tex <= REAL(100))))
+        BAD(DHPSF_ERR_ARG, "tex_min", !real_is_zero(u.tex_min), "negative (no test) or in (0, 100] nats");
+    if (!(conf == REAL(-1) || (conf >= 0 && conf <= REAL(1e6)))) BAD(DHPSF_ERR_ARG, "conf_min", !real_is_zero(u.conf_min), "in [0, 1e6]");
     if (c->workers < 1 || c->workers > DHPSF_MAX_WORKERS)
         BAD(DHPSF_ERR_ARG, "workers", u.workers, "in [1, DHPSF_MAX_WORKERS] (64)");
     return DHPSF_OK;

@@ -99,9 +99,9 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
 #define FIELD(dst, T, count) do { T *p_ = CARVE(&k, T, count); if (c) c->dst = p_; } while (0)
     scratch(&k, c ? &c->s : NULL, m, nh, n, w, cfg->depth_only);
     FIELD(locus, unsigned char, w * w);
+    FIELD(ring_of, unsigned char, nh * m);   /* the texture test and the Wiener filter's rings */
     if (!cfg->depth_only) {
         FIELD(g_m, dhpsf_s, m); FIELD(g_n, dhpsf_s, nh);
-        FIELD(ring_of, unsigned char, nh * m);
         FIELD(acc, dhpsf_s, mulsz(mulsz((size_t)cfg->planes, (size_t)m), (size_t)cfg->width));
         FIELD(wx, dhpsf_s, cfg->width);
         FIELD(row_out, float, cfg->width);

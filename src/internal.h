@@ -133,6 +133,10 @@ struct dhpsf_ctx {
     dhpsf_s cog_r2;            /* max(1.5, s)²: squared centre-of-gravity radius (fixed: Q16) */
     int cog_irad;              /* ⌈max(1.5, s)⌉ */
     unsigned char *locus;      /* (2r+1)²: LOCUS_* class of each lag */
+    int tex_lo, tex_hi;        /* the texture test's lobe band: rings tex_lo..tex_hi (rings.c) */
+    int tex_on;                /* 0: no texture test (cfg.tex_min negative) */
+    dhpsf_d tex_min;           /* band over noise mean log power, the build's log units (float: nats;
+                                  fixed: log2 Q24, as s.logp) */
     int locus_guard2;          /* squared lag distance within which a lag belongs to the peak */
     dhpsf_s inv_snr;           /* fixed: Q30 */
     int depth_plane;

@@ -26,7 +26,6 @@ static void restoration(dhpsf_ctx *ctx)
 {
     const dhpsf_config *c = &ctx->cfg;
     int i, x, j, nn = 0, nlo = 0, nhi = 0;
-    dhpsf_rings_setup(ctx);
     for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) nn += ctx->ring_count[i];
     for (i = 0; i < DHPSF_RINGS; i++)
         ctx->ring_thr[i] = ctx->ring_count[i] > 0 && nn > 0 ? dhpsf_se3(ctx->ring_count[i], nn, 0) : 0;
@@ -41,6 +40,22 @@ static void restoration(dhpsf_ctx *ctx)
         }
         ctx->wx[x] = S_RECIP_W(sum);
     }
+}
+
+/* The texture test's lobe band (cepstrum.c): the rings where the lobe's
+ * spectrum Ĥ0 = exp(−f²/(2σ̂²)) is above e^-2, f ≤ 2σ̂ frequency indices of
+ * max(M, N), i.e. 90ρ ≤ 180·σ̂/max(M, N); from frequency index 5 (ring 2 at
+ * M = 256: a shading gradient's window leakage lies below), below the noise
+ * band. In integers from σ̂ in
+ * Q16 (S_CFG_Q16), so both builds use the same rings. */
+static void texture_band(dhpsf_ctx *ctx)
+{
+    const int big = ctx->m > ctx->n ? ctx->m : ctx->n;
+    int hi = (int)((180 * (int64_t)S_CFG_Q16(ctx->cfg.wiener_sigma)) / ((int64_t)big << 16));
+    if (hi > ctx->ring_noise - 1) hi = ctx->ring_noise - 1;
+    if (hi < 3) hi = 3;
+    ctx->tex_lo = (450 + big - 1) / big > 2 ? (450 + big - 1) / big : 2;
+    ctx->tex_hi = hi;
 }
 
 /* Lag classes (internal.h). The band: lags within 1 + s of the calibrated
@@ -118,7 +133,9 @@ void dhpsf_setup(dhpsf_ctx *ctx)
     dhpsf_setup_tab(ctx);
     dhpsf_setup_arith(ctx);
     fallback(ctx);
+    dhpsf_rings_setup(ctx);
     if (!ctx->cfg.depth_only) restoration(ctx);
     locus(ctx);
+    texture_band(ctx);
     columns(ctx);
 }

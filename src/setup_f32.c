@@ -16,7 +16,9 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
         for (i = 0; i < 2 * ctx->ks + 1; i++) sum += ctx->gauss[i];
         for (i = 0; i < 2 * ctx->ks + 1; i++) ctx->gauss[i] /= sum;
     }
-    ctx->conf_min = c->conf_min;
+    ctx->conf_min = c->conf_min > 0.0f ? c->conf_min : 0.0f;   /* negative: every tile with a peak */
+    ctx->tex_on = c->tex_min > 0.0f;
+    ctx->tex_min = c->tex_min;   /* nats, as s.logp */
     ctx->conf_min_annulus = (float)DHPSF_CONF_MIN_ANNULUS;
     {
         const float rc = c->smooth_px > 1.5f ? c->smooth_px : 1.5f;

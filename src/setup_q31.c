@@ -65,7 +65,9 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
         for (i = 0; i < 2 * ctx->ks + 1; i++) sum += ctx->gauss[i];
         ctx->gauss[ctx->ks] += 32768 - sum;
     }
-    ctx->conf_min = qf(c->conf_min, 16);
+    ctx->conf_min = qf(c->conf_min, 16) > 0 ? qf(c->conf_min, 16) : 0;   /* negative: every tile with a peak */
+    ctx->tex_on = qf(c->tex_min, 16) > 0;
+    ctx->tex_min = ((int64_t)qf(c->tex_min, 16) * 24204406) >> 16;   /* nats → log2 Q24 (2^24/ln 2), as s.logp */
     ctx->conf_min_annulus = DHPSF_CONF_MIN_ANNULUS << 16;
     {
         const int32_t rc = qf(c->smooth_px, 16) > 98304 ? qf(c->smooth_px, 16) : 98304;   /* max(1.5, s), Q16 */

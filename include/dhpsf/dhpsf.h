@@ -211,8 +211,8 @@ typedef struct {
     float wiener_snr;     /* SNR of the Wiener filter, [1, 1e6]; 0 → the calibration's, else
                              measured per tile and frequency ring from the frame's noise */
     int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 */
-    float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 3;
-                             negative → 0 (every tile with a peak is valid) */
+    float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 1;
+                             negative → −1 (resolved; every tile with a peak is valid) */
     int peak;             /* sub-pixel peak: DHPSF_PEAK_FIT (ours, default) or DHPSF_PEAK_COG
                              (the paper: centre of gravity of the s-neighbourhood); 0 → FIT */
     int workers;          /* per-worker scratch sets in the workspace: the most workers a
@@ -223,6 +223,11 @@ typedef struct {
                              grid). 2 halves the rows and columns of restoration tiles (the
                              periodic Hann window sums to a constant at 2); ignored, and
                              resolved to q, when depth_only */
+    float tex_min;        /* "is there signal?": a depth tile is flat (invalid) when the mean log
+                             power of its lobe band (rings 2 .. 180·σ̂/max(M,N) of 1/90 cycles/px)
+                             is less than tex_min nats above that of its noise band (above 0.456
+                             cycles/px, as the Wiener filter's); 0 → 1.0 (docs/accuracy.md);
+                             negative → no texture test */
 } dhpsf_config;
 
 #define DHPSF_MAX_WORKERS 64
@@ -301,9 +306,11 @@ typedef struct {
 typedef struct {
     float theta_deg;      /* raw estimate, [0, 180); NaN if no peak */
     float p_px;           /* raw estimate; NaN if no peak */
-    float conf;           /* (peak − median)/(1.4826·MAD) of the smoothed annulus; ≥ 0 */
+    float conf;           /* (locus peak − strongest other place on the locus)/(1.4826·MAD) of
+                             the smoothed annulus: the margin over a second depth; ≥ 0 */
     float z_mm;           /* after the median filter; NaN when invalid */
-    int32_t valid;        /* 1 when conf ≥ conf_min and θ is inside the calibrated range */
+    int32_t valid;        /* 1 when the tile has texture (tex_min), conf ≥ conf_min and θ is
+                             inside the calibrated range */
 } dhpsf_tile;
 
 /* What a sink receives. Rows arrive once each, in increasing y per kind. */

@@ -54,18 +54,20 @@ static void test_size_and_init(void **state)
         assert_int_equal(rc->planes, 1);
         assert_int_equal(rc->median, 3);
         assert_int_equal(rc->peak, DHPSF_PEAK_FIT);
-        assert_true(rc->conf_min == 3.0f && rc->wiener_snr == 0.0f);   /* SNR 0: measured per tile */
+        assert_true(rc->conf_min == 1.0f && rc->tex_min == 1.0f && rc->wiener_snr == 0.0f);   /* SNR 0: measured per tile */
         assert_true(fabsf(rc->annulus_lo_px - 0.85f * 6.5f) < 1e-4f && fabsf(rc->annulus_hi_px - 1.15f * 7.5f) < 1e-4f);
         assert_true(fabsf(rc->smooth_px - 0.75f * 1.3f) < 1e-4f);
         assert_true(fabsf(rc->wiener_sigma - 64.0f / (6.2831853f * 1.3f)) < 1e-3f);   /* σ̂ = M/(2πσ) */
     }
     assert_null(dhpsf_get_config(NULL));
-    /* conf_min < 0 means 0: every tile with a peak is valid */
+    /* conf_min < 0 resolves to −1 (kept by a second resolve): every tile with a peak is valid */
     {
         dhpsf_config r = cfg;
         r.conf_min = -1.0f;
         assert_int_equal(dhpsf_config_resolve(&r, &tc.cal), DHPSF_OK);
-        assert_true(r.conf_min == 0.0f);
+        assert_true(r.conf_min == -1.0f);
+        assert_int_equal(dhpsf_config_resolve(&r, &tc.cal), DHPSF_OK);
+        assert_true(r.conf_min == -1.0f);
     }
     tu_ws_free(&w);
     /* at a 16-byte (not 64-byte) aligned address too */

@@ -109,7 +109,10 @@ static void usage(FILE *f)
           "  --wiener-sigma S          width of the lobe spectrum H0, frequency indices\n"
           "  --snr X                   Wiener SNR, (0, 1e6]\n"
           "  --median N                median over the tile grid: 1 (off), 3, 5\n"
-          "  --conf-min C              tiles below this confidence are invalid (> 0)\n"
+          "  --conf-min C|none         tiles whose locus peak leads a second depth by less\n"
+          "                            are invalid (> 0; none: every tile with a peak)\n"
+          "  --tex-min T|none          tiles whose lobe band is less than T nats above the\n"
+          "                            noise band are flat, invalid (> 0; none: no test)\n"
           "  --peak fit|cog            sub-pixel cepstrum peak: Gaussian fit (default) or\n"
           "                            the paper's centre of gravity\n"
           "  --depth-only              no restoration\n"
@@ -221,8 +224,13 @@ static int apply_valued(options *o, const char *opt, const char *val)
         return parse_pos(opt, val, 1e4, &c->wiener_sigma);
     else if (strcmp(opt, "--snr") == 0)
         return parse_pos(opt, val, 1e6, &c->wiener_snr);
-    else if (strcmp(opt, "--conf-min") == 0)
+    else if (strcmp(opt, "--conf-min") == 0) {
+        if (strcmp(val, "none") == 0) { c->conf_min = -1.0f; return 0; }   /* negative: every tile with a peak */
         return parse_pos(opt, val, 1e6, &c->conf_min);
+    } else if (strcmp(opt, "--tex-min") == 0) {
+        if (strcmp(val, "none") == 0) { c->tex_min = -1.0f; return 0; }    /* negative: no texture test */
+        return parse_pos(opt, val, 100, &c->tex_min);
+    }
     else if (strcmp(opt, "--median") == 0) {
         if (tool_parse_int(val, 1, 5, &v) != 0 || v % 2 == 0)
             return bad_value(opt, val, "1, 3 or 5");
@@ -250,7 +258,7 @@ static int is_valued(const char *opt)
         "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
         "--depth-png16", "--ply", "--intrinsics",
         "--tile", "--tile-w", "--tile-h", "--q", "--restore-q", "--annulus", "--smooth", "--wiener-sigma",
-        "--snr", "--median", "--conf-min", "--peak", "--bayer", "--threads"};
+        "--snr", "--median", "--conf-min", "--tex-min", "--peak", "--bayer", "--threads"};
     size_t i;
     for (i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(opt, names[i]) == 0)
@@ -366,7 +374,7 @@ static const char *option_of(const char *field)
         { "tile_w", "--tile/--tile-w" }, { "tile_h", "--tile/--tile-h" }, { "q", "--q" }, { "restore_q", "--restore-q" },
         { "annulus_lo_px", "--annulus" }, { "annulus_hi_px", "--annulus" }, { "smooth_px", "--smooth" },
         { "wiener_sigma", "--wiener-sigma" }, { "wiener_snr", "--snr" }, { "median", "--median" },
-        { "conf_min", "--conf-min" }, { "peak", "--peak" }, { "depth_only", "--depth-only" },
+        { "conf_min", "--conf-min" }, { "tex_min", "--tex-min" }, { "peak", "--peak" }, { "depth_only", "--depth-only" },
         { "width", "the input's width" }, { "planes", "the input's planes" },
     };
     size_t i;
