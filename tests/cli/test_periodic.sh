@@ -8,6 +8,10 @@
 #    at most 4 % of the tiles valid, for each;
 #  - the control: the simulated coded scene of the same calibration gets a
 #    depth on at least half of its tiles (the gate is not simply shut).
+# Since issue 18 the confidence is the locus peak's margin over a second
+# place on the locus (a second depth), and an off-locus lag above the locus
+# peak makes the tile ambiguous: these frames have no lobe pair, so every
+# locus peak they give is an object period, and each stays rejected.
 # Exit 77 while the tools are not built.
 #   B=build sh tests/cli/test_periodic.sh
 
