@@ -1,6 +1,7 @@
 /* The float build's part of the cepstrum estimator (cepstrum.c). */
 #include <math.h>
 #include "internal.h"
+#include "logf_f32.h"
 
 void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
 {
@@ -8,8 +9,11 @@ void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
      * down that only keeps log() finite where the spectrum vanishes */
     const float eps = 1e-6f * peak + 1e-30f;
     const int total = ctx->nh * ctx->m;
+    const dhpsf_cpx *spec = ctx->s.spec;
+    float *logp = ctx->s.logp;
     int i;
-    for (i = 0; i < total; i++) ctx->s.logp[i] = logf(s_power(ctx->s.spec[i]) + eps);
+    /* dhpsf_logf (logf_f32.h): within 2 ulp of log, vectorised by the compiler */
+    for (i = 0; i < total; i++) logp[i] = dhpsf_logf(s_power(spec[i]) + eps);
 }
 
 float dhpsf_log_peak(float x) { return logf(x); }

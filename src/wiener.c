@@ -36,13 +36,11 @@
 static void ring_isnr(dhpsf_ctx *ctx)
 {
     dhpsf_scratch *s = &ctx->s;
-    const int total = ctx->nh * ctx->m;
-    const unsigned char *ring = ctx->ring_of;
     dhpsf_s *isr = s->ring_isnr;
     dhpsf_d sl[DHPSF_RINGS], nl = 0, lo = 0, hi = 0, dl;
     int i, nn = 0, nlo = 0, nhi = 0, closed = 0, coloured;
     for (i = 0; i < DHPSF_RINGS; i++) sl[i] = 0;
-    for (i = 0; i < total; i++) sl[ring[i]] += dhpsf_bin_log_power(s->spec[i]);
+    dhpsf_ring_log_sums(ctx, sl);
     for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) { nl += sl[i]; nn += ctx->ring_count[i]; }
     nl = nn > 0 ? nl / nn : 0;
     for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) {

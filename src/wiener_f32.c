@@ -3,10 +3,22 @@
  * tile only m + n/2 + 1 sines and cosines are evaluated, not m·n. */
 #include <math.h>
 #include "internal.h"
+#include "logf_f32.h"
 
-double dhpsf_bin_log_power(dhpsf_cpx z)
+/* Σ log(|z|² + 1e-30) per ring: the logs in float into s.logp (free once the
+ * cepstrum is done; dhpsf_logf, within 2 ulp of log), a loop the compiler
+ * vectorises, then summed per ring in double, a scalar scatter of one add
+ * per bin (float sums would cost the same here and lose up to ~1e-4 of a
+ * ring's mean over its ~2000 bins). */
+void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
 {
-    return log((double)z.r * z.r + (double)z.i * z.i + 1e-30);
+    const int total = ctx->nh * ctx->m;
+    const unsigned char *ring = ctx->ring_of;
+    const dhpsf_cpx *spec = ctx->s.spec;
+    float *lp = ctx->s.logp;
+    int i;
+    for (i = 0; i < total; i++) lp[i] = dhpsf_logf(spec[i].r * spec[i].r + spec[i].i * spec[i].i + 1e-30f);
+    for (i = 0; i < total; i++) sl[ring[i]] += lp[i];
 }
 
 double dhpsf_ratio_of(double d) { return exp(-d); }
