@@ -27,13 +27,14 @@ if command -v valgrind >/dev/null 2>&1; then
     # difference of the two runs, the largest first
     if command -v callgrind_annotate >/dev/null 2>&1; then
       for n in 1 2; do
-        callgrind_annotate --threshold=100 "$tmp/$arith.$n" 2>/dev/null |
-          awk '$1 ~ /^[0-9,]+$/ && $2 ~ /^\(/ { c = $1; gsub(",", "", c); f = $3; sub(/^.*:/, "", f); s[f] += c }
+        callgrind_annotate --auto=no --threshold=100 "$tmp/$arith.$n" 2>/dev/null |
+          awk '/file:function/ { p = 1; next }
+               p && $1 ~ /^[0-9,]+$/ { c = $1; gsub(",", "", c); sub(/^[^)]*\) +/, ""); f = $1; sub(/^.*:/, "", f); s[f] += c }
                END { for (f in s) print f, s[f] }' > "$tmp/$arith.fn.$n"
       done
       awk -v tiles="$tiles" -v a="$arith" 'NR == FNR { one[$1] = $2; next }
            { d = ($2 - one[$1]) / tiles; if (d > 20000) printf "%s_ir_per_tile_%s %.0f Ir\n", a, $1, d }' \
-        "$tmp/$arith.fn.1" "$tmp/$arith.fn.2" | sort -k2 -n -r | head -12
+        "$tmp/$arith.fn.1" "$tmp/$arith.fn.2" | sort -k2 -n -r | head -14
     fi
   done
   echo "fixed_over_float_instructions $(awk -v a="$ir_fixed" -v b="$ir_float" 'BEGIN { printf "%.2f", a / b }') ratio (target <= 1.3)"

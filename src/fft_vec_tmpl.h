@@ -20,9 +20,14 @@ typedef float vf __attribute__((vector_size(V * sizeof(float))));
 static vf loadu(const float *p) { vf v; memcpy(&v, p, sizeof v); return v; }
 static void storeu(float *p, vf v) { memcpy(p, &v, sizeof v); }
 
+/* The shuffles are inlined: called out of line, the V vectors pass through
+ * memory at every call (callgrind: 1.2 M instructions per tile in the calls
+ * alone with V = 8). */
+#define INLINE static inline __attribute__((always_inline))
+
 #if HAVE_SHUF
 /* r[i][j] -> r[j][i] */
-static void transpose(vf *r)
+INLINE void transpose(vf *r)
 {
 #if V == 4
     const vf t0 = SHUF(r[0], r[1], 0, 4, 1, 5), t1 = SHUF(r[0], r[1], 2, 6, 3, 7);
@@ -52,7 +57,7 @@ static void transpose(vf *r)
 }
 
 /* V complex numbers (re, im lanes) to and from 2V interleaved floats. */
-static void store_cpx(float *p, vf re, vf im)
+INLINE void store_cpx(float *p, vf re, vf im)
 {
 #if V == 4
     storeu(p, SHUF(re, im, 0, 4, 1, 5));
@@ -63,7 +68,7 @@ static void store_cpx(float *p, vf re, vf im)
 #endif
 }
 
-static void load_cpx(const float *p, vf *re, vf *im)
+INLINE void load_cpx(const float *p, vf *re, vf *im)
 {
     const vf a = loadu(p), b = loadu(p + V);
 #if V == 4
@@ -366,15 +371,20 @@ static void vec_inverse_sym_partial(const dhpsf_fft2 *f, const float *L, int r, 
      * both go back into the column blocks (lane = column), rows 0..w−1. */
     for (b = 0; 2 * b * V < nh; b++) {
         const vf *zr, *zi;
-        for (k = 0; k < m; k++) {
-            vf a, bb;
+        const vf zero = { 0.0f };
+        /* lane l: columns 2(bV + l) and 2(bV + l) + 1, each contiguous in k:
+         * V rows of V samples loaded, transposed to lane = column (columns
+         * past nh are zero) */
+        for (k = 0; k < m; k += V) {
+            vf ta[V], tb[V];
             for (l = 0; l < V; l++) {
                 const int c = 2 * (b * V + l);
-                a[l] = c < nh ? L[(size_t)c * m + k] : 0.0f;
-                bb[l] = c + 1 < nh ? L[(size_t)(c + 1) * m + k] : 0.0f;
+                ta[l] = c < nh ? loadu(L + (size_t)c * m + k) : zero;
+                tb[l] = c + 1 < nh ? loadu(L + (size_t)(c + 1) * m + k) : zero;
             }
-            p.xr[k] = a;
-            p.xi[k] = bb;
+            transpose(ta);
+            transpose(tb);
+            for (l = 0; l < V; l++) { p.xr[k + l] = ta[l]; p.xi[k + l] = tb[l]; }
         }
         if (CFFT_M(&p, 1, p.xr, p.xi, p.yr, p.yi)) { zr = p.yr; zi = p.yi; } else { zr = p.xr; zi = p.xi; }
         for (v = -r; v <= r; v++) {

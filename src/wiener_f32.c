@@ -49,30 +49,29 @@ void dhpsf_wiener_phases(dhpsf_ctx *ctx, float theta_deg, float p_px)
     }
 }
 
-/* The real filter first, in a loop simple enough to vectorise, then applied. */
+/* The real filter applied to column c in one loop the compiler vectorises;
+ * with the measured 1/SNR, the rings' values are gathered into s.wf first
+ * (a gather does not vectorise, the gain does). Same operations in the same
+ * order as the filter of one bin, so the results do not change. */
 void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m;
     const float inv_snr = ctx->inv_snr, *isr = s->ring_isnr;
+    const float *restrict ca = s->cos_a, *restrict sa = s->sin_a, *restrict gm = ctx->g_m;
     const unsigned char *ring = ctx->ring_of + (size_t)c * m;
-    const dhpsf_cpx *in = s->spec + (size_t)c * m;
-    dhpsf_cpx *o = s->spec2 + (size_t)c * m;
-    float *f = s->wf;
+    const dhpsf_cpx *restrict in = s->spec + (size_t)c * m;
+    dhpsf_cpx *restrict o = s->spec2 + (size_t)c * m;
+    float *restrict f = s->wf;
     int k;
     if (inv_snr > 0.0f)
-        for (k = 0; k < m; k++) {
-            float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-            f[k] = h / (h * h + inv_snr);
-        }
+        for (k = 0; k < m; k++) f[k] = inv_snr;
     else
-        for (k = 0; k < m; k++) {
-            float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-            f[k] = h / (h * h + isr[ring[k]]);
-        }
+        for (k = 0; k < m; k++) f[k] = isr[ring[k]];
     for (k = 0; k < m; k++) {
-        o[k].r = in[k].r * f[k];
-        o[k].i = in[k].i * f[k];
+        const float h = gn * gm[k] * (ca[k] * cb - sa[k] * sb), g = h / (h * h + f[k]);
+        o[k].r = in[k].r * g;
+        o[k].i = in[k].i * g;
     }
 }
 
