@@ -80,8 +80,12 @@ dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
                 re += o[c];
             }
         } else if (x0 >= 0 && x0 + n <= w) {
+            /* the product in a loop the compiler vectorises, then the row's
+             * sum in the same order as ever (a float sum does not vectorise
+             * without reassociating, which would change it) */
             const dhpsf_s *src = row + x0;
-            for (c = 0; c < n; c++) { dhpsf_s v = S_WIN(src[c], wm, wn[c]); o[c] = v; re += v; }
+            for (c = 0; c < n; c++) o[c] = S_WIN(src[c], wm, wn[c]);
+            for (c = 0; c < n; c++) re += o[c];
         } else {
             for (c = 0; c < n; c++) { dhpsf_s v = S_WIN(row[reflect(x0 + c, w)], wm, wn[c]); o[c] = v; re += v; }
         }
