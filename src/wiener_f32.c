@@ -10,6 +10,7 @@
  * vectorises, then summed per ring in double, a scalar scatter of one add
  * per bin (float sums would cost the same here and lose up to ~1e-4 of a
  * ring's mean over its ~2000 bins). */
+DHPSF_LOG_CLONES
 void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
 {
     const int total = ctx->nh * ctx->m;
