@@ -45,13 +45,21 @@ dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
     const dhpsf_s *wn = ctx->win_n;
     const int inside = y0 >= 0 && x0 >= 0 && y0 + m <= h && x0 + n <= w;
     int d[8] = { 0, 0, 0, 0, 0, 0, 0, 0 };
-    dhpsf_s f = 0;
+    dhpsf_s f = 0, *txr = ctx->s.rowout;
     dhpsf_d e = 0;
-    int r, c;
+    int r, c, c2 = 0, c3 = 0;
     fill = fill && !inside;
     if (fill) {
         dhpsf_tile_data_region(ctx, y0, x0, d);
         f = region_mean(ctx, plane, y0, x0, d);
+        /* the data region's columns c2..c3-1 and their taper (it depends on
+         * the column only), in s.rowout (n samples of scratch, free here) */
+        c2 = d[2] - x0 < 0 ? 0 : (d[2] - x0 > n ? n : d[2] - x0);
+        c3 = d[3] - x0 < c2 ? c2 : (d[3] - x0 > n ? n : d[3] - x0);
+        for (c = c2; c < c3; c++) {
+            const int x = x0 + c, dx = x - d[6] < d[7] - 1 - x ? x - d[6] : d[7] - 1 - x;
+            txr[c] = dx < n / 4 ? wn[2 * dx] : S_ONE_W;
+        }
     }
     for (r = 0; r < m; r++) {
         const int y = reflect(y0 + r, h);
@@ -72,13 +80,12 @@ dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
              * of tests/unit/test_cepstrum.c (3 false tiles at M/8). */
             const int yy = y0 + r, dy = yy - d[4] < d[5] - 1 - yy ? yy - d[4] : d[5] - 1 - yy;
             const dhpsf_s ty = dy < m / 4 ? ctx->win_m[2 * dy] : S_ONE_W;
-            for (c = 0; c < n; c++) {
-                const int x = x0 + c, dx = x - d[6] < d[7] - 1 - x ? x - d[6] : d[7] - 1 - x;
-                const dhpsf_s tx = dx < n / 4 ? wn[2 * dx] : S_ONE_W;
-                const dhpsf_s v = x < d[2] || x >= d[3] ? f : f + S_WIN(row[x] - f, ty, tx);
-                o[c] = S_WIN(v, wm, wn[c]);
-                re += o[c];
-            }
+            /* outside columns c2..c3-1 the fill, inside the blend; three
+             * loops the compiler vectorises, the row's sum in order after */
+            for (c = 0; c < c2; c++) o[c] = S_WIN(f, wm, wn[c]);
+            for (c = c2; c < c3; c++) o[c] = S_WIN(f + S_WIN(row[x0 + c] - f, ty, txr[c]), wm, wn[c]);
+            for (c = c3; c < n; c++) o[c] = S_WIN(f, wm, wn[c]);
+            for (c = 0; c < n; c++) re += o[c];
         } else if (x0 >= 0 && x0 + n <= w) {
             /* the product in a loop the compiler vectorises, then the row's
              * sum in the same order as ever (a float sum does not vectorise
