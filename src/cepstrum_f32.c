@@ -3,7 +3,7 @@
 #include "internal.h"
 #include "logf_f32.h"
 
-DHPSF_LOG_CLONES
+DHPSF_AVX_CLONES
 void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
 {
     /* ε relative to the spectrum's peak (docs/algorithm.md §2.2): a floor 60 dB

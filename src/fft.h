@@ -32,6 +32,16 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
 #else
 #define DHPSF_FFT_AVX 0
 #endif
+/* The float build's per-sample loops the compiler vectorises (log power,
+ * Wiener gain, tile cut and overlap-add) are built twice there, for AVX
+ * (8 lanes) and the baseline (SSE2, 4 lanes), and the loader picks one
+ * (target_clones, an ELF ifunc): elementwise IEEE operations without FMA
+ * and sums kept in order, so both give the same bits. */
+#if DHPSF_FFT_AVX && defined(__ELF__) && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 6))
+#define DHPSF_AVX_CLONES __attribute__((target_clones("avx", "default")))
+#else
+#define DHPSF_AVX_CLONES
+#endif
 
 struct dhpsf_fft_vec_ops;
 

@@ -33,15 +33,7 @@
 #include <string.h>
 #include "fft.h"
 
-/* The loops calling dhpsf_logf are built twice on x86-64 with vector
- * transforms, for AVX (8 lanes) and the baseline (SSE2, 4 lanes), and the
- * loader picks one (GCC/Clang target_clones, an ifunc): elementwise IEEE
- * operations without FMA, so both give the same bits. */
-#if DHPSF_FFT_AVX && defined(__ELF__) && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 6))
-#define DHPSF_LOG_CLONES __attribute__((target_clones("avx", "default")))
-#else
-#define DHPSF_LOG_CLONES
-#endif
+/* The loops calling it are built for AVX besides (DHPSF_AVX_CLONES, fft.h). */
 
 static inline float dhpsf_logf(float x)
 {

@@ -39,6 +39,7 @@ static dhpsf_s region_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0, cons
     return s_region_mean(s, wr, wc);
 }
 
+DHPSF_AVX_CLONES
 dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
@@ -101,6 +102,7 @@ dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
     return dhpsf_tile_finish(ctx, e);
 }
 
+DHPSF_AVX_CLONES
 void dhpsf_tile_overlap_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu)
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;

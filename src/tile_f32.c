@@ -2,6 +2,7 @@
  * caller's tile, and the inverse's normalisation. */
 #include "internal.h"
 
+DHPSF_AVX_CLONES
 float dhpsf_tile_finish(dhpsf_ctx *ctx, double sum)
 {
     const int m = ctx->m, n = ctx->n;

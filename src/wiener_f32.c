@@ -10,7 +10,7 @@
  * vectorises, then summed per ring in double, a scalar scatter of one add
  * per bin (float sums would cost the same here and lose up to ~1e-4 of a
  * ring's mean over its ~2000 bins). */
-DHPSF_LOG_CLONES
+DHPSF_AVX_CLONES
 void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
 {
     const int total = ctx->nh * ctx->m;
@@ -54,6 +54,7 @@ void dhpsf_wiener_phases(dhpsf_ctx *ctx, float theta_deg, float p_px)
  * with the measured 1/SNR, the rings' values are gathered into s.wf first
  * (a gather does not vectorise, the gain does). Same operations in the same
  * order as the filter of one bin, so the results do not change. */
+DHPSF_AVX_CLONES
 void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
 {
     dhpsf_scratch *s = &ctx->s;
