@@ -36,8 +36,10 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
  * Wiener gain, tile cut and overlap-add) are built twice there, for AVX
  * (8 lanes) and the baseline (SSE2, 4 lanes), and the loader picks one
  * (target_clones, an ELF ifunc): elementwise IEEE operations without FMA
- * and sums kept in order, so both give the same bits. */
-#if DHPSF_FFT_AVX && defined(__ELF__) && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 6))
+ * and sums kept in order, so both give the same bits. GCC only: Clang 14
+ * emits the dispatcher as <name>.ifunc and no symbol of the plain name (nm),
+ * so callers in other files would not link. */
+#if DHPSF_FFT_AVX && defined(__ELF__) && !defined(__clang__) && defined(__GNUC__) && __GNUC__ >= 6
 #define DHPSF_AVX_CLONES __attribute__((target_clones("avx", "default")))
 #else
 #define DHPSF_AVX_CLONES
