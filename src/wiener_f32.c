@@ -3,6 +3,24 @@
  * tile only m + n/2 + 1 sines and cosines are evaluated, not m·n. */
 #include <math.h>
 #include "internal.h"
+#include "logf_f32.h"
+
+/* Σ log(|z|² + 1e-30) per ring: the logs in float into s.logp (free once the
+ * cepstrum is done; dhpsf_logf, within 2 ulp of log), a loop the compiler
+ * vectorises, then summed per ring in double, a scalar scatter of one add
+ * per bin (float sums would cost the same here and lose up to ~1e-4 of a
+ * ring's mean over its ~2000 bins). */
+DHPSF_AVX_CLONES
+void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
+{
+    const int total = ctx->nh * ctx->m;
+    const unsigned char *ring = ctx->ring_of;
+    const dhpsf_cpx *spec = ctx->s.spec;
+    float *lp = ctx->s.logp;
+    int i;
+    for (i = 0; i < total; i++) lp[i] = dhpsf_logf(spec[i].r * spec[i].r + spec[i].i * spec[i].i + 1e-30f);
+    for (i = 0; i < total; i++) sl[ring[i]] += lp[i];
+}
 
 double dhpsf_ratio_of(double d) { return exp(-d); }
 
@@ -32,30 +50,30 @@ void dhpsf_wiener_phases(dhpsf_ctx *ctx, float theta_deg, float p_px)
     }
 }
 
-/* The real filter first, in a loop simple enough to vectorise, then applied. */
+/* The real filter applied to column c in one loop the compiler vectorises;
+ * with the measured 1/SNR, the rings' values are gathered into s.wf first
+ * (a gather does not vectorise, the gain does). Same operations in the same
+ * order as the filter of one bin, so the results do not change. */
+DHPSF_AVX_CLONES
 void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m;
     const float inv_snr = ctx->inv_snr, *isr = s->ring_isnr;
+    const float *restrict ca = s->cos_a, *restrict sa = s->sin_a, *restrict gm = ctx->g_m;
     const unsigned char *ring = ctx->ring_of + (size_t)c * m;
-    const dhpsf_cpx *in = s->spec + (size_t)c * m;
-    dhpsf_cpx *o = s->spec2 + (size_t)c * m;
-    float *f = s->wf;
+    const dhpsf_cpx *restrict in = s->spec + (size_t)c * m;
+    dhpsf_cpx *restrict o = s->spec2 + (size_t)c * m;
+    float *restrict f = s->wf;
     int k;
     if (inv_snr > 0.0f)
-        for (k = 0; k < m; k++) {
-            float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-            f[k] = h / (h * h + inv_snr);
-        }
+        for (k = 0; k < m; k++) f[k] = inv_snr;
     else
-        for (k = 0; k < m; k++) {
-            float h = gn * ctx->g_m[k] * (s->cos_a[k] * cb - s->sin_a[k] * sb);
-            f[k] = h / (h * h + isr[ring[k]]);
-        }
+        for (k = 0; k < m; k++) f[k] = isr[ring[k]];
     for (k = 0; k < m; k++) {
-        o[k].r = in[k].r * f[k];
-        o[k].i = in[k].i * f[k];
+        const float h = gn * gm[k] * (ca[k] * cb - sa[k] * sb), g = h / (h * h + f[k]);
+        o[k].r = in[k].r * g;
+        o[k].i = in[k].i * g;
     }
 }
 
