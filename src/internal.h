@@ -251,12 +251,13 @@ void dhpsf_peak_polar(dhpsf_s su, dhpsf_s sv, dhpsf_s *theta, dhpsf_s *p);
 /* wiener.c: ctx->s.spec -> ctx->s.spec2 filtered for lobe pair (theta, p),
  * with the tile's measured 1/SNR per ring (config wiener_snr 0). */
 void dhpsf_wiener_apply(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
-/* wiener_{f32,q31}.c: the sums of the bins' log powers of ctx->s.spec per
- * ring (sl[DHPSF_RINGS], zeroed by the caller), N/P from its log ratio, the
+/* wiener_{f32,q31}.c: the sums of the log powers of the total bins of spec
+ * per ring (sl[DHPSF_RINGS], zeroed by the caller; scratch: total samples the
+ * float build keeps its logs in), N/P from its log ratio, the
  * ring's 1/SNR from Ĥ0² and N/P (capped); the lobe pair's phase tables, the
  * gain of spectrum column c (with that column's cos, sin and Ĥ0 factor)
  * and the fixed build's block scaling of the result. */
-void dhpsf_ring_log_sums(dhpsf_ctx *ctx, dhpsf_d *sl);
+void dhpsf_ring_log_sums(const dhpsf_cpx *spec, const unsigned char *ring, int total, dhpsf_s *scratch, dhpsf_d *sl);
 dhpsf_d dhpsf_ratio_of(dhpsf_d d);
 dhpsf_s dhpsf_ring_isnr(dhpsf_s g2, dhpsf_d r);
 void dhpsf_wiener_phases(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);

@@ -40,7 +40,7 @@ static void ring_isnr(dhpsf_ctx *ctx)
     dhpsf_d sl[DHPSF_RINGS], nl = 0, lo = 0, hi = 0, dl;
     int i, nn = 0, nlo = 0, nhi = 0, closed = 0, coloured;
     for (i = 0; i < DHPSF_RINGS; i++) sl[i] = 0;
-    dhpsf_ring_log_sums(ctx, sl);
+    dhpsf_ring_log_sums(s->spec, ctx->ring_of, ctx->nh * ctx->m, s->logp, sl);
     for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) { nl += sl[i]; nn += ctx->ring_count[i]; }
     nl = nn > 0 ? nl / nn : 0;
     for (i = ctx->ring_noise; i < DHPSF_RINGS; i++) {

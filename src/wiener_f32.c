@@ -11,12 +11,8 @@
  * per bin (float sums would cost the same here and lose up to ~1e-4 of a
  * ring's mean over its ~2000 bins). */
 DHPSF_AVX_CLONES
-void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
+void dhpsf_ring_log_sums(const dhpsf_cpx *spec, const unsigned char *ring, int total, float *lp, double *sl)
 {
-    const int total = ctx->nh * ctx->m;
-    const unsigned char *ring = ctx->ring_of;
-    const dhpsf_cpx *spec = ctx->s.spec;
-    float *lp = ctx->s.logp;
     int i;
     for (i = 0; i < total; i++) lp[i] = dhpsf_logf(spec[i].r * spec[i].r + spec[i].i * spec[i].i + 1e-30f);
     for (i = 0; i < total; i++) sl[ring[i]] += lp[i];

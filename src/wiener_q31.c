@@ -7,20 +7,12 @@
  * just below 2^30: spec2 = gain · spec · 2^wiener_exp. */
 #include "internal.h"
 
-/* log2 |z|², Q24 */
-static int64_t bin_log_power(dhpsf_cpx z)
+/* Σ log2 |z|² per ring, Q24, bin by bin (no scratch needed) */
+void dhpsf_ring_log_sums(const dhpsf_cpx *spec, const unsigned char *ring, int total, int32_t *scratch, int64_t *sl)
 {
-    return dhpsf_log2_q24((uint64_t)((int64_t)z.r * z.r) + (uint64_t)((int64_t)z.i * z.i));
-}
-
-/* Σ log2 |z|² per ring, Q24 */
-void dhpsf_ring_log_sums(dhpsf_ctx *ctx, int64_t *sl)
-{
-    const int total = ctx->nh * ctx->m;
-    const unsigned char *ring = ctx->ring_of;
-    const dhpsf_cpx *spec = ctx->s.spec;
     int i;
-    for (i = 0; i < total; i++) sl[ring[i]] += bin_log_power(spec[i]);
+    (void)scratch;
+    for (i = 0; i < total; i++) sl[ring[i]] += dhpsf_log2_q24(s_power(spec[i]));
 }
 
 /* N/P = 2^-d, Q30, for d = log2(P/N) in Q24 */
