@@ -3,8 +3,7 @@
 #include "internal.h"
 #include "logf_f32.h"
 
-DHPSF_AVX_CLONES
-void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
+DHPSF_BODY void log_power_body(dhpsf_ctx *ctx, float peak)
 {
     /* ε relative to the spectrum's peak (docs/algorithm.md §2.2): a floor 60 dB
      * down that only keeps log() finite where the spectrum vanishes */
@@ -15,6 +14,18 @@ void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
     int i;
     /* dhpsf_logf (logf_f32.h): within 2 ulp of log, vectorised by the compiler */
     for (i = 0; i < total; i++) logp[i] = dhpsf_logf(s_power(spec[i]) + eps);
+}
+
+#if DHPSF_AVX_SPLIT
+DHPSF_TARGET_AVX static void log_power_avx(dhpsf_ctx *ctx, float peak) { log_power_body(ctx, peak); }
+#endif
+
+void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
+{
+#if DHPSF_AVX_SPLIT
+    if (dhpsf_cpu_avx()) { log_power_avx(ctx, peak); return; }
+#endif
+    log_power_body(ctx, peak);
 }
 
 float dhpsf_log_peak(float x) { return logf(x); }

@@ -33,16 +33,20 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
 #define DHPSF_FFT_AVX 0
 #endif
 /* The float build's per-sample loops the compiler vectorises (log power,
- * Wiener gain, tile cut and overlap-add) are built twice there, for AVX
- * (8 lanes) and the baseline (SSE2, 4 lanes), and the loader picks one
- * (target_clones, an ELF ifunc): elementwise IEEE operations without FMA
- * and sums kept in order, so both give the same bits. GCC only: Clang 14
- * emits the dispatcher as <name>.ifunc and no symbol of the plain name (nm),
- * so callers in other files would not link. */
-#if DHPSF_FFT_AVX && defined(__ELF__) && !defined(__clang__) && defined(__GNUC__) && __GNUC__ >= 6
-#define DHPSF_AVX_CLONES __attribute__((target_clones("avx", "default")))
+ * Wiener gain, tile cut and overlap-add) are built twice there: each body
+ * (DHPSF_BODY, always inlined) into an AVX function (8 lanes) and into the
+ * baseline (SSE2, 4 lanes), and the exported name calls the AVX one when the
+ * CPU has AVX. Elementwise IEEE operations without FMA and sums kept in
+ * order, so both give the same bits. (Not target_clones: GCC 12 exports its
+ * ifunc whatever the visibility, tests/platform/test_abi.sh.) */
+#if DHPSF_FFT_AVX && (defined(__GNUC__) || defined(__clang__))
+#define DHPSF_AVX_SPLIT 1
+#define DHPSF_TARGET_AVX __attribute__((target("avx")))
+#define DHPSF_BODY static inline __attribute__((always_inline))
+static inline int dhpsf_cpu_avx(void) { return __builtin_cpu_supports("avx"); }
 #else
-#define DHPSF_AVX_CLONES
+#define DHPSF_AVX_SPLIT 0
+#define DHPSF_BODY static inline
 #endif
 
 struct dhpsf_fft_vec_ops;

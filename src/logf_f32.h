@@ -33,9 +33,15 @@
 #include <string.h>
 #include "fft.h"
 
-/* The loops calling it are built for AVX besides (DHPSF_AVX_CLONES, fft.h). */
+/* The loops calling it are built for AVX besides (DHPSF_AVX_SPLIT, fft.h):
+ * always inlined, so that it is vectorised in either. */
+#if defined(__GNUC__) || defined(__clang__)
+#define DHPSF_LOGF_INLINE static inline __attribute__((always_inline))
+#else
+#define DHPSF_LOGF_INLINE static inline
+#endif
 
-static inline float dhpsf_logf(float x)
+DHPSF_LOGF_INLINE float dhpsf_logf(float x)
 {
     const float LN2_HI = 0.693145751953125f;          /* 16 significant bits */
     const float LN2_LO = 1.42860682030941723212e-6f;  /* log 2 − LN2_HI */

@@ -39,8 +39,7 @@ static dhpsf_s region_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0, cons
     return s_region_mean(s, wr, wc);
 }
 
-DHPSF_AVX_CLONES
-dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
+DHPSF_BODY dhpsf_s tile_extract_body(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const dhpsf_s *wn = ctx->win_n;
@@ -102,8 +101,19 @@ dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
     return dhpsf_tile_finish(ctx, e);
 }
 
-DHPSF_AVX_CLONES
-void dhpsf_tile_overlap_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu)
+#if DHPSF_AVX_SPLIT
+DHPSF_TARGET_AVX static dhpsf_s tile_extract_avx(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill) { return tile_extract_body(ctx, plane, y0, x0, fill); }
+#endif
+
+dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
+{
+#if DHPSF_AVX_SPLIT
+    if (dhpsf_cpu_avx()) return tile_extract_avx(ctx, plane, y0, x0, fill);
+#endif
+    return tile_extract_body(ctx, plane, y0, x0, fill);
+}
+
+DHPSF_BODY void tile_overlap_add_body(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu)
 {
     const int m = ctx->m, n = ctx->n, w = ctx->cfg.width, h = ctx->ay.len;
     const dhpsf_oa k = dhpsf_oa_scale(ctx);
@@ -118,4 +128,16 @@ void dhpsf_tile_overlap_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s m
         acc = ctx->acc + ((size_t)plane * m + (size_t)(y % m)) * w;
         for (c = c0; c < c1; c++) acc[x0 + c] = S_ROW_ADD(acc[x0 + c], S_OA(t[c], k) + S_WMUL(mw, ctx->win_n[c]));
     }
+}
+
+#if DHPSF_AVX_SPLIT
+DHPSF_TARGET_AVX static void tile_overlap_add_avx(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu) { tile_overlap_add_body(ctx, plane, y0, x0, mu); }
+#endif
+
+void dhpsf_tile_overlap_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu)
+{
+#if DHPSF_AVX_SPLIT
+    if (dhpsf_cpu_avx()) { tile_overlap_add_avx(ctx, plane, y0, x0, mu); return; }
+#endif
+    tile_overlap_add_body(ctx, plane, y0, x0, mu);
 }

@@ -2,8 +2,7 @@
  * caller's tile, and the inverse's normalisation. */
 #include "internal.h"
 
-DHPSF_AVX_CLONES
-float dhpsf_tile_finish(dhpsf_ctx *ctx, double sum)
+DHPSF_BODY float tile_finish_body(dhpsf_ctx *ctx, double sum)
 {
     const int m = ctx->m, n = ctx->n;
     const float mu = (float)(sum * ctx->inv_wsum);
@@ -14,6 +13,18 @@ float dhpsf_tile_finish(dhpsf_ctx *ctx, double sum)
         for (c = 0; c < n; c++) o[c] -= mw * ctx->win_n[c];
     }
     return mu;
+}
+
+#if DHPSF_AVX_SPLIT
+DHPSF_TARGET_AVX static float tile_finish_avx(dhpsf_ctx *ctx, double sum) { return tile_finish_body(ctx, sum); }
+#endif
+
+float dhpsf_tile_finish(dhpsf_ctx *ctx, double sum)
+{
+#if DHPSF_AVX_SPLIT
+    if (dhpsf_cpu_avx()) return tile_finish_avx(ctx, sum);
+#endif
+    return tile_finish_body(ctx, sum);
 }
 
 void dhpsf_tile_load(dhpsf_ctx *ctx, const float *tile, size_t stride)

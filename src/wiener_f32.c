@@ -10,8 +10,7 @@
  * vectorises, then summed per ring in double, a scalar scatter of one add
  * per bin (float sums would cost the same here and lose up to ~1e-4 of a
  * ring's mean over its ~2000 bins). */
-DHPSF_AVX_CLONES
-void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
+DHPSF_BODY void ring_log_sums_body(dhpsf_ctx *ctx, double *sl)
 {
     const int total = ctx->nh * ctx->m;
     const unsigned char *ring = ctx->ring_of;
@@ -20,6 +19,18 @@ void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
     int i;
     for (i = 0; i < total; i++) lp[i] = dhpsf_logf(spec[i].r * spec[i].r + spec[i].i * spec[i].i + 1e-30f);
     for (i = 0; i < total; i++) sl[ring[i]] += lp[i];
+}
+
+#if DHPSF_AVX_SPLIT
+DHPSF_TARGET_AVX static void ring_log_sums_avx(dhpsf_ctx *ctx, double *sl) { ring_log_sums_body(ctx, sl); }
+#endif
+
+void dhpsf_ring_log_sums(dhpsf_ctx *ctx, double *sl)
+{
+#if DHPSF_AVX_SPLIT
+    if (dhpsf_cpu_avx()) { ring_log_sums_avx(ctx, sl); return; }
+#endif
+    ring_log_sums_body(ctx, sl);
 }
 
 double dhpsf_ratio_of(double d) { return exp(-d); }
@@ -54,8 +65,7 @@ void dhpsf_wiener_phases(dhpsf_ctx *ctx, float theta_deg, float p_px)
  * with the measured 1/SNR, the rings' values are gathered into s.wf first
  * (a gather does not vectorise, the gain does). Same operations in the same
  * order as the filter of one bin, so the results do not change. */
-DHPSF_AVX_CLONES
-void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
+DHPSF_BODY void wiener_column_body(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m;
@@ -75,6 +85,18 @@ void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
         o[k].r = in[k].r * g;
         o[k].i = in[k].i * g;
     }
+}
+
+#if DHPSF_AVX_SPLIT
+DHPSF_TARGET_AVX static void wiener_column_avx(dhpsf_ctx *ctx, int c, float cb, float sb, float gn) { wiener_column_body(ctx, c, cb, sb, gn); }
+#endif
+
+void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
+{
+#if DHPSF_AVX_SPLIT
+    if (dhpsf_cpu_avx()) { wiener_column_avx(ctx, c, cb, sb, gn); return; }
+#endif
+    wiener_column_body(ctx, c, cb, sb, gn);
 }
 
 /* float: nothing to rescale */
