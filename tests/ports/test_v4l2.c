@@ -900,6 +900,7 @@ static void process_one(uint32_t fourcc, int band_rows, outputs *o, outputs *ref
     dc.q = 4;
     dc.depth_only = 1;
     dc.conf_min = -1.0f; /* every tile with a peak: noise has some */
+    dc.tex_min = -1.0f;  /* and no texture test: the fake device's frames are noise */
     n = dhpsf_workspace_size(&dc, &cal.cal);
     assert_true(n > 0);
     assert_int_equal(posix_memalign(&ws, DHPSF_WORKSPACE_ALIGN, n), 0);

@@ -225,8 +225,8 @@ double median_of(std::vector<float> v)
 // The estimator of docs/algorithm.md §2 with the library's conventions, in OpenCV.
 // cal != nullptr: the frame processing's search — the peak only on the
 // calibrated locus (lags within 1 + s of 2·p(θ)), confidence = its margin over
-// the strongest rival (off the locus, or on it beyond 2s + 2 lags) in robust
-// spread units; nullptr: dhpsf_estimate_tile's, anywhere in the annulus,
+// the strongest rival — another place on the locus beyond 2s + 2 lags (a second
+// depth; lags off the locus are no rival, issue #18) — in robust spread units; nullptr: dhpsf_estimate_tile's, anywhere in the annulus,
 // confidence = height over the median.
 Est opencv_estimate(const cv::Mat &tile, const dhpsf_config &rc, const dhpsf_calib *cal = nullptr)
 {
@@ -304,12 +304,11 @@ Est opencv_estimate(const cv::Mat &tile, const dhpsf_config &rc, const dhpsf_cal
         const int g2 = (int)(g * g);
         for (int v = 0; v <= r; v++)
             for (int u = -r; u <= r; u++) {
-                int k = lag_class(u, v);
-                if (k == 0 || k == 2) continue;
+                if (lag_class(u, v) != 3) continue;
                 float val = out.cep.at<float>(v + m / 2, u + n / 2);
                 if (!(val > rival)) continue;
                 int d1 = (u - bu) * (u - bu) + (v - bv) * (v - bv), d2 = (u + bu) * (u + bu) + (v + bv) * (v + bv);
-                if (k == 3 && (d1 <= g2 || d2 <= g2)) continue;
+                if (d1 <= g2 || d2 <= g2) continue;
                 rival = val;
             }
     }
