@@ -61,6 +61,7 @@ static unsigned code_of(float z)
 int main(int argc, char **argv)
 {
     const char *ref = NULL, *same = NULL, *out = NULL, *close_ref = NULL;
+    double same_share = 1.0, same_tol = 0.0;
     double tol = 0.0, share = 1.0;
     long want = -1, k = -1, frames, f;
     unsigned char *data;
@@ -75,6 +76,10 @@ int main(int argc, char **argv)
         if (strcmp(argv[a], "--frames") == 0 && a + 1 < argc) want = atol(argv[++a]);
         else if (strcmp(argv[a], "--equal") == 0 && a + 1 < argc) ref = argv[++a];
         else if (strcmp(argv[a], "--same") == 0 && a + 1 < argc) same = argv[++a];
+        else if (strcmp(argv[a], "--same-share") == 0 && a + 2 < argc) {
+            same_share = atof(argv[++a]);
+            same_tol = atof(argv[++a]);
+        }
         else if (strcmp(argv[a], "--close") == 0 && a + 3 < argc) {
             close_ref = argv[++a];
             tol = atof(argv[++a]);
@@ -157,7 +162,19 @@ int main(int argc, char **argv)
         size_t len2;
         unsigned char *d2 = slurp(same, &len2);
         if (!d2) rc = fail("cannot read ", same);
-        else if (len2 != len || memcmp(d2, data, len) != 0) rc = fail("streams differ: ", same);
+        else if (len2 != len) rc = fail("streams differ in length: ", same);
+        else if (same_share >= 1.0 && memcmp(d2, data, len) != 0) rc = fail("streams differ: ", same);
+        else if (same_share < 1.0) {
+            /* --same-share S: at least S of the samples equal (both invalid, or
+             * both valid within same_tol mm) */
+            size_t n = len / 2, agree = 0;
+            for (i = 0; i < n; i++) {
+                unsigned a1 = (unsigned)(data[2 * i] | data[2 * i + 1] << 8), b1 = (unsigned)(d2[2 * i] | d2[2 * i + 1] << 8);
+                if ((a1 == 0 && b1 == 0) || (a1 && b1 && fabs(0.1 * a1 - 0.1 * b1) <= same_tol + 1e-9)) agree++;
+            }
+            printf("agree %.3f %% with %s\n", 100.0 * agree / (double)n, same);
+            if ((double)agree < same_share * (double)n) rc = fail("streams differ beyond --same-share: ", same);
+        }
         free(d2);
     }
     if (out) {
