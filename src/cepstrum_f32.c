@@ -16,17 +16,7 @@ DHPSF_BODY void log_power_body(dhpsf_ctx *ctx, float peak)
     for (i = 0; i < total; i++) logp[i] = dhpsf_logf(s_power(spec[i]) + eps);
 }
 
-#if DHPSF_AVX_SPLIT
-DHPSF_TARGET_AVX static void log_power_avx(dhpsf_ctx *ctx, float peak) { log_power_body(ctx, peak); }
-#endif
-
-void dhpsf_log_power(dhpsf_ctx *ctx, float peak)
-{
-#if DHPSF_AVX_SPLIT
-    if (dhpsf_cpu_avx()) { log_power_avx(ctx, peak); return; }
-#endif
-    log_power_body(ctx, peak);
-}
+DHPSF_AVX_ENTRY_VOID(dhpsf_log_power, log_power_body, (dhpsf_ctx *ctx, float peak), (ctx, peak))
 
 float dhpsf_log_peak(float x) { return logf(x); }
 

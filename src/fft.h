@@ -44,9 +44,20 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
 #define DHPSF_TARGET_AVX __attribute__((target("avx")))
 #define DHPSF_BODY static inline __attribute__((always_inline))
 static inline int dhpsf_cpu_avx(void) { return __builtin_cpu_supports("avx"); }
+/* The exported `name` over `body` (a DHPSF_BODY function), params the
+ * parenthesised parameter list, args the call's: the AVX build of the body
+ * when the CPU has AVX, else the baseline. _VOID for a void body. */
+#define DHPSF_AVX_ENTRY(ret, name, body, params, args) \
+    DHPSF_TARGET_AVX static ret body##_avx params { return body args; } \
+    ret name params { return dhpsf_cpu_avx() ? body##_avx args : body args; }
+#define DHPSF_AVX_ENTRY_VOID(name, body, params, args) \
+    DHPSF_TARGET_AVX static void body##_avx params { body args; } \
+    void name params { if (dhpsf_cpu_avx()) body##_avx args; else body args; }
 #else
 #define DHPSF_AVX_SPLIT 0
 #define DHPSF_BODY static inline
+#define DHPSF_AVX_ENTRY(ret, name, body, params, args) ret name params { return body args; }
+#define DHPSF_AVX_ENTRY_VOID(name, body, params, args) void name params { body args; }
 #endif
 
 struct dhpsf_fft_vec_ops;

@@ -101,17 +101,8 @@ DHPSF_BODY dhpsf_s tile_extract_body(dhpsf_ctx *ctx, int plane, int y0, int x0, 
     return dhpsf_tile_finish(ctx, e);
 }
 
-#if DHPSF_AVX_SPLIT
-DHPSF_TARGET_AVX static dhpsf_s tile_extract_avx(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill) { return tile_extract_body(ctx, plane, y0, x0, fill); }
-#endif
-
-dhpsf_s dhpsf_tile_extract(dhpsf_ctx *ctx, int plane, int y0, int x0, int fill)
-{
-#if DHPSF_AVX_SPLIT
-    if (dhpsf_cpu_avx()) return tile_extract_avx(ctx, plane, y0, x0, fill);
-#endif
-    return tile_extract_body(ctx, plane, y0, x0, fill);
-}
+DHPSF_AVX_ENTRY(dhpsf_s, dhpsf_tile_extract, tile_extract_body, (dhpsf_ctx *ctx, int plane, int y0, int x0, int fill),
+                (ctx, plane, y0, x0, fill))
 
 DHPSF_BODY void tile_overlap_add_body(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu)
 {
@@ -130,14 +121,4 @@ DHPSF_BODY void tile_overlap_add_body(dhpsf_ctx *ctx, int plane, int y0, int x0,
     }
 }
 
-#if DHPSF_AVX_SPLIT
-DHPSF_TARGET_AVX static void tile_overlap_add_avx(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu) { tile_overlap_add_body(ctx, plane, y0, x0, mu); }
-#endif
-
-void dhpsf_tile_overlap_add(dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu)
-{
-#if DHPSF_AVX_SPLIT
-    if (dhpsf_cpu_avx()) { tile_overlap_add_avx(ctx, plane, y0, x0, mu); return; }
-#endif
-    tile_overlap_add_body(ctx, plane, y0, x0, mu);
-}
+DHPSF_AVX_ENTRY_VOID(dhpsf_tile_overlap_add, tile_overlap_add_body, (dhpsf_ctx *ctx, int plane, int y0, int x0, dhpsf_s mu), (ctx, plane, y0, x0, mu))

@@ -15,17 +15,7 @@ DHPSF_BODY float tile_finish_body(dhpsf_ctx *ctx, double sum)
     return mu;
 }
 
-#if DHPSF_AVX_SPLIT
-DHPSF_TARGET_AVX static float tile_finish_avx(dhpsf_ctx *ctx, double sum) { return tile_finish_body(ctx, sum); }
-#endif
-
-float dhpsf_tile_finish(dhpsf_ctx *ctx, double sum)
-{
-#if DHPSF_AVX_SPLIT
-    if (dhpsf_cpu_avx()) return tile_finish_avx(ctx, sum);
-#endif
-    return tile_finish_body(ctx, sum);
-}
+DHPSF_AVX_ENTRY(float, dhpsf_tile_finish, tile_finish_body, (dhpsf_ctx *ctx, double sum), (ctx, sum))
 
 void dhpsf_tile_load(dhpsf_ctx *ctx, const float *tile, size_t stride)
 {

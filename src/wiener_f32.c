@@ -17,21 +17,7 @@ DHPSF_BODY void ring_log_sums_body(const dhpsf_cpx *spec, const unsigned char *r
     for (i = 0; i < total; i++) sl[ring[i]] += lp[i];
 }
 
-#if DHPSF_AVX_SPLIT
-DHPSF_TARGET_AVX static void ring_log_sums_avx(const dhpsf_cpx *spec, const unsigned char *ring, int total, float *lp,
-                                               double *sl)
-{
-    ring_log_sums_body(spec, ring, total, lp, sl);
-}
-#endif
-
-void dhpsf_ring_log_sums(const dhpsf_cpx *spec, const unsigned char *ring, int total, float *lp, double *sl)
-{
-#if DHPSF_AVX_SPLIT
-    if (dhpsf_cpu_avx()) { ring_log_sums_avx(spec, ring, total, lp, sl); return; }
-#endif
-    ring_log_sums_body(spec, ring, total, lp, sl);
-}
+DHPSF_AVX_ENTRY_VOID(dhpsf_ring_log_sums, ring_log_sums_body, (const dhpsf_cpx *spec, const unsigned char *ring, int total, float *lp, double *sl), (spec, ring, total, lp, sl))
 
 double dhpsf_ratio_of(double d) { return exp(-d); }
 
@@ -87,17 +73,7 @@ DHPSF_BODY void wiener_column_body(dhpsf_ctx *ctx, int c, float cb, float sb, fl
     }
 }
 
-#if DHPSF_AVX_SPLIT
-DHPSF_TARGET_AVX static void wiener_column_avx(dhpsf_ctx *ctx, int c, float cb, float sb, float gn) { wiener_column_body(ctx, c, cb, sb, gn); }
-#endif
-
-void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, float cb, float sb, float gn)
-{
-#if DHPSF_AVX_SPLIT
-    if (dhpsf_cpu_avx()) { wiener_column_avx(ctx, c, cb, sb, gn); return; }
-#endif
-    wiener_column_body(ctx, c, cb, sb, gn);
-}
+DHPSF_AVX_ENTRY_VOID(dhpsf_wiener_column, wiener_column_body, (dhpsf_ctx *ctx, int c, float cb, float sb, float gn), (ctx, c, cb, sb, gn))
 
 /* float: nothing to rescale */
 void dhpsf_wiener_finish(dhpsf_ctx *ctx) { (void)ctx; }
