@@ -528,6 +528,18 @@ static int opt_real(PyObject *opts, const char *kw, const char *alias, double hi
     return 0;
 }
 
+/* A validity threshold: a number as opt_real, or "none" (the CLI's word:
+ * no such test, stored negative). */
+static int opt_gate(PyObject *opts, const char *kw, double hi, float *out)
+{
+    PyObject *o = PyDict_GetItemString(opts, kw);
+    if (o && PyUnicode_Check(o) && PyUnicode_CompareWithASCIIString(o, "none") == 0) {
+        *out = -1.0f;
+        return PyDict_DelItemString(opts, kw);
+    }
+    return opt_real(opts, kw, NULL, hi, out);
+}
+
 /* Reads every processing option into cfg (only what is given; 0 = default),
  * threads and the Bayer pattern; opts is a dict the options are popped from. */
 static int parse_options(PyObject *opts, dhpsf_config *cfg, int *threads, int *cfa)
@@ -551,7 +563,7 @@ static int parse_options(PyObject *opts, dhpsf_config *cfg, int *threads, int *c
         opt_real(opts, "smooth", "smooth_px", 64, &cfg->smooth_px) < 0 ||
         opt_real(opts, "wiener_sigma", NULL, 1e4, &cfg->wiener_sigma) < 0 ||
         opt_real(opts, "snr", "wiener_snr", 1e6, &cfg->wiener_snr) < 0 ||
-        opt_real(opts, "conf_min", NULL, 1e6, &cfg->conf_min) < 0 ||
+        opt_gate(opts, "conf_min", 1e6, &cfg->conf_min) < 0 || opt_gate(opts, "tex_min", 100, &cfg->tex_min) < 0 ||
         opt_int(opts, "threads", "workers", 1, DHPSF_MAX_WORKERS, "an integer in 1..64", threads) < 0)
         return -1;
     if (cfg->median && cfg->median % 2 == 0)
@@ -1168,11 +1180,11 @@ static PyObject *proc_get_config(ProcObject *self, void *c)
 {
     const dhpsf_config *k = &self->cfg;
     (void)c;
-    return Py_BuildValue("{s:i,s:i,s:i,s:i,s:(dd),s:d,s:d,s:d,s:i,s:d,s:s,s:O,s:i,s:i}", "tile_w", k->tile_w,
+    return Py_BuildValue("{s:i,s:i,s:i,s:i,s:(dd),s:d,s:d,s:d,s:i,s:d,s:d,s:s,s:O,s:i,s:i}", "tile_w", k->tile_w,
                          "tile_h", k->tile_h, "q", k->q, "restore_q", k->restore_q, "annulus",
                          (double)k->annulus_lo_px, (double)k->annulus_hi_px, "smooth", (double)k->smooth_px,
                          "wiener_sigma", (double)k->wiener_sigma, "snr", (double)k->wiener_snr, "median",
-                         k->median, "conf_min", (double)k->conf_min, "peak",
+                         k->median, "conf_min", (double)k->conf_min, "tex_min", (double)k->tex_min, "peak",
                          k->peak == DHPSF_PEAK_COG ? "cog" : "fit", "depth_only",
                          k->depth_only ? Py_True : Py_False, "threads", k->workers, "channels", k->planes);
 }
@@ -1220,7 +1232,7 @@ static PyTypeObject ProcType = {
               "Options (None or absent = the calibration's suggestion or the built-in default, as the dhpsf "
               "command line):\n"
               "  tile, tile_w, tile_h, q, restore_q, annulus=(lo, hi) (or annulus_lo_px, annulus_hi_px),\n"
-              "  smooth (smooth_px), wiener_sigma, snr (wiener_snr), median, conf_min, peak='fit'|'cog',\n"
+              "  smooth (smooth_px), wiener_sigma, snr (wiener_snr), median, conf_min, tex_min (a number or 'none'), peak='fit'|'cog',\n"
               "  depth_only, threads (workers; default the online cores), bayer='RGGB'|'GRBG'|'GBRG'|'BGGR'.\n"
               "channels: 1 or 3 (default 1, or 3 with bayer). See docs/python.md.",
     .tp_methods = proc_methods,
