@@ -14,6 +14,9 @@ static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
 #define DHPSF_CONF_MIN_DEFAULT 1
 /* nats of band log power over the noise band's (docs/accuracy.md: chosen on the development cases) */
 #define DHPSF_TEX_MIN_DEFAULT 1.0
+/* mm: the largest error bar a valid tile or pixel may carry (docs/accuracy.md: chosen on the
+ * development cases) */
+#define DHPSF_MAX_SIGMA_DEFAULT 2.0
 
 /* Reports the rejected member; `given` is the caller's value (0 = defaulted). */
 static dhpsf_err reject(dhpsf_problem *why, dhpsf_err code, const char *field, int given, const char *rule)
@@ -34,7 +37,7 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
 {
     dhpsf_err e;
     int big, small;
-    dhpsf_real lo, hi, sm, sig, snr, conf, tex;
+    dhpsf_real lo, hi, sm, sig, snr, conf, tex, msig;
     const dhpsf_config u = *c;   /* what the caller gave */
     if (why) { why->field = NULL; why->index = -1; why->calib = 0; why->defaulted = 0; why->rule = NULL; }
     e = dhpsf_calib_check(cal, why);
@@ -72,6 +75,9 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     tex = G(c->tex_min);
     if (real_is_zero(c->tex_min)) tex = REAL(DHPSF_TEX_MIN_DEFAULT);
     else if (tex < 0 && real_finite(c->tex_min)) tex = REAL(-1);
+    msig = G(c->max_sigma_mm);
+    if (real_is_zero(c->max_sigma_mm)) msig = REAL(DHPSF_MAX_SIGMA_DEFAULT);
+    else if (msig < 0 && real_finite(c->max_sigma_mm)) msig = REAL(-1);
     if (c->restore_q == 0 || c->depth_only) c->restore_q = c->q;
     if (c->median == 0) c->median = 3;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
@@ -83,6 +89,7 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     c->wiener_snr = real_put(snr);
     c->conf_min = real_put(conf);
     c->tex_min = real_put(tex);
+    c->max_sigma_mm = real_put(msig);
 
     if (c->width < 1 || c->width > 65536) BAD(DHPSF_ERR_ARG, "width", 1, "in [1, 65536] px");
     if (c->planes != 1 && c->planes != 3) BAD(DHPSF_ERR_FORMAT, "planes", u.planes, "1 or 3");
@@ -114,6 +121,8 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     if (!(tex == REAL(-1) || (tex > 0 && tex <= REAL(100))))
         BAD(DHPSF_ERR_ARG, "tex_min", !real_is_zero(u.tex_min), "negative (no test) or in (0, 100] nats");
     if (!(conf == REAL(-1) || (conf >= 0 && conf <= REAL(1e6)))) BAD(DHPSF_ERR_ARG, "conf_min", !real_is_zero(u.conf_min), "in [0, 1e6]");
+    if (!(msig == REAL(-1) || (msig > 0 && msig <= REAL(1e6))))
+        BAD(DHPSF_ERR_ARG, "max_sigma_mm", !real_is_zero(u.max_sigma_mm), "negative (no limit) or in (0, 1e6] mm");
     if (c->workers < 1 || c->workers > DHPSF_MAX_WORKERS)
         BAD(DHPSF_ERR_ARG, "workers", u.workers, "in [1, DHPSF_MAX_WORKERS] (64)");
     return DHPSF_OK;

@@ -141,8 +141,10 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
 #endif
     FIELD(row_depth, float, cfg->width);
     FIELD(row_conf, float, cfg->width);
+    FIELD(row_sigma, float, cfg->width);
     FIELD(irow_depth, uint16_t, cfg->width);
     FIELD(irow_conf, uint16_t, cfg->width);
+    FIELD(irow_sigma, uint16_t, cfg->width);
     if (!cfg->depth_only) FIELD(irow_out, int32_t, cfg->width);
     FIELD(itiles, dhpsf_tile_int, cols_cap);
 #undef FIELD

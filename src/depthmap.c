@@ -124,5 +124,6 @@ void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
         }
         ctx->row_depth[x] = ws >= S_FHALF ? s_depth_out(zs, ws) : S_NAN_OUT;
         ctx->row_conf[x] = s_conf_out(cs);
+        ctx->row_sigma[x] = S_NAN_OUT;   /* placeholder until the σ model lands */
     }
 }

@@ -10,6 +10,7 @@ static void fb_row(void *user, dhpsf_row_kind kind, int plane, int y, const floa
     if (y < 0 || y >= fb->height || width > fb->width) { fb->overflow = 1; return; }
     if (kind == DHPSF_ROW_DEPTH) { dst = fb->depth_mm; stride = fb->depth_stride; }
     else if (kind == DHPSF_ROW_CONF) { dst = fb->conf; stride = fb->conf_stride; }
+    else if (kind == DHPSF_ROW_SIGMA) { dst = fb->sigma_mm; stride = fb->sigma_stride; }
     else if (kind == DHPSF_ROW_RESTORED && plane >= 0 && plane < 3) { dst = fb->restored[plane]; stride = fb->restored_stride; }
     if (!dst) return;
     memcpy(dst + (size_t)y * stride, data, sizeof(float) * (size_t)width);

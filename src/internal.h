@@ -100,6 +100,7 @@ typedef struct {
  * θ and p are undefined (NaN on output). */
 typedef struct {
     dhpsf_s theta, p, conf, z;
+    dhpsf_s sigma;        /* 1-σ error bar of z: float mm, fixed Q16 mm; meaningful when valid */
     int32_t valid, has_peak;
 } dhpsf_est;
 
@@ -128,6 +129,8 @@ struct dhpsf_ctx {
     dhpsf_s ann_lo2, ann_hi2;  /* squared annulus radii in cepstrum lags (2p) */
     dhpsf_s theta_fallback, p_fallback, z_fallback;
     dhpsf_s conf_min;          /* fixed: Q16 */
+    dhpsf_s max_sigma;         /* cfg.max_sigma_mm (fixed: Q16 mm); sigma_on 0: no limit */
+    int sigma_on;
     dhpsf_s conf_min_annulus;  /* without the locus (dhpsf_estimate_tile): conf is the peak over the
                                   annulus median, valid from DHPSF_CONF_MIN_ANNULUS (fixed: Q16) */
     dhpsf_s cog_r2;            /* max(1.5, s)²: squared centre-of-gravity radius (fixed: Q16) */
@@ -169,7 +172,7 @@ struct dhpsf_ctx {
     dhpsf_tile *tiles_out;     /* cols_cap: a final row in the public form */
     dhpsf_s *zsel;             /* median scratch (median^2) */
     dhpsf_s *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
-    float *row_depth, *row_conf, *row_out; /* width: rows handed to the sink */
+    float *row_depth, *row_conf, *row_sigma, *row_out; /* width: rows handed to the sink */
     /* Parallel batches (stream.c). A job on worker w runs the kernels on
      * views[w]: a copy of this context, refreshed before every batch, whose
      * s is wscratch[w] (wscratch[0] = s) and fft wfft[w]: KissFFT's real
@@ -184,7 +187,7 @@ struct dhpsf_ctx {
     void *runner_opaque;
     /* integer outputs (sink_int.c): the caller's sink, and its rows */
     dhpsf_sink_int isink;
-    uint16_t *irow_depth, *irow_conf;  /* width */
+    uint16_t *irow_depth, *irow_conf, *irow_sigma;  /* width */
     int32_t *irow_out;                 /* width */
     dhpsf_tile_int *itiles;            /* cols_cap */
     int cols_cap, raw_rows;
@@ -305,7 +308,7 @@ void dhpsf_depth_median(dhpsf_ctx *ctx, int r);
 void dhpsf_depth_stand_ins(dhpsf_ctx *ctx, int r);
 /* Grid row whose final values pixel row y needs last. */
 int dhpsf_depth_row_needed(const dhpsf_ctx *ctx, int y);
-/* Depth and confidence of pixel row y into ctx->row_depth / row_conf. */
+/* Depth, confidence and σ of pixel row y into ctx->row_depth / row_conf / row_sigma. */
 void dhpsf_depth_row(dhpsf_ctx *ctx, int y);
 
 /* window_f32.c (float build), setup_q31.c (fixed): the 1-D Hann window (fixed: Q30) */

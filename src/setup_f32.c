@@ -18,6 +18,8 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
     }
     ctx->conf_min = c->conf_min > 0.0f ? c->conf_min : 0.0f;   /* negative: every tile with a peak */
     ctx->tex_on = c->tex_min > 0.0f;
+    ctx->sigma_on = c->max_sigma_mm > 0.0f;
+    ctx->max_sigma = c->max_sigma_mm;
     ctx->tex_min = c->tex_min;   /* nats, as s.logp */
     ctx->conf_min_annulus = (float)DHPSF_CONF_MIN_ANNULUS;
     {
@@ -76,4 +78,5 @@ void dhpsf_est_public(const dhpsf_est *e, dhpsf_tile *t)
     t->conf = e->conf;
     t->z_mm = e->valid ? e->z : NAN;
     t->valid = e->valid;
+    t->sigma_mm = e->valid ? e->sigma : NAN;
 }

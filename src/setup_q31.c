@@ -67,6 +67,8 @@ void dhpsf_setup_arith(dhpsf_ctx *ctx)
     }
     ctx->conf_min = qf(c->conf_min, 16) > 0 ? qf(c->conf_min, 16) : 0;   /* negative: every tile with a peak */
     ctx->tex_on = qf(c->tex_min, 16) > 0;
+    ctx->sigma_on = qf(c->max_sigma_mm, 16) > 0;
+    ctx->max_sigma = qf(c->max_sigma_mm, 16);
     ctx->tex_min = ((int64_t)qf(c->tex_min, 16) * 24204406) >> 16;   /* nats → log2 Q24 (2^24/ln 2), as s.logp */
     ctx->conf_min_annulus = DHPSF_CONF_MIN_ANNULUS << 16;
     {
@@ -148,4 +150,5 @@ void dhpsf_est_public(const dhpsf_est *e, dhpsf_tile *t)
     t->conf = s_fbits(dhpsf_q_to_f32bits(e->conf, 16));
     t->z_mm = s_fbits(e->valid ? dhpsf_q_to_f32bits(e->z, 8) : nan);
     t->valid = e->valid;
+    t->sigma_mm = s_fbits(e->valid ? dhpsf_q_to_f32bits(e->sigma, 16) : nan);
 }

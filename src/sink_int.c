@@ -51,6 +51,17 @@ static uint16_t depth_dmm(const float *z)
     return (uint16_t)(v < 1 ? 1 : v);
 }
 
+/* σ in 0.01 mm; NaN (invalid) -> 0, a valid σ below 0.005 mm -> 1 */
+static uint16_t sigma_cmm(const float *s)
+{
+    const uint32_t b = bits_of(s);
+    const int is_nan = ((b >> 23) & 0xffu) == 0xffu && (b & 0x7fffffu) != 0;
+    int64_t v;
+    if (is_nan || (b >> 31) != 0) return (uint16_t)DHPSF_SIGMA_INVALID;
+    v = scaled(b, 100, 0, 65535, 0);
+    return (uint16_t)(v < 1 ? 1 : v);
+}
+
 static void on_row(void *user, dhpsf_row_kind kind, int plane, int y, const float *data, int width)
 {
     dhpsf_ctx *ctx = (dhpsf_ctx *)user;
@@ -68,6 +79,11 @@ static void on_row(void *user, dhpsf_row_kind kind, int plane, int y, const floa
             ctx->irow_conf[x] = (uint16_t)(v < 0 ? 0 : v);
         }
         ctx->isink.depth(ctx->isink.user, y, ctx->irow_depth, ctx->irow_conf, width);
+        break;
+    case DHPSF_ROW_SIGMA:
+        if (!ctx->isink.sigma) break;
+        for (x = 0; x < width; x++) ctx->irow_sigma[x] = sigma_cmm(data + x);
+        ctx->isink.sigma(ctx->isink.user, y, ctx->irow_sigma, width);
         break;
     case DHPSF_ROW_RESTORED:
         if (!ctx->isink.restored) break;
@@ -90,6 +106,8 @@ static void on_tiles(void *user, int grid_row, const dhpsf_tile *t, int cols)
         o->valid = t[j].valid ? 1u : 0u;
         o->z_dmm = o->valid ? depth_dmm(&t[j].z_mm) : (uint16_t)DHPSF_DEPTH_INVALID;
         if (o->valid && o->z_dmm == 0) o->valid = 0;
+        o->sigma_q16 = o->valid ? (int32_t)scaled(bits_of(&t[j].sigma_mm), 1, DHPSF_TILE_FRAC, INT32_MAX, -1) : -1;
+        if (o->valid && o->sigma_q16 < 0) o->sigma_q16 = -1;
     }
     ctx->isink.tiles(ctx->isink.user, grid_row, ctx->itiles, cols);
 }
@@ -97,7 +115,7 @@ static void on_tiles(void *user, int grid_row, const dhpsf_tile *t, int cols)
 void dhpsf_sink_int_bind(dhpsf_ctx *ctx, dhpsf_sink *sink)
 {
     sink->user = ctx;
-    sink->row = (ctx->isink.depth || (ctx->isink.restored && !ctx->cfg.depth_only)) ? on_row : NULL;
+    sink->row = (ctx->isink.depth || ctx->isink.sigma || (ctx->isink.restored && !ctx->cfg.depth_only)) ? on_row : NULL;
     sink->tiles = ctx->isink.tiles ? on_tiles : NULL;
 }
 

@@ -223,6 +223,7 @@ static void emit_depth_row(dhpsf_ctx *ctx, int y)
     if (ctx->sink.row) {
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_DEPTH, 0, y, ctx->row_depth, ctx->cfg.width);
         ctx->sink.row(ctx->sink.user, DHPSF_ROW_CONF, 0, y, ctx->row_conf, ctx->cfg.width);
+        ctx->sink.row(ctx->sink.user, DHPSF_ROW_SIGMA, 0, y, ctx->row_sigma, ctx->cfg.width);
     }
 }
 

@@ -116,6 +116,7 @@ int main(void)
     int y0, y, x;
     memset(&cfg, 0, sizeof cfg);
     memset(&band, 0, sizeof band);
+    memset(&sink, 0, sizeof sink);
     memset(&r, 0, sizeof r);
     cfg.width = W;
     cfg.tile_w = cfg.tile_h = 128;

@@ -228,6 +228,10 @@ typedef struct {
                              is less than tex_min nats above that of its noise band (above 0.456
                              cycles/px, as the Wiener filter's); 0 → 1.0 (docs/accuracy.md);
                              negative → no texture test */
+    float max_sigma_mm;   /* a tile, and a pixel, is valid only when its 1-σ error bar σ_z
+                             (dhpsf_tile.sigma_mm) is at most this, mm, (0, 1e6]; 0 → the
+                             default (docs/accuracy.md: chosen on the development cases);
+                             negative → −1 (resolved; no limit) */
 } dhpsf_config;
 
 #define DHPSF_MAX_WORKERS 64
@@ -309,15 +313,20 @@ typedef struct {
     float conf;           /* (locus peak − strongest other place on the locus)/(1.4826·MAD) of
                              the smoothed annulus: the margin over a second depth; ≥ 0 */
     float z_mm;           /* after the median filter; NaN when invalid */
-    int32_t valid;        /* 1 when the tile has texture (tex_min), conf ≥ conf_min and θ is
-                             inside the calibrated range */
+    int32_t valid;        /* 1 when the tile has texture (tex_min), conf ≥ conf_min, θ is
+                             inside the calibrated range and sigma_mm ≤ max_sigma_mm */
+    float sigma_mm;       /* 1-σ error bar of z_mm, mm, > 0 (docs/accuracy.md: the σ model);
+                             NaN when invalid */
 } dhpsf_tile;
 
 /* What a sink receives. Rows arrive once each, in increasing y per kind. */
 typedef enum {
     DHPSF_ROW_DEPTH = 0,     /* width floats, mm, NaN invalid (bilinear between tile centres) */
     DHPSF_ROW_CONF = 1,      /* width floats, confidence interpolated like depth */
-    DHPSF_ROW_RESTORED = 2   /* width floats of plane `plane`, input units */
+    DHPSF_ROW_RESTORED = 2,  /* width floats of plane `plane`, input units */
+    DHPSF_ROW_SIGMA = 3      /* width floats, mm: the pixel's 1-σ error bar of its depth, NaN
+                                exactly where the depth row is NaN; follows the CONF row of
+                                the same y */
 } dhpsf_row_kind;
 
 /*
@@ -367,6 +376,7 @@ typedef struct {
     int width, height;
     float *depth_mm;   size_t depth_stride;
     float *conf;       size_t conf_stride;
+    float *sigma_mm;   size_t sigma_stride;
     float *restored[3]; size_t restored_stride;
     dhpsf_tile *tiles; int tiles_cols; int tiles_rows;   /* capacity of the grid buffer */
     int overflow;      /* set to 1 if anything did not fit (rows or grid) */
@@ -390,6 +400,9 @@ DHPSF_API void dhpsf_framebuf_sink(dhpsf_framebuf *fb, dhpsf_sink *sink);
 #define DHPSF_DEPTH_DMM_MAX 65535u  /* depth_dmm saturates here (z >= 6553.45 mm) */
 #define DHPSF_CONF_ROW_FRAC 8       /* conf rows: uint16, Q8.8 (conf·256), saturating at 65535 */
 #define DHPSF_TILE_FRAC 16          /* the Q16.16 fields of dhpsf_tile_int */
+/* sigma rows: uint16 in 0.01 mm (σ·100 rounded), saturating at 65535 (655.35 mm);
+ * 0 marks an invalid pixel, so a valid σ that would round to 0 reads 1 */
+#define DHPSF_SIGMA_INVALID 0u
 
 /* One estimate per tile of the depth grid, in integers (dhpsf_tile). */
 typedef struct {
@@ -398,6 +411,7 @@ typedef struct {
     int32_t conf_q16;     /* confidence, Q16.16, >= 0, saturating at INT32_MAX */
     uint16_t z_dmm;       /* z in 0.1 mm after the median filter, 1..65535; 0 = invalid */
     uint16_t valid;       /* 1 when valid (then z_dmm != 0), else 0 */
+    int32_t sigma_q16;    /* σ of z in mm, Q16.16, saturating at INT32_MAX; -1 when invalid */
 } dhpsf_tile_int;
 
 /*
@@ -408,13 +422,17 @@ typedef struct {
  *  restored: plane `plane` of row y, width values in the input's units
  *            (a U8 input gives ~0..255), not clamped: the Wiener filter may
  *            ring slightly below 0 or above the input's maximum;
- *  tiles:    one final row of the depth grid.
+ *  tiles:    one final row of the depth grid;
+ *  sigma:    pixel row y: sigma_cmm[width], the 1-σ error bar of the depth in
+ *            0.01 mm (DHPSF_SIGMA_INVALID = 0 exactly where depth_dmm is 0),
+ *            after the depth callback of the same y.
  */
 typedef struct {
     void *user;
     void (*depth)(void *user, int y, const uint16_t *depth_dmm, const uint16_t *conf_q8, int width);
     void (*restored)(void *user, int plane, int y, const int32_t *data, int width);
     void (*tiles)(void *user, int grid_row, const dhpsf_tile_int *tiles, int grid_cols);
+    void (*sigma)(void *user, int y, const uint16_t *sigma_cmm, int width);
 } dhpsf_sink_int;
 
 /* dhpsf_frame_begin with an integer sink (NULL: outputs discarded). */

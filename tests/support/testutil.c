@@ -305,7 +305,7 @@ static void cap_row(void *user, dhpsf_row_kind kind, int plane, int y, const flo
 {
     tu_capture *c = (tu_capture *)user;
     float *dst;
-    if ((int)kind < 0 || (int)kind > 2 || plane < 0 || plane >= c->planes || (kind != DHPSF_ROW_RESTORED && plane != 0) ||
+    if ((int)kind < 0 || (int)kind > 3 || plane < 0 || plane >= c->planes || (kind != DHPSF_ROW_RESTORED && plane != 0) ||
         width != c->width || y < 0 || y >= c->height || !data) {
         c->errors++;
         return;
@@ -314,7 +314,8 @@ static void cap_row(void *user, dhpsf_row_kind kind, int plane, int y, const flo
     c->next_y[kind][plane] = y + 1;
     c->rows_seen[kind][plane]++;
     if (kind == DHPSF_ROW_RESTORED) c->restored_total++;
-    dst = kind == DHPSF_ROW_DEPTH ? c->depth : kind == DHPSF_ROW_CONF ? c->conf : c->restored[plane];
+    dst = kind == DHPSF_ROW_DEPTH ? c->depth : kind == DHPSF_ROW_CONF ? c->conf
+        : kind == DHPSF_ROW_SIGMA ? c->sigma : c->restored[plane];
     memcpy(dst + (size_t)y * c->width, data, sizeof(float) * (size_t)width);
 }
 
@@ -339,10 +340,12 @@ void tu_capture_init(tu_capture *c, int width, int height, int planes, int grid_
     c->planes = planes;
     c->depth = tu_image(width, height);
     c->conf = tu_image(width, height);
+    c->sigma = tu_image(width, height);
     for (p = 0; p < planes; p++) c->restored[p] = tu_image(width, height);
     for (p = 0; p < planes; p++) memset(c->restored[p], 0xff, n * sizeof(float)); /* NaN until written */
     memset(c->depth, 0xff, n * sizeof(float));
     memset(c->conf, 0xff, n * sizeof(float));
+    memset(c->sigma, 0xff, n * sizeof(float));
     c->grid_cols = grid_cols;
     c->grid_rows = grid_rows;
     c->tiles = (dhpsf_tile *)calloc((size_t)(grid_cols > 0 ? grid_cols : 1) * (grid_rows > 0 ? grid_rows : 1),
@@ -355,6 +358,7 @@ void tu_capture_free(tu_capture *c)
     int p;
     free(c->depth);
     free(c->conf);
+    free(c->sigma);
     for (p = 0; p < 3; p++) free(c->restored[p]);
     free(c->tiles);
     memset(c, 0, sizeof *c);
@@ -371,7 +375,8 @@ int tu_capture_complete(const tu_capture *c, int depth_only)
 {
     int p;
     if (c->errors) return 0;
-    if (c->rows_seen[DHPSF_ROW_DEPTH][0] != c->height || c->rows_seen[DHPSF_ROW_CONF][0] != c->height) return 0;
+    if (c->rows_seen[DHPSF_ROW_DEPTH][0] != c->height || c->rows_seen[DHPSF_ROW_CONF][0] != c->height ||
+        c->rows_seen[DHPSF_ROW_SIGMA][0] != c->height) return 0;
     if (c->tile_rows_seen != c->grid_rows) return 0;
     if (!depth_only)
         for (p = 0; p < c->planes; p++)

@@ -106,11 +106,11 @@ dhpsf_ctx *tu_ctx_new(tu_ws *w, const dhpsf_config *cfg, const dhpsf_calib *cal,
  * contract: rows once each, in increasing y per kind (and plane). */
 typedef struct {
     int width, height, planes;
-    float *depth, *conf, *restored[3];
+    float *depth, *conf, *sigma, *restored[3];
     dhpsf_tile *tiles;
     int grid_cols, grid_rows;    /* capacity of tiles */
-    int rows_seen[3][3];         /* [kind][plane] rows delivered */
-    int next_y[3][3];            /* expected next y */
+    int rows_seen[4][3];         /* [kind][plane] rows delivered */
+    int next_y[4][3];            /* expected next y */
     int tile_rows_seen;
     int errors;                  /* contract violations (order, duplicates, bad sizes) */
     int restored_total;          /* restored rows of all planes, for streaming checks */

@@ -114,6 +114,7 @@ static void test_int_matches_float(void **state)
     k.restored = (int32_t *)tu_xmalloc(sizeof(int32_t) * W * H);
     k.tiles = (dhpsf_tile_int *)tu_xmalloc(sizeof(dhpsf_tile_int) * (size_t)g.cols * g.rows);
     k.cols = g.cols;
+    memset(&is, 0, sizeof is);
     is.user = &k; is.depth = on_depth; is.restored = on_restored; is.tiles = on_tiles;
     assert_int_equal(dhpsf_process_frame_int(ctx, &band, &is), DHPSF_OK);
     assert_int_equal(k.errors, 0);
@@ -192,6 +193,7 @@ static void test_int_null_and_depth_only(void **state)
     k.restored = (int32_t *)tu_xmalloc(sizeof(int32_t) * W * H);
     k.tiles = (dhpsf_tile_int *)tu_xmalloc(sizeof(dhpsf_tile_int) * (size_t)g.cols * g.rows);
     k.cols = g.cols;
+    memset(&is, 0, sizeof is);
     is.user = &k; is.depth = on_depth; is.restored = on_restored; is.tiles = NULL;
     assert_int_equal(dhpsf_process_frame_int(ctx, &band, &is), DHPSF_OK);
     assert_int_equal(k.depth_rows, H);
