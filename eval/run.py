@@ -57,10 +57,12 @@ ELEMENTS = {
 OPTIONS = {
     "ours256": ["--tile", "256", "--q", "4"],
     "paper256": ["--tile", "256", "--q", "4", "--peak", "cog", "--wiener-sigma", "18", "--snr", "33",
-                 "--conf-min", "none", "--tex-min", "none"],
+                 "--conf-min", "none", "--tex-min", "none", "--max-sigma", "none"],
     "ours128": ["--tile", "128", "--q", "4"],
     # development only (--sets): every tile with a peak, for the confidence curve
-    "ungated256": ["--tile", "256", "--q", "4", "--conf-min", "none", "--tex-min", "none"],
+    "ungated256": ["--tile", "256", "--q", "4", "--conf-min", "none", "--tex-min", "none", "--max-sigma", "none"],
+    # development only (--sets): no σ limit (every tile the other tests pass), for the σ fit
+    "nosig256": ["--tile", "256", "--q", "4", "--max-sigma", "none"],
     # development only (--sets): the restoration on the q = 2 grid of the depth tiles (issue #10)
     "rq2_256": ["--tile", "256", "--q", "4", "--restore-q", "2"],
 }
@@ -324,6 +326,35 @@ def score(sc, run_dir, set_name, case, step):
         r["psnr_restored"] = float(np.mean([fit_psnr(rest[..., c], target[..., c], peak) for c in range(3)]))
     r["gain"] = r["psnr_restored"] - r["psnr_coded"]
     r["tiles"] = tile_errors(os.path.join(run_dir, set_name + ".tiles.csv"), truth, step * 4, step)
+    sp = os.path.join(run_dir, set_name + ".sigma.pfm")
+    if os.path.exists(sp) and not set_name.startswith("paper"):
+        r.update(score_sigma(read_pfm(sp), err, vt))
+    return r
+
+
+SIGMA_EDGES = [0, 0.25, 0.5, 0.75, 1, 1.5, 2, 3, 5, 1e9]
+
+
+def score_sigma(sig, err, vt):
+    """The error bar against the true error over the valid textured pixels:
+    the share within ±2σ, the median σ, and per σ bin (SIGMA_EDGES) the
+    pixel count, the share within ±2σ and the RMS and median |error| (the
+    calibration curve)."""
+    s, e = sig[vt], err[vt]
+    r = {"sigma_px": int(vt.sum())}
+    if not vt.any():
+        r.update({"sigma_cov2": float("nan"), "sigma_med": float("nan"), "sigma_bins": []})
+        return r
+    r["sigma_cov2"] = float(np.mean(e <= 2 * s))
+    r["sigma_med"] = float(np.median(s))
+    bins = []
+    for a, b in zip(SIGMA_EDGES[:-1], SIGMA_EDGES[1:]):
+        m = (s >= a) & (s < b)
+        n = int(m.sum())
+        bins.append([a, b, n, float(np.mean(e[m] <= 2 * s[m])) if n else float("nan"),
+                     float(np.sqrt(np.mean(e[m] ** 2))) if n else float("nan"),
+                     float(np.median(e[m])) if n else float("nan"), float(np.median(s[m])) if n else float("nan")])
+    r["sigma_bins"] = bins
     return r
 
 
@@ -394,7 +425,7 @@ def tile_errors(csv_path, truth, m, step):
     with open(csv_path) as f:
         next(f)
         for line in f:
-            row, col, th, p, conf, z, valid = line.strip().split(",")
+            row, col, th, p, conf, z, valid = line.strip().split(",")[:7]
             y0, x0 = (int(row) - e) * step, (int(col) - e) * step
             if y0 < 0 or x0 < 0:
                 continue  # border tiles: the curve is over tiles inside the frame
@@ -456,7 +487,7 @@ def run_case(case, cals, tex, out, logf, sets):
         ext = "pgm" if case["colour"] == "grey" else "ppm"
         c = [DHPSF, "--calib", calf, "--in", inp] + OPTIONS[s] + \
             ["--depth", os.path.join(d, s + ".depth.pfm"), "--restored", os.path.join(d, s + ".restored." + ext),
-             "--tiles", os.path.join(d, s + ".tiles.csv")]
+             "--tiles", os.path.join(d, s + ".tiles.csv"), "--sigma", os.path.join(d, s + ".sigma.pfm")]
         if case["colour"] == "bayer":
             c += ["--bayer", "RGGB"]
         run(c, logf)
@@ -483,7 +514,7 @@ def paper_border(d, set_name, m, step):
     with open(os.path.join(d, set_name + ".tiles.csv")) as f:
         next(f)
         for line in f:
-            row, col, th, p, conf, z, valid = line.strip().split(",")
+            row, col, th, p, conf, z, valid = line.strip().split(",")[:7]
             r, c = int(row) - e, int(col) - e
             if 0 <= r < kr and 0 <= c < kc and int(valid):
                 zt[r, c], vt[r, c] = float(z), 1.0
@@ -586,6 +617,47 @@ def summary(cases, results, label):
         print("| %s | %s | %s |" % (name, v, "yes" if ok else "**no**"))
 
 
+def sigma_table(cases, results, s="ours256"):
+    """σ coverage per case and pooled: issue 18's target is 90–98 % of the
+    valid pixels within ±2σ on every case, median σ <= 2 mm where the
+    oracle is >= 90 %."""
+    if s not in results[cases[0]["id"]] or "sigma_cov2" not in results[cases[0]["id"]][s]:
+        return
+    print("\n**Error bars (%s): share of valid textured pixels within ±2σ of the truth, median σ:**\n" % s)
+    print("| case | valid px | within ±2σ % | median σ mm | oracle ±2 mm % |")
+    print("|---|---|---|---|---|")
+    n_all = cov_all = 0
+    bad = []
+    for c in cases:
+        r = results[c["id"]][s]
+        o = results[c["id"]].get("oracle256", {}).get("within2")
+        print("| %s | %d | %s | %s | %s |" % (c["id"], r["sigma_px"], pct(r["sigma_cov2"]), num(r["sigma_med"]), pct(o)))
+        if r["sigma_px"]:
+            n_all += r["sigma_px"]
+            cov_all += r["sigma_cov2"] * r["sigma_px"]
+            if not (0.90 <= r["sigma_cov2"] <= 0.98) or (o is not None and o >= 0.9 and r["sigma_med"] > 2):
+                bad.append(c["id"])
+    print("| pooled | %d | %s | - | - |" % (n_all, pct(cov_all / n_all) if n_all else "-"))
+    print("\nσ target (90–98 %% within ±2σ on every case, median σ <= 2 mm where the oracle >= 90 %%): %s" %
+          ("met" if not bad else "**not met** on " + ",".join(bad)))
+    print("\n**Calibration curve (%s, pooled): true |error| against σ**\n" % s)
+    print("| σ bin mm | pixels | median σ mm | within ±2σ % | RMS error mm | median error mm |")
+    print("|---|---|---|---|---|---|")
+    nb = len(SIGMA_EDGES) - 1
+    for k in range(nb):
+        rows = [results[c["id"]][s]["sigma_bins"][k] for c in cases if results[c["id"]][s].get("sigma_bins")]
+        n = sum(b[2] for b in rows)
+        if not n:
+            continue
+        cov = sum(b[3] * b[2] for b in rows if b[2]) / n
+        rms = math.sqrt(sum(b[4] ** 2 * b[2] for b in rows if b[2]) / n)
+        med_e = sum(b[5] * b[2] for b in rows if b[2]) / n   # pixel-weighted mean of the cases' medians
+        med_s = sum(b[6] * b[2] for b in rows if b[2]) / n
+        a, b_ = SIGMA_EDGES[k], SIGMA_EDGES[k + 1]
+        print("| %g..%s | %d | %s | %s | %s | %s |" % (a, "inf" if b_ > 1e8 else "%g" % b_, n, num(med_s), pct(cov),
+              num(rms), num(med_e)))
+
+
 def confidence_curve(cases, results, s="ours256"):
     if s not in results[cases[0]["id"]]:
         return
@@ -674,10 +746,12 @@ def print_report(cases, results, sets, cals, t0):
     if held:
         table(held, results, sets)
         summary(held, results, "Held-out")
+        sigma_table(held, results)
     print("\n## Development cases\n")
     if dev:
         table(dev, results, sets)
         summary(dev, results, "Development")
+        sigma_table(dev, results)
         confidence_curve(dev, results, "ungated256" if "ungated256" in sets else "ours256")
     print("\nScenes %dx%d px; textures eval/textures.txt; cases eval/cases.txt; elements:" % (W, H))
     for k, e in ELEMENTS.items():

@@ -106,6 +106,40 @@ static inline int32_t s_region_mean(int64_t s, int64_t wr, int64_t wc)
 static inline float s_depth_out(int64_t zs, int64_t ws) { return s_fbits(dhpsf_q_to_f32bits(zs / ws, 8)); }
 static inline float s_conf_out(int64_t cs) { return s_fbits(dhpsf_q_to_f32bits(cs >> 16, 16)); }
 #define S_NAN_OUT s_fbits(0x7fc00000u)
+/* The error bar (sigma.c): a constant in Q16; v·k; √(a² + b² + c²) of Q16
+ * values, saturating; the locus peak's angular spread, Q16 degrees, from
+ * the annulus spread over the peak's curvature (both cepstrum units) at
+ * half-separation p (Q16 px): 57.3°·spread/(curv·2p); σ_z (Q16 mm) of
+ * σ_θ (Q16 degrees) on a table segment of dz (Q8 mm) over dθ (Q16°). */
+#define S_K(x) ((int32_t)((x) * 65536.0 + 0.5))
+#define S_KM(v, k) dhpsf_sat32(((int64_t)(v) * (k)) >> 16)
+/* k / v, both Q16, v > 0 */
+#define S_KDIV(k, v) dhpsf_sat32(((int64_t)(k) * 65536) / (v))
+static inline int32_t s_hypot3(int32_t a, int32_t b, int32_t c)
+{
+    const uint64_t s = (uint64_t)((int64_t)a * a) + (uint64_t)((int64_t)b * b) + (uint64_t)((int64_t)c * c);
+    const uint32_t r = dhpsf_isqrt64(s);
+    return r > INT32_MAX ? INT32_MAX : (int32_t)r;
+}
+static inline int32_t s_sig_peak(int64_t spread, int64_t curv, int32_t p)
+{
+    int64_t ratio;
+    if (curv <= 0 || p <= 0) return INT32_MAX;
+    ratio = spread * 65536 / curv;
+    if (ratio > INT32_MAX) return INT32_MAX;
+    return dhpsf_sat32(ratio * 3754936 / (2 * (int64_t)p));
+}
+static inline int32_t s_sig_slope(int32_t sig, int32_t dz, int32_t dth)
+{
+    const int64_t a = dz < 0 ? -(int64_t)dz : dz, b = dth < 0 ? -(int64_t)dth : dth;
+    if (b == 0 || sig == INT32_MAX) return INT32_MAX;
+    return dhpsf_sat32((int64_t)sig * a * 256 / b);
+}
+/* z (Q8 mm) differences as a σ (Q16 mm), and back */
+#define S_Z_TO_SIG(d) dhpsf_sat32((int64_t)(d) * 256)
+#define S_SIG_TO_Z(s) ((int32_t)((s) / 256))
+#define S_SIG_INF INT32_MAX
+#define S_SIG_OUT(s) s_fbits(dhpsf_q_to_f32bits((s), 16))
 /* the restored sample: acc · (1/Σw_y) · (1/Σw_x), both Q29, in ring units << ring_shift */
 #define S_RESTORED(ctx, a, iwy, iwx) \
     s_fbits(dhpsf_q_to_f32bits(((((int64_t)(a) * (iwy)) >> 29) * (iwx)) >> 29, (ctx)->ring_shift))
@@ -159,6 +193,20 @@ static inline float s_region_mean(double s, double wr, double wc)
 static inline float s_depth_out(float zs, float ws) { return zs / ws; }
 static inline float s_conf_out(float cs) { return cs; }
 #define S_NAN_OUT NAN
+#define S_K(x) ((float)(x))
+#define S_KM(v, k) ((v) * (k))
+#define S_KDIV(k, v) ((k) / (v))
+static inline float s_hypot3(float a, float b, float c) { return sqrtf(a * a + b * b + c * c); }
+static inline float s_sig_peak(float spread, float curv, float p)
+{
+    if (!(curv > 0.0f) || !(p > 0.0f)) return INFINITY;
+    return 57.29578f * spread / (curv * 2.0f * p);
+}
+static inline float s_sig_slope(float sig, float dz, float dth) { return dth != 0.0f ? sig * fabsf(dz / dth) : INFINITY; }
+#define S_Z_TO_SIG(d) (d)
+#define S_SIG_TO_Z(s) (s)
+#define S_SIG_INF INFINITY
+#define S_SIG_OUT(s) (s)
 #define S_RESTORED(ctx, a, iwy, iwx) ((a) * (iwy) * (iwx))
 #endif
 #endif

@@ -74,6 +74,25 @@ static int textured(const dhpsf_ctx *ctx)
     return sb / nb - sn / nn >= ctx->tex_min;
 }
 
+/* How sharply the smoothed cepstrum falls off the peak at lag (bu, bv) across
+ * the lag direction, the direction a rotation moves it in: minus the second
+ * difference along the tangent, in cepstrum units per lag². Not positive
+ * (no usable curvature) when the peak touches the region's edge. */
+static dhpsf_w tangential_curvature(const dhpsf_s *cep, int r, int bu, int bv)
+{
+    const int w = 2 * r + 1;
+    const dhpsf_s *pk = cep + (bv + r) * w + (bu + r);
+    const int l2 = bu * bu + bv * bv;
+    dhpsf_w cu, cv, cross;
+    if (bu <= -r || bu >= r || bv <= -r || bv >= r || l2 == 0) return 0;
+    cu = 2 * (dhpsf_w)pk[0] - pk[-1] - pk[1];
+    cv = 2 * (dhpsf_w)pk[0] - pk[-w] - pk[w];
+    /* 4·∂²f/∂u∂v */
+    cross = (dhpsf_w)pk[w + 1] + pk[-w - 1] - pk[-w + 1] - pk[w - 1];
+    /* tangent t = (−bv, bu)/|lag|: −f_tt = (bv²·cu + bu²·cv + bu·bv·cross/2)/|lag|² */
+    return ((dhpsf_w)bv * bv * cu + (dhpsf_w)bu * bu * cv + (dhpsf_w)bu * bv * cross / 2) / l2;
+}
+
 void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
 {
     dhpsf_scratch *s = &ctx->s;
@@ -179,6 +198,9 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
         }
     }
     dhpsf_peak_polar(su_px, sv_px, &out->theta, &out->p);
+    /* the peak's own angular uncertainty (degrees): noise over sharpness at
+     * the lobe pair's radius; sigma.c turns it into millimetres */
+    out->sigma = s_sig_peak(spread, tangential_curvature(cep, r, bu, bv), out->p);
     out->has_peak = 1;
     out->valid = tex && (!off_top || ctx->conf_min == 0) && out->conf >= (locus ? ctx->conf_min : ctx->conf_min_annulus);
 }

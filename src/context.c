@@ -74,7 +74,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     dhpsf_ctx *c;
     derive(cfg, &r, &ks);
     w = 2 * r + 1;
-    med = cfg->median;
+    med = cfg->median > 3 ? cfg->median : 3;   /* σ's neighbours: three raw rows at least */
     {
         dhpsf_axis ax;
         dhpsf_axis_setup(&ax, cfg->width, n, n / cfg->q > 0 ? n / cfg->q : 1);

@@ -42,6 +42,8 @@ void dhpsf_depth_median(dhpsf_ctx *ctx, int r)
         const int inner = r >= i0 && r <= i1 && j >= j0 && j <= j1;
         dst[j] = src[j];
         if (!src[j].valid) continue;
+        dst[j].valid = dhpsf_sigma_final(ctx, r, j, &dst[j]);
+        if (!dst[j].valid || h == 0) continue;
         {
             int cnt = 0;
             for (rr = r - h; rr <= r + h; rr++) {
@@ -92,10 +94,14 @@ int dhpsf_depth_row_needed(const dhpsf_ctx *ctx, int y)
     return k < -a->kr0 ? -a->kr0 : k;
 }
 
-/* Bilinear between the four grid tiles around the pixel, over the valid
- * ones only: invalid stays invalid, a pixel needs most of its weight from
- * valid tiles. Rows t0, t1 (t1 = t0 on or outside a centre row, which must
- * not read a row that may not be final yet). */
+/* The four grid tiles around the pixel, weighted bilinearly, over the
+ * valid ones only: invalid stays invalid, a pixel needs most of its weight
+ * from valid tiles. Where they disagree beyond their error bars (a depth
+ * edge) a mean would be a depth no surface has: the pixel takes the group
+ * of agreeing tiles with the most weight, the surface on its side, and
+ * interpolates within it; its σ is the group's, weighted alike. Rows t0,
+ * t1 (t1 = t0 on or outside a centre row, which must not read a row that
+ * may not be final yet). */
 void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
 {
     const dhpsf_axis *a = &ctx->ay;
@@ -115,15 +121,38 @@ void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
         const dhpsf_w fx = ctx->col_f[x], gx = S_FONE - fx;
         const dhpsf_w wgt[4] = { S_FMUL(gx, gy), S_FMUL(fx, gy), S_FMUL(gx, (dhpsf_w)fy), S_FMUL(fx, (dhpsf_w)fy) };
         const dhpsf_est *q[4];
-        dhpsf_w zs = 0, ws = 0, cs = 0;
-        int i;
+        dhpsf_w ws = 0, cs = 0, best_w = 0;
+        int i, k, best = -1, use[4] = { 0, 0, 0, 0 };
         q[0] = &t0[j0]; q[1] = &t0[j1]; q[2] = &t1[j0]; q[3] = &t1[j1];
         for (i = 0; i < 4; i++) {
             cs += wgt[i] * q[i]->conf;
-            if (q[i]->valid && wgt[i] > 0) { zs += wgt[i] * q[i]->z; ws += wgt[i]; }
+            use[i] = q[i]->valid && wgt[i] > 0;
+            if (use[i]) ws += wgt[i];
         }
-        ctx->row_depth[x] = ws >= S_FHALF ? s_depth_out(zs, ws) : S_NAN_OUT;
         ctx->row_conf[x] = s_conf_out(cs);
-        ctx->row_sigma[x] = S_NAN_OUT;   /* placeholder until the σ model lands */
+        if (!(ws >= S_FHALF)) {
+            ctx->row_depth[x] = S_NAN_OUT;
+            ctx->row_sigma[x] = S_NAN_OUT;
+            continue;
+        }
+        /* the heaviest group of tiles agreeing within twice their σ */
+        for (i = 0; i < 4; i++) {
+            dhpsf_w g = 0;
+            if (!use[i]) continue;
+            for (k = 0; k < 4; k++)
+                if (use[k] && S_Z_TO_SIG(s_abs_diff(q[k]->z, q[i]->z)) <= 2 * ((dhpsf_w)q[k]->sigma + q[i]->sigma)) g += wgt[k];
+            if (best < 0 || g > best_w || (g == best_w && wgt[i] > wgt[best])) { best = i; best_w = g; }
+        }
+        {
+            dhpsf_w zs = 0, ss = 0, gs = 0;
+            for (k = 0; k < 4; k++)
+                if (use[k] && S_Z_TO_SIG(s_abs_diff(q[k]->z, q[best]->z)) <= 2 * ((dhpsf_w)q[k]->sigma + q[best]->sigma)) {
+                    zs += wgt[k] * q[k]->z;
+                    ss += wgt[k] * q[k]->sigma;
+                    gs += wgt[k];
+                }
+            ctx->row_depth[x] = s_depth_out(zs, gs);
+            ctx->row_sigma[x] = S_SIG_OUT(ss / gs);
+        }
     }
 }

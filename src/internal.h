@@ -229,6 +229,9 @@ dhpsf_s dhpsf_lag_radius(int rr);
 
 /* lookup.c: θ (build units) -> z and p; 0 when outside the calibrated range. */
 int dhpsf_lookup_z(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p);
+/* σ_z (build units: float mm, fixed Q16 mm) of an angular σ_θ (float degrees, fixed Q16)
+ * at θ: σ_θ·|dz/dθ| of the table segment there; S_SIG_INF outside the range. */
+dhpsf_s dhpsf_lookup_sigma(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s sig_theta);
 /* θ in [0, 180) and p of colour channel c at distance z (build units). */
 void dhpsf_lookup_channel(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf_s *theta, dhpsf_s *p);
 /* setup_{f32,q31}.c: an estimate in the public form (float fields, NaN where undefined). */
@@ -310,6 +313,13 @@ void dhpsf_depth_stand_ins(dhpsf_ctx *ctx, int r);
 int dhpsf_depth_row_needed(const dhpsf_ctx *ctx, int y);
 /* Depth, confidence and σ of pixel row y into ctx->row_depth / row_conf / row_sigma. */
 void dhpsf_depth_row(dhpsf_ctx *ctx, int y);
+
+/* sigma.c: a tile's error bar. _tile: the raw estimate's peak spread (degrees) into
+ * σ_z without the neighbours (mm), once θ is known to be in range; _final: with the
+ * neighbours of raw row r, column j (from 0) added, returns whether the tile stays
+ * valid under max_sigma_mm. */
+void dhpsf_sigma_tile(const dhpsf_ctx *ctx, dhpsf_est *t);
+int dhpsf_sigma_final(const dhpsf_ctx *ctx, int r, int j, dhpsf_est *t);
 
 /* window_f32.c (float build), setup_q31.c (fixed): the 1-D Hann window (fixed: Q30) */
 void dhpsf_hann_q30(int32_t *w, int len);

@@ -16,21 +16,30 @@ static int bracket(const dhpsf_s *t, int n, dhpsf_w v, int dir)
     return lo;
 }
 
+/* The table segment lo..lo+1 holding θ, unwrapped into *t; 0 outside the
+ * calibrated range. */
+static int segment(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_w *t, int *lo)
+{
+    const dhpsf_tab *q = &ctx->tab;
+    *t = theta;
+#if !DHPSF_FIXED
+    if (theta != theta) return 0;   /* NaN */
+#endif
+    /* the one unwrapped θ + k·180° inside the calibrated range (span < 180°) */
+    while (*t < q->theta_min) *t += S_DEG180;
+    while (*t - S_DEG180 >= q->theta_min) *t -= S_DEG180;
+    if (*t > q->theta_max) return 0;
+    *lo = bracket(q->theta, ctx->cal->n, *t, q->dir);
+    return 1;
+}
+
 int dhpsf_lookup_z(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p)
 {
     const dhpsf_tab *q = &ctx->tab;
-    const int n = ctx->cal->n;
-    dhpsf_w t = theta, span;
+    dhpsf_w t, span;
     dhpsf_s f;
     int lo;
-#if !DHPSF_FIXED
-    if (t != t) return 0;   /* NaN */
-#endif
-    /* the one unwrapped θ + k·180° inside the calibrated range (span < 180°) */
-    while (t < q->theta_min) t += S_DEG180;
-    while (t - S_DEG180 >= q->theta_min) t -= S_DEG180;
-    if (t > q->theta_max) return 0;
-    lo = bracket(q->theta, n, t, q->dir);
+    if (!segment(ctx, theta, &t, &lo)) return 0;
     span = (dhpsf_w)q->theta[lo + 1] - q->theta[lo];
     f = span != 0 ? S_FRAC(t - q->theta[lo], span) : 0;
     if (f < 0) f = 0;
@@ -38,6 +47,15 @@ int dhpsf_lookup_z(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p)
     *z = S_LERP(q->z[lo], q->z[lo + 1], f);
     *p = S_LERP(q->p[lo], q->p[lo + 1], f);
     return 1;
+}
+
+dhpsf_s dhpsf_lookup_sigma(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s sig_theta)
+{
+    const dhpsf_tab *q = &ctx->tab;
+    dhpsf_w t;
+    int lo;
+    if (!segment(ctx, theta, &t, &lo)) return S_SIG_INF;
+    return s_sig_slope(sig_theta, q->z[lo + 1] - q->z[lo], q->theta[lo + 1] - q->theta[lo]);
 }
 
 void dhpsf_lookup_channel(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf_s *theta, dhpsf_s *p)

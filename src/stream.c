@@ -177,6 +177,7 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
          * threshold keeps the fixed and float builds in step. */
         int usable = t->has_peak && dhpsf_lookup_z(ctx, t->theta, &t->z, &pc);
         if (!usable) t->valid = 0;
+        else dhpsf_sigma_tile(ctx, t);
         if (!inner_row || j < 0 || j > ctx->ax.kd) continue;
         if (usable) {
             /* the table's p at this θ is steadier than the tile's own p */
@@ -229,7 +230,8 @@ static void emit_depth_row(dhpsf_ctx *ctx, int y)
 
 static void advance_depth(dhpsf_ctx *ctx, int all)
 {
-    const int h = ctx->cfg.median / 2;
+    /* σ's neighbour term needs the next row even without a median */
+    const int h = ctx->cfg.median / 2 > 0 ? ctx->cfg.median / 2 : 1;
     while (ctx->depth_rows_fin < ctx->depth_rows_est &&
            (all || ctx->depth_rows_fin + h < ctx->depth_rows_est)) {
         int r = ctx->depth_rows_fin;

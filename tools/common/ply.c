@@ -19,8 +19,8 @@ static void put_f32(unsigned char *p, float v)
     p[3] = (unsigned char)(u >> 24);
 }
 
-int ply_write(const char *path, const float *depth, const float *intensity, const float *conf, int width,
-              int height, const tool_camera *cam, long *points, char *err, size_t errlen)
+int ply_write(const char *path, const float *depth, const float *intensity, const float *conf,
+              const float *sigma, int width, int height, const tool_camera *cam, long *points, char *err, size_t errlen)
 {
     outfile o;
     long n = 0;
@@ -37,12 +37,12 @@ int ply_write(const char *path, const float *depth, const float *intensity, cons
             "comment frame %dx%d focal_mm %.9g pixel_um %.9g principal_px %.9g %.9g\n"
             "element vertex %ld\n"
             "property float x\nproperty float y\nproperty float z\n"
-            "property float intensity\nproperty float confidence\nend_header\n",
+            "property float intensity\nproperty float confidence\nproperty float sigma\nend_header\n",
             width, height, cam->focal_mm, cam->pixel_um, cx, cy, n);
     for (y = 0; y < height; y++)
         for (x = 0; x < width; x++) {
             size_t j = (size_t)y * (size_t)width + (size_t)x;
-            unsigned char rec[20];
+            unsigned char rec[24];
             double z = depth[j];
             if (!(z > 0.0) || !isfinite(z)) continue;
             put_f32(rec, (float)((x - cx) * k * z));
@@ -50,6 +50,7 @@ int ply_write(const char *path, const float *depth, const float *intensity, cons
             put_f32(rec + 8, (float)z);
             put_f32(rec + 12, intensity ? intensity[j] : NAN);
             put_f32(rec + 16, conf ? conf[j] : NAN);
+            put_f32(rec + 20, sigma ? sigma[j] : NAN);
             fwrite(rec, 1, sizeof rec, o.f);
         }
     if (outfile_commit(&o, err, errlen) != 0) return -1;

@@ -6,6 +6,7 @@
  *   float intensity   the restored image at that pixel (input units; the
  *                     depth plane, green, for colour)
  *   float confidence  the depth's confidence
+ *   float sigma       the depth's 1-σ error bar, mm (DHPSF_ROW_SIGMA)
  * The header's comments give the intrinsics and the frame size. */
 #ifndef DHPSF_TOOLS_PLY_H
 #define DHPSF_TOOLS_PLY_H
@@ -13,10 +14,10 @@
 
 #include "camera.h"
 
-/* depth (mm, NaN invalid), intensity and conf: width × height, stride width;
- * intensity or conf may be NULL (written as NaN). Written atomically
+/* depth (mm, NaN invalid), intensity, conf and sigma (mm): width × height, stride
+ * width; intensity, conf or sigma may be NULL (written as NaN). Written atomically
  * (outfile.h). 0, or -1 with "PATH: what" in err. *points (may be NULL) gets
  * the vertex count. */
-int ply_write(const char *path, const float *depth, const float *intensity, const float *conf, int width,
-              int height, const tool_camera *cam, long *points, char *err, size_t errlen);
+int ply_write(const char *path, const float *depth, const float *intensity, const float *conf,
+              const float *sigma, int width, int height, const tool_camera *cam, long *points, char *err, size_t errlen);
 #endif

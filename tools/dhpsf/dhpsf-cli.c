@@ -1,6 +1,6 @@
 /* dhpsf: depth map (and restored image) from one coded frame.
  *
- *   dhpsf --calib CAL.txt --in CODED.pgm [--depth D.pfm] [--conf C.pfm]
+ *   dhpsf --calib CAL.txt --in CODED.pgm [--depth D.pfm] [--conf C.pfm] [--sigma S.pfm]
  *         [--restored OUT.pgm|.ppm] [--grid G.pfm] [--depth-png P.png]
  *         [--depth-png16 D.png] [--ply CLOUD.ply --intrinsics CAM.txt] [options]
  *   dhpsf --calib CAL.txt --out-dir DIR [options] A.pgm B.ppm ...
@@ -34,7 +34,7 @@ typedef struct {
     const char *calib;
     const char **inputs;
     int n_inputs;
-    const char *depth, *conf, *restored, *grid, *depth_png, *out_dir, *tiles;
+    const char *depth, *conf, *sigma, *restored, *grid, *depth_png, *out_dir, *tiles;
     const char *depth_png16, *ply, *camera;
     int verbose;
     int bayer;        /* dhpsf_cfa of a raw mosaic input (--bayer), 0 = none */
@@ -53,7 +53,7 @@ typedef struct {
 } engine;
 
 typedef struct {
-    const char *depth, *conf, *restored, *grid, *depth_png, *tiles;
+    const char *depth, *conf, *sigma, *restored, *grid, *depth_png, *tiles;
     const char *depth_png16, *ply;
     const tool_camera *camera; /* for ply */
     int restored_add_ext; /* batch: restored is a stem, .pgm/.ppm follows the planes */
@@ -90,12 +90,15 @@ static void usage(FILE *f)
           "outputs (one input):\n"
           "  --depth FILE.pfm          depth, float32 mm at input resolution, NaN = invalid\n"
           "  --conf FILE.pfm           confidence, same grid\n"
+          "  --sigma FILE.pfm          the depth's 1-sigma error bar, float32 mm, NaN where\n"
+          "                            the depth is NaN\n"
           "  --restored FILE.pgm|.ppm  restored image with the input's maxval (.pfm: float32)\n"
           "  --grid FILE.pfm           per depth tile (z_mm, theta_deg, conf), 3 channels\n"
           "  --depth-png FILE.png      depth preview: near red .. far blue, invalid black\n"
-          "  --tiles FILE.csv          per depth tile: row,col,theta_deg,p_px,conf,z_mm,valid\n"
+          "  --tiles FILE.csv          per depth tile: row,col,theta_deg,p_px,conf,z_mm,valid,sigma_mm\n"
           "  --depth-png16 FILE.png    depth as 16-bit grey PNG in mm, 0 = invalid (ROS 16UC1)\n"
-          "  --ply FILE.ply            point cloud: x, y, z (mm), restored intensity, confidence\n"
+          "  --ply FILE.ply            point cloud: x, y, z (mm), restored intensity, confidence,\n"
+          "                            sigma (mm)\n"
           "                            of every valid pixel; needs --intrinsics\n"
           "  --intrinsics CAM.txt      camera file: focal_mm, pixel_um, principal_px (for --ply)\n"
           "batch:\n"
@@ -113,6 +116,8 @@ static void usage(FILE *f)
           "                            are invalid (> 0; none: every tile with a peak)\n"
           "  --tex-min T|none          tiles whose lobe band is less than T nats above the\n"
           "                            noise band are flat, invalid (> 0; none: no test)\n"
+          "  --max-sigma MM|none       tiles and pixels whose error bar exceeds MM mm are\n"
+          "                            invalid (> 0; none: no limit)\n"
           "  --peak fit|cog            sub-pixel cepstrum peak: Gaussian fit (default) or\n"
           "                            the paper's centre of gravity\n"
           "  --depth-only              no restoration\n"
@@ -184,6 +189,8 @@ static int apply_valued(options *o, const char *opt, const char *val)
         o->depth = val;
     else if (strcmp(opt, "--conf") == 0)
         o->conf = val;
+    else if (strcmp(opt, "--sigma") == 0)
+        o->sigma = val;
     else if (strcmp(opt, "--restored") == 0)
         o->restored = val;
     else if (strcmp(opt, "--grid") == 0)
@@ -230,6 +237,9 @@ static int apply_valued(options *o, const char *opt, const char *val)
     } else if (strcmp(opt, "--tex-min") == 0) {
         if (strcmp(val, "none") == 0) { c->tex_min = -1.0f; return 0; }    /* negative: no texture test */
         return parse_pos(opt, val, 100, &c->tex_min);
+    } else if (strcmp(opt, "--max-sigma") == 0) {
+        if (strcmp(val, "none") == 0) { c->max_sigma_mm = -1.0f; return 0; }   /* negative: no limit */
+        return parse_pos(opt, val, 1e6, &c->max_sigma_mm);
     }
     else if (strcmp(opt, "--median") == 0) {
         if (tool_parse_int(val, 1, 5, &v) != 0 || v % 2 == 0)
@@ -255,10 +265,10 @@ static int apply_valued(options *o, const char *opt, const char *val)
 static int is_valued(const char *opt)
 {
     static const char *const names[] = {
-        "--calib", "--in", "--depth", "--conf", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
+        "--calib", "--in", "--depth", "--conf", "--sigma", "--restored", "--grid", "--depth-png", "--out-dir", "--tiles",
         "--depth-png16", "--ply", "--intrinsics",
         "--tile", "--tile-w", "--tile-h", "--q", "--restore-q", "--annulus", "--smooth", "--wiener-sigma",
-        "--snr", "--median", "--conf-min", "--tex-min", "--peak", "--bayer", "--threads"};
+        "--snr", "--median", "--conf-min", "--tex-min", "--max-sigma", "--peak", "--bayer", "--threads"};
     size_t i;
     for (i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(opt, names[i]) == 0)
@@ -338,8 +348,9 @@ static int parse_args(int argc, char **argv, options *o)
         return 2;
     }
     if ((o->n_inputs > 1 || o->out_dir) &&
-        (o->depth || o->conf || o->restored || o->grid || o->depth_png || o->tiles || o->depth_png16 || o->ply)) {
-        report("--depth/--conf/--restored/--grid/--depth-png/--depth-png16/--ply name one file; "
+        (o->depth || o->conf || o->sigma || o->restored || o->grid || o->depth_png || o->tiles || o->depth_png16 ||
+         o->ply)) {
+        report("--depth/--conf/--sigma/--restored/--grid/--depth-png/--depth-png16/--ply name one file; "
                "with --out-dir or several inputs drop them");
         return 2;
     }
@@ -374,7 +385,7 @@ static const char *option_of(const char *field)
         { "tile_w", "--tile/--tile-w" }, { "tile_h", "--tile/--tile-h" }, { "q", "--q" }, { "restore_q", "--restore-q" },
         { "annulus_lo_px", "--annulus" }, { "annulus_hi_px", "--annulus" }, { "smooth_px", "--smooth" },
         { "wiener_sigma", "--wiener-sigma" }, { "wiener_snr", "--snr" }, { "median", "--median" },
-        { "conf_min", "--conf-min" }, { "tex_min", "--tex-min" }, { "peak", "--peak" }, { "depth_only", "--depth-only" },
+        { "conf_min", "--conf-min" }, { "tex_min", "--tex-min" }, { "max_sigma_mm", "--max-sigma" }, { "peak", "--peak" }, { "depth_only", "--depth-only" },
         { "width", "the input's width" }, { "planes", "the input's planes" },
     };
     size_t i;
@@ -452,8 +463,8 @@ static int engine_prepare(engine *en, const dhpsf_config *want, const dhpsf_cali
  * output ("-", /dev/stdout): it must not end up inside that file. */
 static void print_summary(const out_paths *op, const char *in, int w, int h, const dhpsf_tile *t, int n)
 {
-    const char *paths[] = {op->depth, op->conf,        op->restored, op->grid,
-                           op->depth_png, op->depth_png16, op->ply,      op->tiles};
+    const char *paths[] = {op->depth,     op->conf,        op->sigma, op->restored, op->grid,
+                           op->depth_png, op->depth_png16, op->ply,   op->tiles};
     float *z = malloc(((size_t)n + 1) * sizeof *z);
     FILE *f = stdout;
     int i, k = 0;
@@ -495,6 +506,8 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
         goto fail;
     if (op->conf && pfm_write(op->conf, fb->conf, w, h, 1, err, sizeof err) != 0)
         goto fail;
+    if (op->sigma && pfm_write(op->sigma, fb->sigma_mm, w, h, 1, err, sizeof err) != 0)
+        goto fail;
     /* The calibration's z range, so previews of different frames compare. */
     if (op->depth_png && preview_depth_png(op->depth_png, fb->depth_mm, w, h, cal->z_mm[0],
                                            cal->z_mm[cal->n - 1], err, sizeof err) != 0)
@@ -504,7 +517,7 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
     if (op->ply) {
         /* the depth plane's restoration: grey, or green */
         const float *inten = fb->restored[img->channels == 3 ? 1 : 0];
-        if (ply_write(op->ply, fb->depth_mm, inten, fb->conf, w, h, op->camera, NULL, err, sizeof err) != 0)
+        if (ply_write(op->ply, fb->depth_mm, inten, fb->conf, fb->sigma_mm, w, h, op->camera, NULL, err, sizeof err) != 0)
             goto fail;
     }
     if (op->grid) {
@@ -532,12 +545,12 @@ static int write_outputs(const out_paths *op, const img_t *img, const dhpsf_fram
         if (outfile_open(&out, op->tiles, 0, err, sizeof err) != 0)
             goto fail;
         f = out.f;
-        fprintf(f, "row,col,theta_deg,p_px,conf,z_mm,valid\n");
+        fprintf(f, "row,col,theta_deg,p_px,conf,z_mm,valid,sigma_mm\n");
         for (r = 0; r < g->rows; r++)
             for (c2 = 0; c2 < g->cols; c2++) {
                 const dhpsf_tile *t = &fb->tiles[(size_t)r * g->cols + c2];
-                fprintf(f, "%d,%d,%.9g,%.9g,%.9g,%.9g,%d\n", r, c2, t->theta_deg, t->p_px, t->conf,
-                        t->z_mm, (int)t->valid);
+                fprintf(f, "%d,%d,%.9g,%.9g,%.9g,%.9g,%d,%.9g\n", r, c2, t->theta_deg, t->p_px, t->conf,
+                        t->z_mm, (int)t->valid, t->sigma_mm);
             }
         if (outfile_commit(&out, err, sizeof err) != 0)
             goto fail;
@@ -572,7 +585,7 @@ fail:
 }
 
 typedef struct {
-    float *depth, *conf, *restored[3];
+    float *depth, *conf, *sigma, *restored[3];
     dhpsf_tile *tiles;
 } frame_bufs;
 
@@ -580,6 +593,7 @@ static void bufs_free(frame_bufs *b)
 {
     free(b->depth);
     free(b->conf);
+    free(b->sigma);
     free(b->restored[0]);
     free(b->restored[1]);
     free(b->restored[2]);
@@ -722,10 +736,12 @@ static int process_one(const char *in, const out_paths *op, const options *o, co
         b.depth = malloc(npix * sizeof(float));
     if (op->conf || op->ply)
         b.conf = malloc(npix * sizeof(float));
+    if (op->sigma || op->ply)
+        b.sigma = malloc(npix * sizeof(float));
     for (c = 0; (op->restored || op->ply) && c < img.channels; c++)
         b.restored[c] = malloc(npix * sizeof(float));
     if (b.tiles == NULL || ((op->depth || op->depth_png || op->depth_png16 || op->ply) && !b.depth) ||
-        ((op->conf || op->ply) && !b.conf) || ((op->restored || op->ply) && !b.restored[img.channels - 1])) {
+        ((op->conf || op->ply) && !b.conf) || ((op->sigma || op->ply) && !b.sigma) || ((op->restored || op->ply) && !b.restored[img.channels - 1])) {
         report("%s: out of memory for the outputs", in);
         goto out;
     }
@@ -736,6 +752,8 @@ static int process_one(const char *in, const out_paths *op, const options *o, co
     fb.depth_stride = (size_t)img.width;
     fb.conf = b.conf;
     fb.conf_stride = (size_t)img.width;
+    fb.sigma_mm = b.sigma;
+    fb.sigma_stride = (size_t)img.width;
     for (c = 0; c < 3; c++)
         fb.restored[c] = b.restored[c];
     fb.restored_stride = (size_t)img.width;
@@ -916,6 +934,7 @@ int main(int argc, char **argv)
         memset(&op, 0, sizeof op);
         op.depth = o.depth;
         op.conf = o.conf;
+        op.sigma = o.sigma;
         op.restored = o.restored;
         op.grid = o.grid;
         op.tiles = o.tiles;
