@@ -3,6 +3,21 @@
 cases of eval/cases.txt only (the held-out third is never read here).
 
     B=build /usr/bin/python3 eval/sigma_fit.py [--out out/sigfit] [--cases c00,c04]
+    B=build /usr/bin/python3 eval/sigma_fit.py --sweep [--out out/sigfit]
+
+--pixel (after a fit run made the scenes in --out): stage 2, per pixel. The
+default build's dhpsf with no σ limit on the same scenes; the tile model's
+σ turned into sqrt((λ·σ)² + FLOOR_MM²) with λ and FLOOR_MM chosen so that
+every tenth of the pixels by σ holds 95 % within ±2σ as nearly as it can
+(least squares over the ten shares): the tile fit is made against the tile's
+dominant surface, a pixel sees the interpolation and the hypotheses too.
+Prints λ (multiplies K_PEAK, FLOOR_DEG and K_NB) and FLOOR_MM.
+
+--sweep (after a fit run made the scenes in --out): the default build's
+dhpsf on the same development scenes at the defaults but for the settings
+swept (max_sigma_mm, conf_min, median), scored per pixel as make eval does;
+prints pooled within ±2 mm, coverage, precision and the share of valid
+pixels within ±2σ, to choose the defaults on (docs/accuracy.md).
 
 1. Builds the CLI with -DDHPSF_SIGMA_RAW=1 into $B/sigfit: every tile then
    carries, in its sigma_mm, the locus peak's raw angular spread (degrees:
@@ -129,18 +144,125 @@ def model(k, s, conf, slope, d):
     return np.sqrt(slope ** 2 * th2 + (kn * d) ** 2)
 
 
+# the criterion, fixed before the sweep was read: the smallest max_sigma_mm
+# whose pooled within ±2 mm is within one point of the best setting's
+SWEEP = [
+    ("median 3, max_sigma none", ["--median", "3", "--max-sigma", "none"]),
+    ("median 1, max_sigma none", ["--median", "1", "--max-sigma", "none"]),
+    ("median 1, max_sigma 2", ["--median", "1", "--max-sigma", "2"]),
+    ("median 1, max_sigma 3", ["--median", "1", "--max-sigma", "3"]),
+    ("median 1, max_sigma 4", ["--median", "1", "--max-sigma", "4"]),
+    ("median 1, max_sigma 5", ["--median", "1", "--max-sigma", "5"]),
+    ("median 1, max_sigma 6", ["--median", "1", "--max-sigma", "6"]),
+    ("median 1, max_sigma 7", ["--median", "1", "--max-sigma", "7"]),
+    ("median 1, max_sigma 8", ["--median", "1", "--max-sigma", "8"]),
+    ("median 1, max_sigma 10", ["--median", "1", "--max-sigma", "10"]),
+    ("median 1, max_sigma 8, conf none", ["--median", "1", "--max-sigma", "8", "--conf-min", "none"]),
+]
+
+
+def sweep(out, cases, settings):
+    tot = {name: [0, 0, 0, 0, 0] for name, _ in settings}   # textured, valid, within 2 mm, within 2σ, σ ≤ 2 mm
+    tag = os.environ.get("SWEEP_TAG", "")   # another binary's sweep beside this one (DHPSF_BIN)
+    logf = os.path.join(out, tag + "sweep.log")
+    open(logf, "w").close()
+    for c in cases:
+        d = os.path.join(out, c["id"])
+        sc = os.path.join(d, "scene")
+        cd = os.path.join(out, "el%s_cal%d" % (c["element"], c["cal_step"]))
+        calf = cd + ("/grey.txt" if c["colour"] == "grey" else "/rgb.txt")
+        inp = os.path.join(sc, "coded.ppm" if c["colour"] == "rgb" else "coded.pgm")
+        truth, textured, _ = run.masks(sc, 64)
+        for name, opts in settings:
+            cmd = [os.environ.get("DHPSF_BIN", run.DHPSF), "--calib", calf, "--in", inp, "--tile", "256", "--q", "4", "--depth-only",
+                   "--depth", os.path.join(d, tag + "sw.depth.pfm"), "--sigma", os.path.join(d, tag + "sw.sigma.pfm")] + opts
+            if c["colour"] == "bayer":
+                cmd += ["--bayer", "RGGB"]
+            run.run(cmd, logf)
+            z = run.read_pfm(os.path.join(d, tag + "sw.depth.pfm"))
+            sg = run.read_pfm(os.path.join(d, tag + "sw.sigma.pfm"))
+            err = np.abs(z - truth)
+            vt = np.isfinite(z) & textured
+            t = tot[name]
+            t[0] += int(textured.sum()); t[1] += int(vt.sum()); t[2] += int((vt & (err <= 2)).sum())
+            t[3] += int((vt & (err <= 2 * sg)).sum())
+    print("| setting (development cases, pooled) | within ±2 mm % | coverage % | precision ±2 mm % | within ±2σ % |")
+    print("|---|---|---|---|---|")
+    for name, _ in settings:
+        t = tot[name]
+        print("| %s | %.1f | %.1f | %.1f | %.1f |" % (name, 100 * t[2] / t[0], 100 * t[1] / t[0],
+                                                  100 * t[2] / max(1, t[1]), 100 * t[3] / max(1, t[1])))
+
+
+def pixel_fit(out, cases):
+    logf = os.path.join(out, "pixel.log")
+    open(logf, "w").close()
+    S, E = [], []
+    for c in cases:
+        d = os.path.join(out, c["id"])
+        sc = os.path.join(d, "scene")
+        cd = os.path.join(out, "el%s_cal%d" % (c["element"], c["cal_step"]))
+        calf = cd + ("/grey.txt" if c["colour"] == "grey" else "/rgb.txt")
+        inp = os.path.join(sc, "coded.ppm" if c["colour"] == "rgb" else "coded.pgm")
+        truth, textured, _ = run.masks(sc, 64)
+        cmd = [run.DHPSF, "--calib", calf, "--in", inp, "--tile", "256", "--q", "4", "--depth-only",
+               "--max-sigma", "none", "--depth", os.path.join(d, "px.depth.pfm"),
+               "--sigma", os.path.join(d, "px.sigma.pfm")]
+        if c["colour"] == "bayer":
+            cmd += ["--bayer", "RGGB"]
+        run.run(cmd, logf)
+        z = run.read_pfm(os.path.join(d, "px.depth.pfm"))
+        sg = run.read_pfm(os.path.join(d, "px.sigma.pfm"))
+        vt = np.isfinite(z) & textured & np.isfinite(sg)
+        # every 7th pixel: neighbours are not independent anyway
+        S.append(sg[vt][::7]); E.append(np.abs(z - truth)[vt][::7])
+    S, E = np.concatenate(S), np.concatenate(E)
+    edges = np.quantile(S, np.linspace(0, 1, 11))
+    idx = np.clip(np.searchsorted(edges, S, side="right") - 1, 0, 9)
+
+    def shares(lam, fl):
+        sg = np.sqrt((lam * S) ** 2 + fl ** 2)
+        inside = E <= 2 * sg
+        return np.array([inside[idx == k].mean() for k in range(10)])
+
+    best = None
+    for lam in np.arange(0.2, 1.61, 0.02):
+        for fl in np.arange(0.0, 3.01, 0.05):
+            v = float(np.sum((shares(lam, fl) - 0.95) ** 2))
+            if best is None or v < best[0]:
+                best = (v, lam, fl)
+    _, lam, fl = best
+    print("pixels: %d (every 7th valid textured pixel of %d development cases)" % (len(S), len(cases)))
+    print("tenths of the pixels by sigma, share within 2 sigma before: %s" %
+          " ".join("%.2f" % v for v in shares(1.0, 0.0)))
+    print("after (lambda %.2f, FLOOR_MM %.2f):                      %s" %
+          (lam, fl, " ".join("%.2f" % v for v in shares(lam, fl))))
+    print("multiply K_PEAK, FLOOR_DEG, K_NB by %.2f; #define FLOOR_MM %.2f" % (lam, fl))
+
+
 def main():
     args = sys.argv[1:]
-    out, only = "out/sigfit", None
+    out, only, do_sweep, do_pixel = "out/sigfit", None, False, False
     i = 0
     while i < len(args):
         if args[i] == "--out":
             out = args[i + 1]; i += 1
         elif args[i] == "--cases":
             only = set(args[i + 1].split(",")); i += 1
+        elif args[i] == "--sweep":
+            do_sweep = True
+        elif args[i] == "--pixel":
+            do_pixel = True
         else:
             sys.exit(__doc__)
         i += 1
+    if do_sweep or do_pixel:
+        cases = [c for c in run.read_cases() if c["split"] == "dev" and (only is None or c["id"] in only)]
+        if do_pixel:
+            pixel_fit(out, cases)
+        if do_sweep:
+            sweep(out, cases, SWEEP)
+        return
     B = run.B
     fitb = os.path.join(B, "sigfit")
     subprocess.run(["make", "--no-print-directory", "B=" + fitb, "CFLAGS=-O2 -g -DDHPSF_SIGMA_RAW=1",

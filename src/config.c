@@ -79,7 +79,9 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     if (real_is_zero(c->max_sigma_mm)) msig = REAL(DHPSF_MAX_SIGMA_DEFAULT);
     else if (msig < 0 && real_finite(c->max_sigma_mm)) msig = REAL(-1);
     if (c->restore_q == 0 || c->depth_only) c->restore_q = c->q;
-    if (c->median == 0) c->median = 3;
+    /* 1: with the error bar and the pixels' hypotheses the 3x3 median no longer helps on the
+     * development cases (docs/accuracy.md, the σ model: 48.0 % within ±2 mm against 45.6 %) */
+    if (c->median == 0) c->median = 1;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
     if (c->workers == 0) c->workers = 1;
     c->annulus_lo_px = real_put(lo);

@@ -8,6 +8,15 @@
  * nearest inner row, at most 3 rows away for q <= 8). */
 #include "internal.h"
 
+/* eval/sigma_fit.py --sweep builds with DHPSF_DEPTH_BILINEAR = 1 to measure
+ * what the hypotheses gain: every valid tile then agrees with every other
+ * (the bilinear map of before) */
+#ifndef DHPSF_DEPTH_BILINEAR
+#define DHPSF_DEPTH_BILINEAR 0
+#endif
+#define AGREE(a, b) (DHPSF_DEPTH_BILINEAR || \
+                     S_Z_TO_SIG(s_abs_diff((a)->z, (b)->z)) <= 2 * ((dhpsf_w)(a)->sigma + (b)->sigma))
+
 /* Final row r of the grid (0 = tile row ay.kr0), columns from 0 (= ax.kr0). */
 dhpsf_est *dhpsf_fin_row(dhpsf_ctx *ctx, int r)
 {
@@ -140,13 +149,13 @@ void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
             dhpsf_w g = 0;
             if (!use[i]) continue;
             for (k = 0; k < 4; k++)
-                if (use[k] && S_Z_TO_SIG(s_abs_diff(q[k]->z, q[i]->z)) <= 2 * ((dhpsf_w)q[k]->sigma + q[i]->sigma)) g += wgt[k];
+                if (use[k] && AGREE(q[k], q[i])) g += wgt[k];
             if (best < 0 || g > best_w || (g == best_w && wgt[i] > wgt[best])) { best = i; best_w = g; }
         }
         {
             dhpsf_w zs = 0, ss = 0, gs = 0;
             for (k = 0; k < 4; k++)
-                if (use[k] && S_Z_TO_SIG(s_abs_diff(q[k]->z, q[best]->z)) <= 2 * ((dhpsf_w)q[k]->sigma + q[best]->sigma)) {
+                if (use[k] && AGREE(q[k], q[best])) {
                     zs += wgt[k] * q[k]->z;
                     ss += wgt[k] * q[k]->sigma;
                     gs += wgt[k];

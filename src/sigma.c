@@ -16,11 +16,15 @@
  * carry the raw peak spread in degrees and no σ limit applies). */
 #include "internal.h"
 
-#define K_PEAK 1.0
+/* eval/sigma_fit.py on the 24 development cases: the tile fit (935 valid
+ * tiles: K_PEAK 0.472, FLOOR_DEG 0.252, K_NB 1.74; the margin's term came
+ * out 1e-6, nothing the peak's spread does not already say, so 0), then the
+ * pixel stage's common factor 1.08 (its floor of 0.05 mm is left out) */
+#define K_PEAK 0.510
 #define K_CONF 0.0
 #define CONF_FLOOR 0.25
-#define FLOOR_DEG 0.5
-#define K_NB 1.0
+#define FLOOR_DEG 0.272
+#define K_NB 1.88
 
 #ifndef DHPSF_SIGMA_RAW
 #define DHPSF_SIGMA_RAW 0

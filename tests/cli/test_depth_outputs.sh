@@ -6,7 +6,10 @@
 #    (round half up of the --depth PFM), 0 exactly where the PFM is NaN;
 #  - dhpsf --ply --intrinsics: one vertex per valid pixel, z = the PFM's depth,
 #    x and y by the pinhole model of the camera file, intensity = the
-#    restored image, confidence = the --conf PFM;
+#    restored image, confidence = the --conf PFM, sigma = the --sigma PFM;
+#  - dhpsf --sigma: float32 mm, the input's size, NaN exactly where the depth
+#    PFM is NaN, positive and at most the default max_sigma_mm elsewhere; the
+#    --tiles CSV's sigma_mm column NaN exactly on invalid tiles;
 #  - dhpsf-stream (fake V4L2 device) --z16 FILE --depth-png16 DIR --intrinsics:
 #    FILE.json and DIR/stream.json (depth scale, units, size, intrinsics, the
 #    calibration's identity = the same CRC for its text and blob forms, frame
@@ -46,7 +49,7 @@ printf 'dhpsf-camera 1\n# the paper'"'"'s demonstrator, focused near 1 m\nfocal_
 
 # ----------------------------------------------------------- dhpsf (one frame)
 if "$BD/dhpsf" --calib "$tmp/cal.txt" --in "$IMG" --depth "$tmp/d.pfm" --conf "$tmp/c.pfm" \
-    --restored "$tmp/r.pfm" --depth-png16 "$tmp/d16.png" --ply "$tmp/cloud.ply" \
+    --sigma "$tmp/s.pfm" --tiles "$tmp/t.csv" --restored "$tmp/r.pfm" --depth-png16 "$tmp/d16.png" --ply "$tmp/cloud.ply" \
     --intrinsics "$tmp/cam.txt" >/dev/null 2>"$tmp/err"; then
     if "$PY" - "$tmp" $W $H >"$tmp/err" 2>&1 <<'EOF'; then
 import sys
@@ -64,9 +67,16 @@ def pfm(path):
         a = np.fromfile(f, "<f4" if scale < 0 else ">f4").reshape(ch, cw, n)
     return a[::-1, :, 0].astype(np.float64)  # bottom row first in the file
 
-depth, conf, rest = pfm(t + "/d.pfm"), pfm(t + "/c.pfm"), pfm(t + "/r.pfm")
+depth, conf, rest, sig = pfm(t + "/d.pfm"), pfm(t + "/c.pfm"), pfm(t + "/r.pfm"), pfm(t + "/s.pfm")
 valid = np.isfinite(depth) & (depth > 0)
 assert valid.sum() > 0.3 * w * h, valid.sum()
+assert sig.shape == depth.shape, sig.shape
+assert (np.isnan(sig) == np.isnan(depth)).all(), "sigma NaN is not exactly depth NaN"
+assert (sig[valid] > 0).all() and (sig[valid] <= 2.0 + 1e-6).all(), "sigma outside (0, max_sigma_mm]"
+tiles = np.genfromtxt(t + "/t.csv", delimiter=",", names=True)
+assert "sigma_mm" in tiles.dtype.names, tiles.dtype.names
+assert (np.isnan(tiles["sigma_mm"]) == (tiles["valid"] == 0)).all(), "tile sigma NaN is not exactly invalid"
+print("sigma: %d valid pixels, median %.3f mm, max %.3f mm" % (valid.sum(), np.median(sig[valid]), sig[valid].max()))
 
 png = Image.open(t + "/d16.png")
 assert png.size == (w, h), png.size
@@ -89,6 +99,7 @@ assert np.allclose(p[:, 0], (uu - cx) * k * z, atol=1e-3), "x"
 assert np.allclose(p[:, 1], (vv - cy) * k * z, atol=1e-3), "y"
 assert np.allclose(cloud.point_data["intensity"], rest[valid], atol=1e-4), "intensity"
 assert np.allclose(cloud.point_data["confidence"], conf[valid], atol=1e-4), "confidence"
+assert np.allclose(cloud.point_data["sigma"], sig[valid], atol=1e-6), "sigma"
 print("ply: %d points, x %.1f..%.1f mm, z %.1f..%.1f mm" % (len(p), p[:, 0].min(), p[:, 0].max(), z.min(), z.max()))
 EOF
         ok "dhpsf --depth-png16 and --ply read back by Pillow and meshio: $(tr '\n' ';' <"$tmp/err")"

@@ -323,6 +323,14 @@ static void compare_frame_with(const char *name, const gf_file *g, const dhpsf_f
     float *depth = sec_f32(g, "depth", npx), *restored = sec_f32(g, "restored", npx * planes);
     int c;
     compare_image(name, "depth map", fb->depth_mm, depth, npx, 1.0, 1, exact, info);
+    /* the error bar map (issue 18): NaN exactly where the depth is, in mm like it */
+    if (gf_count(g, "sigma", GF_F32) == (long)npx) {
+        float *sigma = sec_f32(g, "sigma", npx);
+        compare_image(name, "sigma map", fb->sigma_mm, sigma, npx, 1.0, 1, exact, info);
+        free(sigma);
+    } else if (!info) {
+        fail_msg("%s: no sigma section (regenerate: make golden, docs/golden.md)", name);
+    }
     for (c = 0; c < planes; c++) {
         char what[32];
         snprintf(what, sizeof what, "restored plane %d", c);
@@ -379,7 +387,7 @@ static void run_tiles(const char *name)
 /* ---------------------------------------------------------------- frames */
 
 typedef struct {
-    guarded gd, gc, gr[3], gtiles;
+    guarded gd, gc, gs, gr[3], gtiles;
     dhpsf_framebuf fb;
 } frame_out;
 
@@ -392,6 +400,8 @@ static void frame_out_init(frame_out *o, int w, int h, int planes, int cols, int
     o->fb.depth_stride = (size_t)w;
     o->fb.conf = (float *)g_alloc(&o->gc, sizeof(float) * (size_t)w * h);
     o->fb.conf_stride = (size_t)w;
+    o->fb.sigma_mm = (float *)g_alloc(&o->gs, sizeof(float) * (size_t)w * h);
+    o->fb.sigma_stride = (size_t)w;
     for (c = 0; c < planes; c++) o->fb.restored[c] = (float *)g_alloc(&o->gr[c], sizeof(float) * (size_t)w * h);
     o->fb.restored_stride = (size_t)w;
     o->fb.tiles = (dhpsf_tile *)g_alloc(&o->gtiles, sizeof(dhpsf_tile) * (size_t)cols * rows);
@@ -404,6 +414,7 @@ static void frame_out_check(const char *name, const frame_out *o, int planes)
     if (o->fb.overflow) fail_msg("%s: the frame buffer sink overflowed", name);
     ASSERT_INTACT(&o->gd, "depth");
     ASSERT_INTACT(&o->gc, "confidence");
+    ASSERT_INTACT(&o->gs, "sigma");
     for (c = 0; c < planes; c++) ASSERT_INTACT(&o->gr[c], "restored");
     ASSERT_INTACT(&o->gtiles, "tile grid");
 }
@@ -411,7 +422,7 @@ static void frame_out_check(const char *name, const frame_out *o, int planes)
 static void frame_out_free(frame_out *o)
 {
     int c;
-    g_free(&o->gd); g_free(&o->gc); g_free(&o->gtiles);
+    g_free(&o->gd); g_free(&o->gc); g_free(&o->gs); g_free(&o->gtiles);
     for (c = 0; c < 3; c++)
         if (o->gr[c].raw) g_free(&o->gr[c]);
 }

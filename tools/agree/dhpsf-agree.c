@@ -12,7 +12,7 @@
 #include <string.h>
 #include "imgio.h"
 
-typedef struct { int row, col, valid; double theta, p, conf, z; } tile_rec;
+typedef struct { int row, col, valid; double theta, p, conf, z, sigma; } tile_rec;
 
 static int read_tiles(const char *path, tile_rec **out, int *n)
 {
@@ -28,7 +28,12 @@ static int read_tiles(const char *path, tile_rec **out, int *n)
     }
     while (fgets(line, sizeof line, f)) {
         tile_rec r;
-        if (sscanf(line, "%d,%d,%lf,%lf,%lf,%lf,%d", &r.row, &r.col, &r.theta, &r.p, &r.conf, &r.z, &r.valid) != 7) {
+        int got;
+        r.sigma = NAN;
+        /* the sigma_mm column (issue 18) is optional: older files end at valid */
+        got = sscanf(line, "%d,%d,%lf,%lf,%lf,%lf,%d,%lf", &r.row, &r.col, &r.theta, &r.p, &r.conf, &r.z, &r.valid,
+                     &r.sigma);
+        if (got != 7 && got != 8) {
             fprintf(stderr, "dhpsf-agree: %s: bad line: %s", path, line);
             free(t); fclose(f); return -1;
         }
@@ -47,7 +52,7 @@ static int read_tiles(const char *path, tile_rec **out, int *n)
 int main(int argc, char **argv)
 {
     tile_rec *a, *b;
-    int na, nb, i, same = 0, both = 0, th_ok = 0, p_ok = 0;
+    int na, nb, i, same = 0, both = 0, th_ok = 0, p_ok = 0, sig_n = 0, sig_ok = 0;
     double max_th = 0, max_p = 0, max_z = 0;
     if (argc != 3 && argc != 5) {
         fprintf(stderr, "usage: dhpsf-agree A.tiles.csv B.tiles.csv [A.restored.pfm B.restored.pfm]\n");
@@ -67,6 +72,10 @@ int main(int argc, char **argv)
             if (dt > max_th) max_th = dt;
             if (dp > max_p) max_p = dp;
             if (dz > max_z) max_z = dz;
+            if (isfinite(a[i].sigma) && isfinite(b[i].sigma) && a[i].sigma > 0) {
+                sig_n++;
+                sig_ok += fabs(a[i].sigma - b[i].sigma) <= 0.05 * a[i].sigma;
+            }
         }
     }
     printf("tiles %d count\n", na);
@@ -77,6 +86,8 @@ int main(int argc, char **argv)
     printf("max_dtheta %.4f deg\n", max_th);
     printf("max_dp %.4f px\n", max_p);
     printf("max_dz %.4f mm\n", max_z);
+    /* issue 18: the fixed build's error bar within 5 % of the float one's */
+    printf("sigma_within_5pct %.2f %%\n", 100.0 * sig_ok / (sig_n ? sig_n : 1));
     free(a); free(b);
     if (argc == 5) {
         float *ra, *rb;

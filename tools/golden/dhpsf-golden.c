@@ -530,6 +530,7 @@ static void gen_frame(const char *dir, const char *name, int w, int h, int plane
     float *src = (float *)xmalloc(sizeof(float) * npx * planes), *img = (float *)xmalloc(sizeof(float) * npx * planes);
     float *layer = (float *)xmalloc(sizeof(float) * npx), *zmap = (float *)xmalloc(sizeof(float) * npx);
     float *depth_out = (float *)xmalloc(sizeof(float) * npx), *restored = (float *)xmalloc(sizeof(float) * npx * planes);
+    float *sigma_out = (float *)xmalloc(sizeof(float) * npx);
     float *truth_z;
     void *input = xmalloc(npx * planes * (type == DHPSF_SAMPLE_U16 ? 2 : 1));
     double zlo = 1e9, zhi = -1e9, scale = maxval / 255.0;
@@ -593,6 +594,7 @@ static void gen_frame(const char *dir, const char *name, int w, int h, int plane
         memset(&fb, 0, sizeof fb);
         fb.width = w; fb.height = h;
         fb.depth_mm = depth_out; fb.depth_stride = (size_t)w;
+        fb.sigma_mm = sigma_out; fb.sigma_stride = (size_t)w;
         for (c = 0; c < planes; c++) fb.restored[c] = restored + (size_t)c * npx;
         fb.restored_stride = (size_t)w;
         fb.tiles = tiles; fb.tiles_cols = grid.cols; fb.tiles_rows = grid.rows;
@@ -621,10 +623,11 @@ static void gen_frame(const char *dir, const char *name, int w, int h, int plane
     add(&v, "truth_z", GF_F32, (uint32_t)ntiles, truth_z);
     tiles_add(&v, &out, ntiles);
     add(&v, "depth", GF_F32, (uint32_t)npx, depth_out);
+    add(&v, "sigma", GF_F32, (uint32_t)npx, sigma_out);
     add(&v, "restored", GF_F32, (uint32_t)(npx * planes), restored);
     vec_write(&v, dir, name);
     tiles_free(&out);
-    free(cs); free(src); free(img); free(layer); free(zmap); free(depth_out); free(restored);
+    free(cs); free(src); free(img); free(layer); free(zmap); free(depth_out); free(sigma_out); free(restored);
     free(input); free(tiles); free(truth_z);
 }
 
