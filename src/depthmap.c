@@ -14,8 +14,11 @@
 #ifndef DHPSF_DEPTH_BILINEAR
 #define DHPSF_DEPTH_BILINEAR 0
 #endif
+#ifndef DHPSF_AGREE_K2
+#define DHPSF_AGREE_K2 4   /* tiles agree within K2/2 times the sum of their σ */
+#endif
 #define AGREE(a, b) (DHPSF_DEPTH_BILINEAR || \
-                     S_Z_TO_SIG(s_abs_diff((a)->z, (b)->z)) <= 2 * ((dhpsf_w)(a)->sigma + (b)->sigma))
+                     2 * S_Z_TO_SIG(s_abs_diff((a)->z, (b)->z)) <= DHPSF_AGREE_K2 * ((dhpsf_w)(a)->sigma + (b)->sigma))
 
 /* Final row r of the grid (0 = tile row ay.kr0), columns from 0 (= ax.kr0). */
 dhpsf_est *dhpsf_fin_row(dhpsf_ctx *ctx, int r)
