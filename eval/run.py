@@ -56,7 +56,8 @@ ELEMENTS = {
 
 OPTIONS = {
     "ours256": ["--tile", "256", "--q", "4"],
-    "paper256": ["--tile", "256", "--q", "4", "--peak", "cog", "--wiener-sigma", "18", "--snr", "33",
+    # --median 3: the paper's method as scored before our default became 1 (issue 18, the σ model)
+    "paper256": ["--tile", "256", "--q", "4", "--median", "3", "--peak", "cog", "--wiener-sigma", "18", "--snr", "33",
                  "--conf-min", "none", "--tex-min", "none", "--max-sigma", "none"],
     "ours128": ["--tile", "128", "--q", "4"],
     # development only (--sets): every tile with a peak, for the confidence curve

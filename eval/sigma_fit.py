@@ -48,7 +48,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import run  # noqa: E402  (eval/run.py: scenes, calibrations, masks)
 
 CONF_FLOOR = 0.25
-MAX_SIGMA = 2.0   # src/config.c DHPSF_MAX_SIGMA_DEFAULT, for the coverage scale
+MAX_SIGMA = 8.0   # src/config.c DHPSF_MAX_SIGMA_DEFAULT, for the coverage scale
 
 
 def cal_table(path):
@@ -71,7 +71,8 @@ def cal_table(path):
 
 
 def slope_at(theta, z, th):
-    """|dz/dθ| of the table segment holding θ (unwrapped into the table's range, as lookup.c)."""
+    """|dz/dθ| at θ (unwrapped into the table's range) as lookup.c: each sample's slope is the
+    chord over its two neighbours, interpolated linearly in θ between samples."""
     lo, hi = min(th[0], th[-1]), max(th[0], th[-1])
     t = theta
     while t < lo:
@@ -83,7 +84,13 @@ def slope_at(theta, z, th):
     o = np.argsort(th)
     ths, zs = th[o], z[o]
     k = min(max(int(np.searchsorted(ths, t)) - 1, 0), len(ths) - 2)
-    return abs((zs[k + 1] - zs[k]) / (ths[k + 1] - ths[k]))
+    n = len(ths)
+
+    def at(i):
+        a, b = max(i - 1, 0), min(i + 1, n - 1)
+        return abs((zs[b] - zs[a]) / (ths[b] - ths[a]))
+    f = min(max((t - ths[k]) / (ths[k + 1] - ths[k]), 0.0), 1.0)
+    return at(k) + f * (at(k + 1) - at(k))
 
 
 def read_tiles(path):
@@ -149,7 +156,6 @@ def model(k, s, conf, slope, d):
 SWEEP = [
     ("median 3, max_sigma none", ["--median", "3", "--max-sigma", "none"]),
     ("median 1, max_sigma none", ["--median", "1", "--max-sigma", "none"]),
-    ("median 1, max_sigma 2", ["--median", "1", "--max-sigma", "2"]),
     ("median 1, max_sigma 3", ["--median", "1", "--max-sigma", "3"]),
     ("median 1, max_sigma 4", ["--median", "1", "--max-sigma", "4"]),
     ("median 1, max_sigma 5", ["--median", "1", "--max-sigma", "5"]),
@@ -157,6 +163,7 @@ SWEEP = [
     ("median 1, max_sigma 7", ["--median", "1", "--max-sigma", "7"]),
     ("median 1, max_sigma 8", ["--median", "1", "--max-sigma", "8"]),
     ("median 1, max_sigma 10", ["--median", "1", "--max-sigma", "10"]),
+    ("median 1, max_sigma 12", ["--median", "1", "--max-sigma", "12"]),
     ("median 1, max_sigma 8, conf none", ["--median", "1", "--max-sigma", "8", "--conf-min", "none"]),
 ]
 

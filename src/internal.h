@@ -230,7 +230,8 @@ dhpsf_s dhpsf_lag_radius(int rr);
 /* lookup.c: θ (build units) -> z and p; 0 when outside the calibrated range. */
 int dhpsf_lookup_z(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p);
 /* σ_z (build units: float mm, fixed Q16 mm) of an angular σ_θ (float degrees, fixed Q16)
- * at θ: σ_θ·|dz/dθ| of the table segment there; S_SIG_INF outside the range. */
+ * at θ: σ_θ·|dz/dθ|, the table's slope interpolated between its samples' (each the chord
+ * over its two neighbours); S_SIG_INF outside the range. */
 dhpsf_s dhpsf_lookup_sigma(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s sig_theta);
 /* θ in [0, 180) and p of colour channel c at distance z (build units). */
 void dhpsf_lookup_channel(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf_s *theta, dhpsf_s *p);

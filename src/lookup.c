@@ -49,13 +49,31 @@ int dhpsf_lookup_z(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s *z, dhpsf_s *p)
     return 1;
 }
 
+/* σ_θ·|dz/dθ| at sample i, the slope of the chord over its two neighbours:
+ * a segment's own slope would jump at every sample, and a θ on either side
+ * of one (the two builds' last digits) would get a different error bar */
+static dhpsf_s sample_sigma(const dhpsf_ctx *ctx, int i, dhpsf_s sig_theta)
+{
+    const dhpsf_tab *q = &ctx->tab;
+    const int a = i > 0 ? i - 1 : 0, b = i < ctx->cal->n - 1 ? i + 1 : ctx->cal->n - 1;
+    return s_sig_slope(sig_theta, q->z[b] - q->z[a], q->theta[b] - q->theta[a]);
+}
+
 dhpsf_s dhpsf_lookup_sigma(const dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s sig_theta)
 {
     const dhpsf_tab *q = &ctx->tab;
-    dhpsf_w t;
+    dhpsf_w t, span;
+    dhpsf_s f, s0, s1;
     int lo;
-    if (!segment(ctx, theta, &t, &lo)) return S_SIG_INF;
-    return s_sig_slope(sig_theta, q->z[lo + 1] - q->z[lo], q->theta[lo + 1] - q->theta[lo]);
+    if (!segment(ctx, theta, &t, &lo) || sig_theta == S_SIG_INF) return S_SIG_INF;
+    s0 = sample_sigma(ctx, lo, sig_theta);
+    s1 = sample_sigma(ctx, lo + 1, sig_theta);
+    if (s0 == S_SIG_INF || s1 == S_SIG_INF) return S_SIG_INF;
+    span = (dhpsf_w)q->theta[lo + 1] - q->theta[lo];
+    f = span != 0 ? S_FRAC(t - q->theta[lo], span) : 0;
+    if (f < 0) f = 0;
+    if (f > S_FONE) f = S_FONE;
+    return S_LERP(s0, s1, f);
 }
 
 void dhpsf_lookup_channel(const dhpsf_ctx *ctx, int c, dhpsf_s z, dhpsf_s *theta, dhpsf_s *p)

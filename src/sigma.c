@@ -17,14 +17,16 @@
 #include "internal.h"
 
 /* eval/sigma_fit.py on the 24 development cases: the tile fit (935 valid
- * tiles: K_PEAK 0.472, FLOOR_DEG 0.252, K_NB 1.74; the margin's term came
- * out 1e-6, nothing the peak's spread does not already say, so 0), then the
- * pixel stage's common factor 1.08 (its floor of 0.05 mm is left out) */
-#define K_PEAK 0.510
+ * tiles) gave K_PEAK 0.411, FLOOR_DEG 3e-51 and K_NB 1.57; the margin's
+ * term came out 2e-6 (the confidence says nothing the peak's spread does
+ * not) and the floor 0, both kept at 0 in the model's form; then the pixel
+ * stage's common factor LAMBDA */
+#define K_PEAK (0.411 * LAMBDA)
 #define K_CONF 0.0
 #define CONF_FLOOR 0.25
-#define FLOOR_DEG 0.272
-#define K_NB 1.88
+#define FLOOR_DEG 0.0
+#define K_NB (1.57 * LAMBDA)
+#define LAMBDA 1.18
 
 #ifndef DHPSF_SIGMA_RAW
 #define DHPSF_SIGMA_RAW 0
