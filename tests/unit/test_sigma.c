@@ -115,22 +115,27 @@ static void test_clean_below_noisy(void **state)
     free(noisy);
 }
 
-/* max_sigma_mm is the validity threshold: a tiny one leaves nothing, no limit
- * at least as much as the default, and every σ shown is within the limit. */
+/* max_sigma_mm is the validity threshold: at the median error bar of an
+ * unlimited run about half the tiles stay (every σ shown within the limit),
+ * a tiny one leaves nothing, the default no more than no limit. */
 static void test_max_sigma_gates(void **state)
 {
-    float *img = scene(20.0f, 12);
-    run_stats none, def, tiny;
+    float *img = scene(8.0f, 12);
+    run_stats none, def, half, tiny;
     (void)state;
     run(img, -1.0f, &none);
     run(img, 0.0f, &def);
+    run(img, (float)none.med_sigma, &half);
     run(img, 1e-3f, &tiny);
-    print_message("valid px: no limit %d, default %d, 0.001 mm %d\n", none.valid_px, def.valid_px, tiny.valid_px);
-    assert_int_equal(none.mismatch + def.mismatch + tiny.mismatch, 0);
+    print_message("valid tiles: no limit %d, default %d, %.3f mm (the median) %d, 0.001 mm %d of %d\n", none.valid_tiles,
+                  def.valid_tiles, none.med_sigma, half.valid_tiles, tiny.valid_tiles, none.tiles);
+    assert_int_equal(none.mismatch + def.mismatch + half.mismatch + tiny.mismatch, 0);
+    assert_true(none.valid_tiles >= none.tiles * 3 / 4);
+    assert_true(half.valid_tiles >= none.valid_tiles / 4 && half.valid_tiles <= none.valid_tiles * 3 / 4);
+    assert_true(half.valid_px < none.valid_px && half.valid_px > 0);
     assert_int_equal(tiny.valid_px, 0);
     assert_int_equal(tiny.valid_tiles, 0);
-    assert_true(none.valid_px >= def.valid_px);
-    assert_true(none.valid_px > 0);
+    assert_true(def.valid_px <= none.valid_px);
     free(img);
 }
 
@@ -186,7 +191,6 @@ static void test_int_sink_rounds_float(void **state)
     tu_capture cap;
     dhpsf_sink sink;
     dhpsf_sink_int is;
-    dhpsf_band band;
     int_cap k;
     size_t i;
     int bad = 0, nval = 0;
@@ -207,8 +211,10 @@ static void test_int_sink_rounds_float(void **state)
     k.last_depth_y = -1;
     memset(&is, 0, sizeof is);
     is.user = &k; is.depth = on_depth; is.sigma = on_sigma; is.tiles = on_tiles;
-    band = tu_band_f32(img, W, H, (size_t)W);
-    assert_int_equal(dhpsf_process_frame_int(ctx, &band, &is), DHPSF_OK);
+    /* tu_push_float: the fixed build takes the same frame as U16 */
+    assert_int_equal(dhpsf_frame_begin_int(ctx, H, &is), DHPSF_OK);
+    assert_int_equal(tu_push_float(ctx, img, W, H, (size_t)W), DHPSF_OK);
+    assert_int_equal(dhpsf_frame_end(ctx), DHPSF_OK);
     assert_int_equal(k.sigma_rows, H);
     assert_int_equal(k.after_depth_errors, 0);
     for (i = 0; i < (size_t)W * H; i++) {
