@@ -47,10 +47,10 @@ pattern() {
     }' >"$tmp/$1.pgm"
 }
 
-# valid_share FRAME: "valid tiles" of dhpsf --tiles, in percent
+# valid_share FRAME: "valid tiles" of dhpsf --tiles (column 7, valid), in percent
 valid_share() {
     "$BD/dhpsf" --calib "$tmp/cal.txt" --in "$1" --tiles "$tmp/tiles.csv" >/dev/null 2>"$tmp/err" || return 1
-    awk -F, 'NR > 1 { n++; v += $NF } END { if (n == 0) exit 1; printf "%d %d\n", v * 100 / n, n }' "$tmp/tiles.csv"
+    awk -F, 'NR > 1 { n++; v += $7 } END { if (n == 0) exit 1; printf "%d %d\n", v * 100 / n, n }' "$tmp/tiles.csv"
 }
 
 for p in checker1 checker8 grating3v grating3h grating5d; do
