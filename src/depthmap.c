@@ -121,7 +121,9 @@ void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
     const int d = y - c0, on_centre = d <= 0 || d % a->step == 0;
     int r0 = d <= 0 ? 0 : d / a->step, r1, x;
     dhpsf_s fy = d <= 0 ? 0 : S_FRAC(d - r0 * a->step, a->step);
-    const dhpsf_est *t0, *t1;
+    const dhpsf_est *t0, *t1, *q[4] = { NULL, NULL, NULL, NULL };
+    unsigned agree[4] = { 0, 0, 0, 0 };
+    int cur_j0 = -1, cur_j1 = -1;
     dhpsf_w gy;
     if (r0 >= last) { r0 = last; fy = 0; }
     r1 = (r0 < last && !on_centre) ? r0 + 1 : r0;
@@ -132,14 +134,23 @@ void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
         const int j0 = ctx->col_j0[x], j1 = j0 + (ctx->col_f[x] > 0 ? 1 : 0);
         const dhpsf_w fx = ctx->col_f[x], gx = S_FONE - fx;
         const dhpsf_w wgt[4] = { S_FMUL(gx, gy), S_FMUL(fx, gy), S_FMUL(gx, (dhpsf_w)fy), S_FMUL(fx, (dhpsf_w)fy) };
-        const dhpsf_est *q[4];
-        dhpsf_w ws = 0, cs = 0, best_w = 0;
-        int i, k, best = -1, use[4] = { 0, 0, 0, 0 };
-        q[0] = &t0[j0]; q[1] = &t0[j1]; q[2] = &t1[j0]; q[3] = &t1[j1];
+        dhpsf_w ws = 0, cs = 0, best_w = -1;
+        unsigned used = 0, group;
+        int i, k, best = -1;
+        /* the four tiles and which agree with which change only from one
+         * tile column to the next */
+        if (j0 != cur_j0 || j1 != cur_j1) {
+            cur_j0 = j0; cur_j1 = j1;
+            q[0] = &t0[j0]; q[1] = &t0[j1]; q[2] = &t1[j0]; q[3] = &t1[j1];
+            for (i = 0; i < 4; i++) {
+                agree[i] = 0;
+                for (k = 0; k < 4; k++)
+                    if (q[i]->valid && q[k]->valid && AGREE(q[k], q[i])) agree[i] |= 1u << k;
+            }
+        }
         for (i = 0; i < 4; i++) {
             cs += wgt[i] * q[i]->conf;
-            use[i] = q[i]->valid && wgt[i] > 0;
-            if (use[i]) ws += wgt[i];
+            if (q[i]->valid && wgt[i] > 0) { used |= 1u << i; ws += wgt[i]; }
         }
         ctx->row_conf[x] = s_conf_out(cs);
         if (!(ws >= S_FHALF)) {
@@ -147,18 +158,21 @@ void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
             ctx->row_sigma[x] = S_NAN_OUT;
             continue;
         }
-        /* the heaviest group of tiles agreeing within twice their σ */
+        /* the heaviest group of tiles agreeing within twice their σ (ties:
+         * the heavier own weight); all four agreeing is the bilinear map */
         for (i = 0; i < 4; i++) {
             dhpsf_w g = 0;
-            if (!use[i]) continue;
+            if (!(used >> i & 1u)) continue;
+            if ((agree[i] & used) == used) { best = i; break; }
             for (k = 0; k < 4; k++)
-                if (use[k] && AGREE(q[k], q[i])) g += wgt[k];
-            if (best < 0 || g > best_w || (g == best_w && wgt[i] > wgt[best])) { best = i; best_w = g; }
+                if ((agree[i] & used) >> k & 1u) g += wgt[k];
+            if (g > best_w || (g == best_w && wgt[i] > wgt[best])) { best = i; best_w = g; }
         }
+        group = agree[best] & used;
         {
             dhpsf_w zs = 0, ss = 0, gs = 0;
             for (k = 0; k < 4; k++)
-                if (use[k] && AGREE(q[k], q[best])) {
+                if (group >> k & 1u) {
                     zs += wgt[k] * q[k]->z;
                     ss += wgt[k] * q[k]->sigma;
                     gs += wgt[k];

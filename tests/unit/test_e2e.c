@@ -265,8 +265,11 @@ static void test_stripes_tile64(void **state)
     assert_true(s.pure_tiles >= 100);
     assert_true(s.pure_valid >= 0.65 * s.pure_tiles);
     assert_true(s.pure_within2 >= 0.97 * s.pure_valid);
-    assert_true(s.pure_median_err < 0.3);
-    assert_true(s.worst_pure < 2.5);
+    /* the default map has no 3x3 median since issue 18 (docs/accuracy.md, the σ model): an
+     * isolated tile keeps its own error (bounds 0.3 / 2.5 mm before). Measured: median
+     * 0.295 mm, worst 2.31 mm (float), 0.311 / 2.68 mm (fixed) */
+    assert_true(s.pure_median_err < 0.35);
+    assert_true(s.worst_pure < 3.0);
     assert_true(s.pixels_valid >= 0.65 * s.pixels);
     assert_true(s.pixels_within2 >= 0.97 * s.pixels_valid);
     assert_true(s.pixel_median_err < 0.3);
