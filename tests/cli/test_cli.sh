@@ -91,6 +91,10 @@ bad "unknown option" --calib "$CAL" --in "$tmp/ok.pgm" --frobnicate
 bad "option missing its value" --calib "$CAL" --in "$tmp/ok.pgm" --depth
 bad "bad tile value" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --tile 48
 bad "non-numeric q" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --q four
+bad "max-sigma 0" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --max-sigma 0
+bad "max-sigma not a number" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --max-sigma wide
+bad "max-sigma above 1e6" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/d.pfm" --max-sigma 2e6
+bad "--sigma with several inputs" --calib "$CAL" --sigma "$tmp/s.pfm" "$tmp/ok.pgm" "$tmp/ok.pgm"
 bad "unwritable output" --calib "$CAL" --in "$tmp/ok.pgm" --depth "$tmp/no/such/dir/d.pfm"
 # the library names the rejected field (dhpsf_config_check) and the message the option
 names() {

@@ -110,6 +110,32 @@ else
     bad "dhpsf --depth-png16 --ply"
 fi
 
+# --max-sigma: none keeps at least the default's pixels, 0.001 mm none; every σ shown within the limit
+if "$BD/dhpsf" --calib "$tmp/cal.txt" --in "$IMG" --depth-only --max-sigma none --depth "$tmp/dn.pfm" --sigma "$tmp/sn.pfm" \
+       >/dev/null 2>"$tmp/err" &&
+   "$BD/dhpsf" --calib "$tmp/cal.txt" --in "$IMG" --depth-only --max-sigma 1.5 --depth "$tmp/dm.pfm" --sigma "$tmp/sm.pfm" \
+       >/dev/null 2>>"$tmp/err" &&
+   "$BD/dhpsf" --calib "$tmp/cal.txt" --in "$IMG" --depth-only --max-sigma 0.001 --depth "$tmp/dt.pfm" >/dev/null 2>>"$tmp/err" &&
+   "$PY" - "$tmp" >"$tmp/err" 2>&1 <<'EOF2'; then
+import sys
+import numpy as np
+t = sys.argv[1]
+def pfm(path):
+    with open(path, "rb") as f:
+        f.readline(); cw, ch = map(int, f.readline().split()); scale = float(f.readline())
+        return np.fromfile(f, "<f4" if scale < 0 else ">f4").reshape(ch, cw)
+d0, dn, dm, dt, sm = pfm(t + "/d.pfm"), pfm(t + "/dn.pfm"), pfm(t + "/dm.pfm"), pfm(t + "/dt.pfm"), pfm(t + "/sm.pfm")
+v0, vn, vm = np.isfinite(d0).sum(), np.isfinite(dn).sum(), np.isfinite(dm).sum()
+assert vn >= v0 >= vm, (vn, v0, vm)
+assert np.isfinite(dt).sum() == 0, np.isfinite(dt).sum()
+assert (sm[np.isfinite(sm)] <= 1.5 + 1e-6).all(), sm[np.isfinite(sm)].max()
+print("valid pixels: no limit %d, default %d, 1.5 mm %d, 0.001 mm 0" % (vn, v0, vm))
+EOF2
+    ok "dhpsf --max-sigma: $(tr '\n' ';' <"$tmp/err")"
+else
+    bad "dhpsf --max-sigma: $(tr '\n' ';' <"$tmp/err")"
+fi
+
 "$BD/dhpsf" --calib "$tmp/cal.txt" --in "$IMG" --ply "$tmp/x.ply" >/dev/null 2>"$tmp/err"
 rc=$?
 if [ $rc -eq 2 ] && grep -q "intrinsics" "$tmp/err" && [ ! -e "$tmp/x.ply" ]; then ok "--ply without --intrinsics: exit 2, says so"
