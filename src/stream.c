@@ -435,5 +435,6 @@ dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, 
     e.valid = e.valid ? 1 : 0;
     dhpsf_est_public(&e, out);
     out->z_mm = NAN;
+    out->sigma_mm = NAN;   /* no depth, so no error bar of one */
     return DHPSF_OK;
 }

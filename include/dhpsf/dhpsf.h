@@ -495,7 +495,7 @@ DHPSF_API dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, voi
  * The per-tile estimator on its own, for calibration tools and tests: the
  * cepstrum of one M×N tile (tile_w × tile_h from the context) given as floats
  * (row stride in floats) → θ, p, confidence; valid by the context's conf_min
- * only (no calibration range check, z left NaN). Uses the context's
+ * only (no calibration range check, z and sigma_mm left NaN). Uses the context's
  * workspace, so it must not run concurrently with streaming on the same ctx.
  */
 DHPSF_API dhpsf_err dhpsf_estimate_tile(dhpsf_ctx *ctx, const float *tile, size_t stride, dhpsf_tile *out);

@@ -267,6 +267,27 @@ static void test_config_max_sigma(void **state)
     assert_int_equal(dhpsf_workspace_size(&r, &c.cal), 0);
 }
 
+/* The estimator alone has no depth, so no error bar either. */
+static void test_estimate_tile_no_sigma(void **state)
+{
+    float *img = scene(0.5f, 14);
+    tu_calib c;
+    dhpsf_config cfg = tu_config(W, TILE, 4);
+    tu_ws ws;
+    dhpsf_ctx *ctx;
+    dhpsf_tile t;
+    (void)state;
+    tu_calib_default(&c);
+    cfg.depth_only = 1;
+    ctx = tu_ctx_new(&ws, &cfg, &c.cal, NULL);
+    assert_non_null(ctx);
+    assert_int_equal(dhpsf_estimate_tile(ctx, img + 64 * W + 64, (size_t)W, &t), DHPSF_OK);
+    assert_true(t.theta_deg == t.theta_deg);
+    assert_true(isnan(t.z_mm) && isnan(t.sigma_mm));
+    tu_ws_free(&ws);
+    free(img);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -274,6 +295,7 @@ int main(void)
         cmocka_unit_test(test_max_sigma_gates),
         cmocka_unit_test(test_int_sink_rounds_float),
         cmocka_unit_test(test_config_max_sigma),
+        cmocka_unit_test(test_estimate_tile_no_sigma),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
