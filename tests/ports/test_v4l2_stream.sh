@@ -125,11 +125,14 @@ for set in "RGGB:RGGB RG10 pRAA RG12 pRCC RG16" "GRBG:GRBG BA10 pgAA BA12 pgCC G
             bad "Bayer $f (exit $rc)"
             continue
         fi
+        # packed: identical to the unpacked before it; another bit depth (float only): near.
+        # (RG10 right after RGGB was held identical by accident of prev = first: it was, until
+        # the map lost its 3x3 median (issue 18) and 2 of 196608 samples rounded 0.1 mm apart)
         case $f in
-        p*) same=$prev ;;                                      # packed: as the unpacked before it
-        *) same=$([ "$arith" = float ] && echo "$first") ;;
+        p*) same=$prev exact=1 ;;
+        *) same=$([ "$arith" = float ] && echo "$first") exact= ;;
         esac
-        if [ -n "$same" ] && [ "$same" = "$prev" ]; then
+        if [ -n "$same" ] && [ -n "$exact" ]; then
             if "$Z16" "$tmp/b_$f.z16" $W $H --same "$tmp/b_$same.z16" >/dev/null 2>"$tmp/err"; then
                 ok "Bayer $f: depth identical to $same"
             else
