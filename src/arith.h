@@ -135,9 +135,8 @@ static inline int32_t s_sig_slope(int32_t sig, int32_t dz, int32_t dth)
     if (b == 0 || sig == INT32_MAX) return INT32_MAX;
     return dhpsf_sat32((int64_t)sig * a * 256 / b);
 }
-/* z (Q8 mm) differences as a σ (Q16 mm), and back */
+/* a z (Q8 mm) difference as a σ (Q16 mm) */
 #define S_Z_TO_SIG(d) dhpsf_sat32((int64_t)(d) * 256)
-#define S_SIG_TO_Z(s) ((int32_t)((s) / 256))
 #define S_SIG_INF INT32_MAX
 #define S_SIG_OUT(s) s_fbits(dhpsf_q_to_f32bits((s), 16))
 /* the restored sample: acc · (1/Σw_y) · (1/Σw_x), both Q29, in ring units << ring_shift */
@@ -204,7 +203,6 @@ static inline float s_sig_peak(float spread, float curv, float p)
 }
 static inline float s_sig_slope(float sig, float dz, float dth) { return dth != 0.0f ? sig * fabsf(dz / dth) : INFINITY; }
 #define S_Z_TO_SIG(d) (d)
-#define S_SIG_TO_Z(s) (s)
 #define S_SIG_INF INFINITY
 #define S_SIG_OUT(s) (s)
 #define S_RESTORED(ctx, a, iwy, iwx) ((a) * (iwy) * (iwx))
