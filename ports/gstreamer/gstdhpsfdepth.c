@@ -28,6 +28,9 @@ GST_DEBUG_CATEGORY_STATIC(dhpsf_depth_debug);
 #define BAND_ROWS 32
 /* Confidence codes per unit of confidence on the conf pad. */
 #define CONF_CODES 100.0f
+/* σ codes per millimetre on the sigma pad: the integer sink's 0.01 mm
+ * (DHPSF_SIGMA_INVALID = 0 where the depth is invalid). */
+#define SIGMA_CODES_PER_MM 100.0f
 
 enum {
     PROP_0,
@@ -39,10 +42,9 @@ enum {
     PROP_DEPTH_UNIT,
     PROP_WIENER_SNR,
     PROP_WIENER_SIGMA,
-    PROP_MEDIAN
+    PROP_MEDIAN,
+    PROP_MAX_SIGMA
 };
-
-enum { PAD_DEPTH, PAD_IMAGE, PAD_CONF };
 
 #define BAYER_FORMATS "{ rggb, grbg, gbrg, bggr, rggb10le, grbg10le, gbrg10le, bggr10le, " \
     "rggb12le, grbg12le, gbrg12le, bggr12le, rggb16le, grbg16le, gbrg16le, bggr16le }"
@@ -61,6 +63,9 @@ static GstStaticPadTemplate image_template = GST_STATIC_PAD_TEMPLATE(
 
 static GstStaticPadTemplate conf_template = GST_STATIC_PAD_TEMPLATE(
     "conf", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS(GST_VIDEO_CAPS_MAKE("GRAY16_LE")));
+
+static GstStaticPadTemplate sigma_template = GST_STATIC_PAD_TEMPLATE(
+    "sigma", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS(GST_VIDEO_CAPS_MAKE("GRAY16_LE")));
 
 G_DEFINE_TYPE(GstDhpsfDepth, gst_dhpsf_depth, GST_TYPE_ELEMENT)
 
@@ -249,6 +254,7 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     cfg.median = self->set.median;
     cfg.wiener_snr = self->set.wiener_snr;
     cfg.wiener_sigma = self->set.wiener_sigma;
+    cfg.max_sigma_mm = self->set.max_sigma;
     threads = self->set.threads;
     self->codes_per_mm = (gint)self->set.depth_unit;
     GST_OBJECT_UNLOCK(self);
@@ -291,8 +297,8 @@ static gboolean ensure_engine(GstDhpsfDepth *self, gboolean want_image)
     if (e == DHPSF_OK && want_image && cfg.q < 2) e = DHPSF_ERR_ARG;
     if (e != DHPSF_OK) {
         GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("Configuration rejected: %s", dhpsf_strerror(e)),
-                          ("tile=%d q=%d median=%d conf-min=%g wiener-snr=%g wiener-sigma=%g%s", cfg.tile_w, cfg.q,
-                           cfg.median, cfg.conf_min, cfg.wiener_snr, cfg.wiener_sigma,
+                          ("tile=%d q=%d median=%d conf-min=%g max-sigma=%g wiener-snr=%g wiener-sigma=%g%s", cfg.tile_w,
+                           cfg.q, cfg.median, cfg.conf_min, cfg.max_sigma_mm, cfg.wiener_snr, cfg.wiener_sigma,
                            want_image && cfg.q < 2 ? " (the image pad needs q >= 2)" : ""));
         return FALSE;
     }
@@ -411,6 +417,7 @@ static gboolean set_caps(GstDhpsfDepth *self, GstCaps *caps)
     gst_caps_unref(out);
     out = output_caps(self, GST_VIDEO_FORMAT_GRAY16_LE, &self->depth_info);
     gst_pad_push_event(self->confpad, gst_event_new_caps(out));
+    gst_pad_push_event(self->sigmapad, gst_event_new_caps(out));
     gst_caps_unref(out);
     return ok;
 }
@@ -450,7 +457,7 @@ static GstBuffer *new_output(GstBuffer *in, const GstVideoInfo *info, GstVideoFr
 /* The core's rows, written into the mapped output frames as they come. */
 typedef struct {
     GstDhpsfDepth *self;
-    GstVideoFrame *depth, *image, *conf;  /* NULL: not wanted */
+    GstVideoFrame *depth, *image, *conf, *sigma;  /* NULL: not wanted */
     int bad;                             /* a row the frames cannot hold */
 } row_writer;
 
@@ -463,13 +470,20 @@ static void write_row(void *user, dhpsf_row_kind kind, int plane, int y, const f
 {
     row_writer *rw = (row_writer *)user;
     GstVideoFrame *f = kind == DHPSF_ROW_DEPTH ? rw->depth : kind == DHPSF_ROW_CONF ? rw->conf
-                     : kind == DHPSF_ROW_RESTORED ? rw->image : NULL;
+                     : kind == DHPSF_ROW_SIGMA ? rw->sigma : kind == DHPSF_ROW_RESTORED ? rw->image : NULL;
     int x;
     if (!f) return;
     if (y < 0 || y >= GST_VIDEO_FRAME_HEIGHT(f) || width != GST_VIDEO_FRAME_WIDTH(f)) { rw->bad = 1; return; }
     if (kind == DHPSF_ROW_DEPTH) {
         guint16 *row = frame_row16(f, y);
         dhpsf_depth_to_u16(v, (size_t)width, (float)rw->self->codes_per_mm, row);
+        for (x = 0; x < width; x++) row[x] = GUINT16_TO_LE(row[x]);
+    } else if (kind == DHPSF_ROW_SIGMA) {
+        /* the depth pad's rounding rule (0 invalid, 1 for a valid σ that
+         * would round to 0, saturating) at 0.01 mm a code: the integer
+         * sink's sigma_cmm */
+        guint16 *row = frame_row16(f, y);
+        dhpsf_depth_to_u16(v, (size_t)width, SIGMA_CODES_PER_MM, row);
         for (x = 0; x < width; x++) row[x] = GUINT16_TO_LE(row[x]);
     } else if (kind == DHPSF_ROW_CONF) {
         guint16 *row = frame_row16(f, y);
@@ -515,10 +529,11 @@ static GstFlowReturn chain(GstPad *pad, GstObject *parent, GstBuffer *in)
 {
     GstDhpsfDepth *self = GST_DHPSF_DEPTH(parent);
     gboolean want_image = gst_pad_is_linked(self->imagepad), want_conf = gst_pad_is_linked(self->confpad);
-    GstVideoFrame inframe, of_depth, of_image, of_conf;
+    gboolean want_sigma = gst_pad_is_linked(self->sigmapad);
+    GstVideoFrame inframe, of_depth, of_image, of_conf, of_sigma;
     GstMapInfo map;
     gboolean mapped_frame = FALSE, mapped_buf = FALSE;
-    GstBuffer *out_depth = NULL, *out_image = NULL, *out_conf = NULL;
+    GstBuffer *out_depth = NULL, *out_image = NULL, *out_conf = NULL, *out_sigma = NULL;
     dhpsf_pixfmt_image img;
     row_writer rw;
     dhpsf_sink sink;
@@ -572,6 +587,10 @@ static GstFlowReturn chain(GstPad *pad, GstObject *parent, GstBuffer *in)
         if (!(out_conf = new_output(in, &self->depth_info, &of_conf))) goto alloc_failed;
         rw.conf = &of_conf;
     }
+    if (want_sigma) {
+        if (!(out_sigma = new_output(in, &self->depth_info, &of_sigma))) goto alloc_failed;
+        rw.sigma = &of_sigma;
+    }
     memset(&sink, 0, sizeof sink);
     sink.row = write_row;
     sink.user = &rw;
@@ -583,18 +602,21 @@ static GstFlowReturn chain(GstPad *pad, GstObject *parent, GstBuffer *in)
     gst_video_frame_unmap(&of_depth);
     if (out_image) gst_video_frame_unmap(&of_image);
     if (out_conf) gst_video_frame_unmap(&of_conf);
+    if (out_sigma) gst_video_frame_unmap(&of_sigma);
     if (e != DHPSF_OK) {
         GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Processing failed: %s", dhpsf_strerror(e)),
                           ("frame %dx%d, stride %zu, %zu bytes", self->width, self->height, img.stride, img.size));
         gst_buffer_unref(out_depth);
         if (out_image) gst_buffer_unref(out_image);
         if (out_conf) gst_buffer_unref(out_conf);
+        if (out_sigma) gst_buffer_unref(out_sigma);
         gst_buffer_unref(in);
         return GST_FLOW_ERROR;
     }
     ret = push_out(self, self->depthpad, &self->depth_info, out_depth);
     if (out_image) ret = push_out(self, self->imagepad, &self->image_info, out_image);
     if (out_conf) ret = push_out(self, self->confpad, &self->depth_info, out_conf);
+    if (out_sigma) ret = push_out(self, self->sigmapad, &self->depth_info, out_sigma);
     gst_buffer_unref(in);
     return ret;
 
@@ -606,6 +628,7 @@ alloc_failed:
     GST_ELEMENT_ERROR(self, RESOURCE, NO_SPACE_LEFT, ("Cannot allocate an output buffer"), (NULL));
     if (out_depth) { gst_video_frame_unmap(&of_depth); gst_buffer_unref(out_depth); }
     if (out_image) { gst_video_frame_unmap(&of_image); gst_buffer_unref(out_image); }
+    if (out_conf) { gst_video_frame_unmap(&of_conf); gst_buffer_unref(out_conf); }
     if (mapped_frame) gst_video_frame_unmap(&inframe);
     if (mapped_buf) gst_buffer_unmap(in, &map);
     gst_buffer_unref(in);
@@ -642,10 +665,10 @@ static gboolean sink_event(GstPad *pad, GstObject *parent, GstEvent *event)
         const gchar *id = NULL;
         guint group = 0;
         gboolean has_group = gst_event_parse_group_id(event, &group);
-        GstPad *pads[3] = {self->depthpad, self->imagepad, self->confpad};
+        GstPad *pads[4] = {self->depthpad, self->imagepad, self->confpad, self->sigmapad};
         int i;
         gst_event_parse_stream_start(event, &id);
-        for (i = 0; i < 3; i++) {
+        for (i = 0; i < 4; i++) {
             /* what gst_pad_create_stream_id makes, without its search for upstream's event */
             gchar *sid = g_strdup_printf("%s/%s", id ? id : "dhpsfdepth", GST_PAD_NAME(pads[i]));
             GstEvent *ev = gst_event_new_stream_start(sid);
@@ -702,6 +725,7 @@ static void set_property(GObject *obj, guint id, const GValue *v, GParamSpec *ps
     case PROP_WIENER_SNR: self->set.wiener_snr = g_value_get_float(v); break;
     case PROP_WIENER_SIGMA: self->set.wiener_sigma = g_value_get_float(v); break;
     case PROP_MEDIAN: self->set.median = g_value_get_int(v); break;
+    case PROP_MAX_SIGMA: self->set.max_sigma = g_value_get_float(v); break;
     default: G_OBJECT_WARN_INVALID_PROPERTY_ID(obj, id, ps); break;
     }
     self->settings_changed = TRUE;
@@ -722,6 +746,7 @@ static void get_property(GObject *obj, guint id, GValue *v, GParamSpec *ps)
     case PROP_WIENER_SNR: g_value_set_float(v, self->set.wiener_snr); break;
     case PROP_WIENER_SIGMA: g_value_set_float(v, self->set.wiener_sigma); break;
     case PROP_MEDIAN: g_value_set_int(v, self->set.median); break;
+    case PROP_MAX_SIGMA: g_value_set_float(v, self->set.max_sigma); break;
     default: G_OBJECT_WARN_INVALID_PROPERTY_ID(obj, id, ps); break;
     }
     GST_OBJECT_UNLOCK(self);
@@ -789,6 +814,7 @@ static void gst_dhpsf_depth_init(GstDhpsfDepth *self)
     self->depthpad = add_src(self, &depth_template);
     self->imagepad = add_src(self, &image_template);
     self->confpad = add_src(self, &conf_template);
+    self->sigmapad = add_src(self, &sigma_template);
     self->set.threads = 0;
     self->pool_asked = -1; /* no runner made yet */
     self->set.depth_unit = GST_DHPSF_DEPTH_UNIT_TENTH_MM;
@@ -817,7 +843,7 @@ static void gst_dhpsf_depth_class_init(GstDhpsfDepthClass *klass)
         oc, PROP_CONF_MIN,
         g_param_spec_float("conf-min", "Confidence threshold",
                            "Tiles with a lower confidence are invalid (depth 0); 0 = the calibration's suggestion "
-                           "or 3; negative = keep every tile with a peak",
+                           "or 1; negative = no confidence threshold",
                            -1.0f, 1e6f, 0.0f, rw));
     g_object_class_install_property(
         oc, PROP_TILE,
@@ -856,15 +882,22 @@ static void gst_dhpsf_depth_class_init(GstDhpsfDepthClass *klass)
         oc, PROP_MEDIAN,
         g_param_spec_int("median", "Median", "Median filter over the depth tiles: 1 (off), 3 or 5; 0 = 3", 0, 5, 0,
                          rw));
+    g_object_class_install_property(
+        oc, PROP_MAX_SIGMA,
+        g_param_spec_float("max-sigma", "Largest error bar",
+                           "Pixels whose 1-sigma depth error bar exceeds this many mm are invalid (depth 0); "
+                           "0 = the library's default (docs/accuracy.md); negative = no limit",
+                           -1.0f, 1e6f, 0.0f, rw));
 
     gst_element_class_add_static_pad_template(ec, &sink_template);
     gst_element_class_add_static_pad_template(ec, &depth_template);
     gst_element_class_add_static_pad_template(ec, &image_template);
     gst_element_class_add_static_pad_template(ec, &conf_template);
+    gst_element_class_add_static_pad_template(ec, &sigma_template);
     gst_element_class_set_static_metadata(
         ec, "Double-helix PSF depth", "Filter/Analyzer/Video",
-        "Depth map (GRAY16_LE, 0.1 mm or 1 mm, 0 = invalid), restored all-in-focus image and confidence from a "
-        "double-helix PSF camera's frames",
+        "Depth map (GRAY16_LE, 0.1 mm or 1 mm, 0 = invalid), its per-pixel error bar (0.01 mm), restored "
+        "all-in-focus image and confidence from a double-helix PSF camera's frames",
         "dhpsf project");
     gst_type_mark_as_plugin_api(GST_TYPE_DHPSF_DEPTH_UNIT, 0);
 }

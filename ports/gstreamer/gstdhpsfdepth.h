@@ -4,8 +4,10 @@
  *   depth   video/x-raw GRAY16_LE, depth in depth-unit (0.1 mm or 1 mm), 0 = invalid
  *   image   the restored all-in-focus image (input's format; RGB for Bayer)
  *   conf    video/x-raw GRAY16_LE, confidence × 100, saturating
+ *   sigma   video/x-raw GRAY16_LE, the depth's 1-σ error bar in 0.01 mm
+ *           (σ × 100 rounded, 1..65535), 0 exactly where depth is 0
  *
- * image and conf are computed only while linked. The element is a port: it
+ * image, conf and sigma are written only while linked. The element is a port: it
  * allocates (workspace, frame buffers) and talks to GStreamer; the core it
  * drives allocates nothing. */
 #ifndef DHPSF_GST_DHPSFDEPTH_H
@@ -32,14 +34,14 @@ typedef enum {
 /* Settings as the properties hold them (0 = the calibration's or the core's default). */
 typedef struct {
     gchar *calibration;
-    gfloat conf_min, wiener_snr, wiener_sigma;
+    gfloat conf_min, wiener_snr, wiener_sigma, max_sigma;
     gint tile, q, median, threads;
     GstDhpsfDepthUnit depth_unit;
 } GstDhpsfDepthSettings;
 
 struct _GstDhpsfDepth {
     GstElement parent;
-    GstPad *sinkpad, *depthpad, *imagepad, *confpad;
+    GstPad *sinkpad, *depthpad, *imagepad, *confpad, *sigmapad;
     GstFlowCombiner *flow;
 
     GstDhpsfDepthSettings set;  /* under the object lock */
@@ -56,7 +58,6 @@ struct _GstDhpsfDepth {
     GstVideoInfo in_info, depth_info, image_info;
     GstCaps *in_caps;
     GstCaps *failed_caps;       /* refused with an error already posted */
-    gboolean caps_pending[3];   /* depth, image, conf need their caps event */
     GstSegment segment;
     gboolean have_segment;
 
