@@ -59,7 +59,7 @@ else bad "GstHarness unit tests"; fi
 # ------------------------------------------------------------ gst-inspect
 if gst-inspect-1.0 dhpsfdepth >"$tmp/inspect" 2>"$tmp/err"; then
     miss=
-    for w in "SINK: 'sink'" "SRC: 'depth'" "SRC: 'image'" "SRC: 'conf'" calibration conf-min tile " q " threads \
+    for w in "SINK: 'sink'" "SRC: 'depth'" "SRC: 'image'" "SRC: 'conf'" "SRC: 'sigma'" calibration conf-min max-sigma tile " q " threads \
         depth-unit wiener-snr wiener-sigma median GRAY16_LE video/x-bayer; do
         grep -q -- "$w" "$tmp/inspect" || miss="$miss [$w]"
     done
@@ -127,6 +127,60 @@ then
     ok "depth + image + conf pads: depth unchanged, image = dhpsf --restored, conf > 0 under valid depth"
 else
     bad "depth + image + conf pads"
+fi
+
+# ------------------------------------------------ the sigma pad (issue 18)
+# the pad's codes are the CLI's --sigma PFM at 0.01 mm a code (round half
+# up, 1 for a valid σ below 0.005 mm, 0 where NaN), and 0 exactly where the
+# depth pad is 0
+if "$DHPSF" --calib "$CAL" --in "$IMG" --sigma "$tmp/ref_sigma.pfm" >/dev/null 2>"$tmp/err" &&
+    launch filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$CAL" name=d \
+        d.depth ! queue ! filesink location="$tmp/gs.z16" d.sigma ! queue ! filesink location="$tmp/sigma.raw" &&
+    "$PY" - "$tmp" $W $H >>"$tmp/err" 2>&1 <<'EOF'
+import sys
+import numpy as np
+t, w, h = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+with open(t + "/ref_sigma.pfm", "rb") as f:
+    assert f.readline().strip() == b"Pf"
+    pw, ph = map(int, f.readline().split())
+    scale = float(f.readline())
+    ref = np.fromfile(f, "<f4" if scale < 0 else ">f4").reshape(ph, pw)[::-1].reshape(-1)
+sig = np.fromfile(t + "/sigma.raw", "<u2").astype(np.int64)
+depth = np.fromfile(t + "/gs.z16", "<u2")
+ref_z = np.fromfile(t + "/ref.z16", "<u2")
+assert sig.size == w * h and ref.size == w * h, (sig.size, ref.size)
+assert (depth == ref_z).all(), "linking the sigma pad moved the depth"
+assert ((sig > 0) == (depth > 0)).all(), "sigma is 0 where depth is valid, or not 0 where it is not"
+assert (np.isfinite(ref) == (depth > 0)).all(), "the CLI's sigma is NaN where the depth is valid"
+v = depth > 0
+assert v.sum() > 0, "no valid pixel"
+want = np.clip(np.floor(ref[v].astype(np.float64) * 100 + 0.5), 1, 65535)
+assert np.abs(sig[v] - want).max() <= 1, np.abs(sig[v] - want).max()
+print("median sigma %.2f mm" % (np.median(sig[v]) / 100))
+EOF
+then
+    ok "sigma pad = dhpsf --sigma in 0.01 mm codes, 0 exactly where depth is 0 ($(tail -1 "$tmp/err"))"
+else
+    bad "sigma pad"
+fi
+# max-sigma: a tighter limit than the pixels' median σ invalidates pixels,
+# and no valid pixel is left above it
+if launch filesrc location="$tmp/coded.png" ! pngdec ! videoconvert ! dhpsfdepth calibration="$CAL" max-sigma=0.5 \
+        name=d d.depth ! queue ! filesink location="$tmp/ms.z16" d.sigma ! queue ! filesink location="$tmp/ms.raw" &&
+    "$PY" - "$tmp" >>"$tmp/err" 2>&1 <<'EOF'
+import sys
+import numpy as np
+t = sys.argv[1]
+d, s, ref = (np.fromfile(t + f, "<u2") for f in ("/ms.z16", "/ms.raw", "/ref.z16"))
+assert (d > 0).sum() < (ref > 0).sum(), ((d > 0).sum(), (ref > 0).sum())
+assert ((s > 0) == (d > 0)).all()
+assert s.max() <= 50, s.max()
+print("%d of %d valid pixels kept" % ((d > 0).sum(), (ref > 0).sum()))
+EOF
+then
+    ok "max-sigma=0.5: $(tail -1 "$tmp/err"), none with σ above 0.5 mm"
+else
+    bad "max-sigma=0.5"
 fi
 
 # ------------------------------------- 16-bit PNGs in mm (README, docs)
