@@ -39,7 +39,7 @@
 #define BAYER_BAND 64
 
 static PyObject *CalibrationError;
-static PyArray_Descr *tile_descr; /* theta, p, confidence, z (float32), valid (bool) */
+static PyArray_Descr *tile_descr; /* theta, p, confidence, z (float32), valid (bool), sigma (float32) */
 
 /* ================================================================ Calibration */
 
@@ -394,9 +394,9 @@ static PyMemberDef result_members[] = {
     {"restored", T_OBJECT, offsetof(ResultObject, restored), READONLY,
      "float32 H x W (x 3), the input's units; None with depth_only"},
     {"tiles", T_OBJECT, offsetof(ResultObject, tiles), READONLY,
-     "the depth grid: structured array (rows x cols) of theta, p, confidence, z, valid"},
+     "the depth grid: structured array (rows x cols) of theta, p, confidence, z, valid, sigma"},
     {"sigma", T_OBJECT, offsetof(ResultObject, sigma), READONLY,
-     "per-pixel depth uncertainty: None, the C library does not estimate one"},
+     "float32 H x W, mm: each pixel's 1-sigma depth error bar, NaN exactly where depth is NaN"},
     {NULL, 0, 0, 0, NULL}};
 
 static PyTypeObject ResultType = {
@@ -404,7 +404,7 @@ static PyTypeObject ResultType = {
     .tp_basicsize = sizeof(ResultObject),
     .tp_dealloc = (destructor)result_dealloc,
     .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "What Processor.process returns: depth, confidence, restored, tiles, sigma (None).",
+    .tp_doc = "What Processor.process returns: depth, confidence, restored, tiles, sigma.",
     .tp_members = result_members,
 };
 
@@ -564,6 +564,7 @@ static int parse_options(PyObject *opts, dhpsf_config *cfg, int *threads, int *c
         opt_real(opts, "wiener_sigma", NULL, 1e4, &cfg->wiener_sigma) < 0 ||
         opt_real(opts, "snr", "wiener_snr", 1e6, &cfg->wiener_snr) < 0 ||
         opt_gate(opts, "conf_min", 1e6, &cfg->conf_min) < 0 || opt_gate(opts, "tex_min", 100, &cfg->tex_min) < 0 ||
+        opt_gate(opts, "max_sigma", 1e6, &cfg->max_sigma_mm) < 0 ||
         opt_int(opts, "threads", "workers", 1, DHPSF_MAX_WORKERS, "an integer in 1..64", threads) < 0)
         return -1;
     if (cfg->median && cfg->median % 2 == 0)
@@ -851,7 +852,7 @@ static void proc_dealloc(ProcObject *self)
 /* ------------------------------------------------------------- the sink */
 
 typedef struct {
-    float *depth, *conf, *restored; /* C-contiguous arrays: H x W, H x W, H x W (x planes) */
+    float *depth, *conf, *sigma, *restored; /* C-contiguous arrays: H x W each, restored (x planes) */
     int width, height, planes;
     dhpsf_tile *tiles;
     int cols, rows;
@@ -870,6 +871,8 @@ static void sink_row(void *user, dhpsf_row_kind kind, int plane, int y, const fl
         memcpy(s->depth + (size_t)y * w, data, w * sizeof *data);
     } else if (kind == DHPSF_ROW_CONF && s->conf) {
         memcpy(s->conf + (size_t)y * w, data, w * sizeof *data);
+    } else if (kind == DHPSF_ROW_SIGMA && s->sigma) {
+        memcpy(s->sigma + (size_t)y * w, data, w * sizeof *data);
     } else if (kind == DHPSF_ROW_RESTORED && s->restored) {
         size_t x, np = (size_t)s->planes;
         float *row = s->restored + (size_t)y * w * np;
@@ -1058,12 +1061,13 @@ static PyObject *tiles_array(const dhpsf_tile *t, int rows, int cols)
     a = PyArray_NewFromDescr(&PyArray_Type, tile_descr, 2, dims, NULL, NULL, 0, NULL);
     if (a == NULL) return NULL;
     p = PyArray_DATA((PyArrayObject *)a);
-    for (i = 0; i < n; i++, p += 17) {
+    for (i = 0; i < n; i++, p += 21) {
         memcpy(p, &t[i].theta_deg, 4);
         memcpy(p + 4, &t[i].p_px, 4);
         memcpy(p + 8, &t[i].conf, 4);
         memcpy(p + 12, &t[i].z_mm, 4);
         p[16] = t[i].valid ? 1 : 0;
+        memcpy(p + 17, &t[i].sigma_mm, 4);
     }
     return a;
 }
@@ -1074,7 +1078,7 @@ static PyObject *proc_process_array(ProcObject *self, PyArrayObject *a)
     sink_bufs sb;
     dhpsf_sink sink;
     dhpsf_err e;
-    PyArrayObject *depth = NULL, *conf = NULL, *restored = NULL;
+    PyArrayObject *depth = NULL, *conf = NULL, *sigma = NULL, *restored = NULL;
     PyObject *tiles = NULL;
     ResultObject *res = NULL;
     dhpsf_tile *tbuf = NULL;
@@ -1086,6 +1090,7 @@ static PyObject *proc_process_array(ProcObject *self, PyArrayObject *a)
     if (frame_band(self, a, &band) < 0) return NULL;
     depth = (PyArrayObject *)PyArray_EMPTY(2, d2, NPY_FLOAT32, 0);
     conf = (PyArrayObject *)PyArray_EMPTY(2, d2, NPY_FLOAT32, 0);
+    sigma = (PyArrayObject *)PyArray_EMPTY(2, d2, NPY_FLOAT32, 0);
     if (!self->cfg.depth_only)
         restored = (PyArrayObject *)PyArray_EMPTY(self->channels == 3 ? 3 : 2, self->channels == 3 ? d3 : d2,
                                                   NPY_FLOAT32, 0);
@@ -1096,7 +1101,7 @@ static PyObject *proc_process_array(ProcObject *self, PyArrayObject *a)
         scratch = malloc((size_t)self->width * BAYER_BAND * 3 * sizeof *scratch);
         if (bytes == 2 && !host_is_le()) le = malloc(npix * 2);
     }
-    if (depth == NULL || conf == NULL || (!self->cfg.depth_only && restored == NULL) || tbuf == NULL ||
+    if (depth == NULL || conf == NULL || sigma == NULL || (!self->cfg.depth_only && restored == NULL) || tbuf == NULL ||
         (self->cfa && (demo == NULL || scratch == NULL || (band.type == DHPSF_SAMPLE_U16 && !host_is_le() && !le)))) {
         if (!PyErr_Occurred()) PyErr_NoMemory();
         goto out;
@@ -1104,6 +1109,7 @@ static PyObject *proc_process_array(ProcObject *self, PyArrayObject *a)
     memset(&sb, 0, sizeof sb);
     sb.depth = PyArray_DATA(depth);
     sb.conf = PyArray_DATA(conf);
+    sb.sigma = PyArray_DATA(sigma);
     sb.restored = restored ? PyArray_DATA(restored) : NULL;
     sb.width = self->width;
     sb.height = self->height;
@@ -1140,12 +1146,13 @@ static PyObject *proc_process_array(ProcObject *self, PyArrayObject *a)
     res->confidence = (PyObject *)conf;
     res->restored = restored ? (PyObject *)restored : Py_NewRef(Py_None);
     res->tiles = tiles;
-    res->sigma = Py_NewRef(Py_None);
-    depth = conf = restored = NULL;
+    res->sigma = (PyObject *)sigma;
+    depth = conf = sigma = restored = NULL;
     tiles = NULL;
 out:
     Py_XDECREF(depth);
     Py_XDECREF(conf);
+    Py_XDECREF(sigma);
     Py_XDECREF(restored);
     Py_XDECREF(tiles);
     free(tbuf);
@@ -1180,11 +1187,12 @@ static PyObject *proc_get_config(ProcObject *self, void *c)
 {
     const dhpsf_config *k = &self->cfg;
     (void)c;
-    return Py_BuildValue("{s:i,s:i,s:i,s:i,s:(dd),s:d,s:d,s:d,s:i,s:d,s:d,s:s,s:O,s:i,s:i}", "tile_w", k->tile_w,
+    return Py_BuildValue("{s:i,s:i,s:i,s:i,s:(dd),s:d,s:d,s:d,s:i,s:d,s:d,s:d,s:s,s:O,s:i,s:i}", "tile_w", k->tile_w,
                          "tile_h", k->tile_h, "q", k->q, "restore_q", k->restore_q, "annulus",
                          (double)k->annulus_lo_px, (double)k->annulus_hi_px, "smooth", (double)k->smooth_px,
                          "wiener_sigma", (double)k->wiener_sigma, "snr", (double)k->wiener_snr, "median",
-                         k->median, "conf_min", (double)k->conf_min, "tex_min", (double)k->tex_min, "peak",
+                         k->median, "conf_min", (double)k->conf_min, "tex_min", (double)k->tex_min, "max_sigma",
+                         (double)k->max_sigma_mm, "peak",
                          k->peak == DHPSF_PEAK_COG ? "cog" : "fit", "depth_only",
                          k->depth_only ? Py_True : Py_False, "threads", k->workers, "channels", k->planes);
 }
@@ -1232,7 +1240,7 @@ static PyTypeObject ProcType = {
               "Options (None or absent = the calibration's suggestion or the built-in default, as the dhpsf "
               "command line):\n"
               "  tile, tile_w, tile_h, q, restore_q, annulus=(lo, hi) (or annulus_lo_px, annulus_hi_px),\n"
-              "  smooth (smooth_px), wiener_sigma, snr (wiener_snr), median, conf_min, tex_min (a number or 'none'), peak='fit'|'cog',\n"
+              "  smooth (smooth_px), wiener_sigma, snr (wiener_snr), median, conf_min, tex_min, max_sigma (mm) (a number or 'none'), peak='fit'|'cog',\n"
               "  depth_only, threads (workers; default the online cores), bayer='RGGB'|'GRBG'|'GBRG'|'BGGR'.\n"
               "channels: 1 or 3 (default 1, or 3 with bayer). See docs/python.md.",
     .tp_methods = proc_methods,
@@ -1318,15 +1326,15 @@ PyMODINIT_FUNC PyInit_dhpsf(void)
         "A calibration that does not parse or validate (a ValueError). Attributes: filename, lineno (None when "
         "the error is not tied to a line), code (the dhpsf_err value), field (the rejected member, or None).",
         PyExc_ValueError, NULL);
-    spec = Py_BuildValue("[(ss)(ss)(ss)(ss)(ss)]", "theta", "=f4", "p", "=f4", "confidence", "=f4", "z", "=f4",
-                         "valid", "?");
+    spec = Py_BuildValue("[(ss)(ss)(ss)(ss)(ss)(ss)]", "theta", "=f4", "p", "=f4", "confidence", "=f4", "z", "=f4",
+                         "valid", "?", "sigma", "=f4");
     if (CalibrationError == NULL || spec == NULL || !PyArray_DescrConverter(spec, &tile_descr)) {
         Py_XDECREF(spec);
         Py_DECREF(m);
         return NULL;
     }
     Py_DECREF(spec);
-    if (tile_descr->elsize != 17) {
+    if (tile_descr->elsize != 21) {
         PyErr_SetString(PyExc_ImportError, "dhpsf: unexpected tile dtype layout");
         Py_DECREF(m);
         return NULL;

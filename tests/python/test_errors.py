@@ -269,6 +269,6 @@ def test_one_call_errors(dhpsf_mod, scene, frame, tmp_path):
     with pytest.raises(TypeError):
         dhpsf_mod.process(frame, scene["cal"], bogus=1)
     r = dhpsf_mod.process(frame, scene["cal"], depth_only=True)
-    assert r.restored is None and r.sigma is None
-    assert r.tiles.dtype.names == ("theta", "p", "confidence", "z", "valid")
+    assert r.restored is None and r.sigma.shape == frame.shape
+    assert r.tiles.dtype.names == ("theta", "p", "confidence", "z", "valid", "sigma")
     assert r.tiles.dtype == dhpsf_mod.tile_dtype

@@ -1,6 +1,6 @@
 """The module's results against the dhpsf command line on simulated frames.
 
-Depth, confidence and the restored image through the CLI's float32 PFM
+Depth, confidence, σ and the restored image through the CLI's float32 PFM
 outputs and the tiles through its --tiles CSV (9 significant digits: exact
 for float32) are compared bit for bit; the restored PGM within its format's
 rounding (the CLI's own clamp and round to nearest, reproduced here).
@@ -12,20 +12,20 @@ from conftest import bits, cli, read_pfm, read_pnm, read_tiles_csv, write_pnm
 
 
 def cli_outputs(tmp_path, cal, image, *opts, restored_ext=".pfm"):
-    """Runs dhpsf on image; returns depth, conf, restored (None with --depth-only), tiles."""
-    d, c, r, t = (tmp_path / n for n in ("d.pfm", "c.pfm", "r" + restored_ext, "t.csv"))
-    args = ["--calib", cal, "--in", image, "--depth", d, "--conf", c, "--tiles", t] + list(opts)
+    """Runs dhpsf on image; returns depth, conf, restored (None with --depth-only), tiles, sigma."""
+    d, c, r, t, s = (tmp_path / n for n in ("d.pfm", "c.pfm", "r" + restored_ext, "t.csv", "s.pfm"))
+    args = ["--calib", cal, "--in", image, "--depth", d, "--conf", c, "--tiles", t, "--sigma", s] + list(opts)
     if "--depth-only" not in opts:
         args += ["--restored", r]
     cli(*args)
     restored = None
     if "--depth-only" not in opts:
         restored = read_pfm(r) if restored_ext == ".pfm" else read_pnm(r)
-    return read_pfm(d), read_pfm(c), restored, read_tiles_csv(t)
+    return read_pfm(d), read_pfm(c), restored, read_tiles_csv(t), read_pfm(s)
 
 
 def assert_same(res, ref, planes=1):
-    depth, conf, restored, tiles = ref
+    depth, conf, restored, tiles, sigma = ref
     assert res.depth.dtype == np.float32 and res.depth.shape == depth.shape
     assert np.array_equal(bits(res.depth), bits(depth)), "depth differs from the CLI's"
     assert np.array_equal(bits(res.confidence), bits(conf)), "confidence differs from the CLI's"
@@ -41,7 +41,12 @@ def assert_same(res, ref, planes=1):
     assert np.array_equal(bits(t["confidence"]), bits(tiles["conf"]))
     assert np.array_equal(bits(t["z"]), bits(tiles["z_mm"]))
     assert np.array_equal(t["valid"], tiles["valid"].astype(bool))
-    assert res.sigma is None
+    assert np.array_equal(bits(t["sigma"]), bits(tiles["sigma_mm"]))
+    assert res.sigma.dtype == np.float32 and res.sigma.shape == depth.shape
+    assert np.array_equal(bits(res.sigma), bits(sigma)), "sigma differs from the CLI's"
+    # σ is there exactly where depth is, and positive
+    assert np.array_equal(np.isfinite(res.sigma), np.isfinite(res.depth))
+    assert (res.sigma[np.isfinite(res.sigma)] > 0).all()
     # the frame had depth: not a vacuous comparison
     assert np.isfinite(res.depth).mean() > 0.3
 
@@ -65,7 +70,7 @@ def test_restored_pgm_within_rounding(dhpsf_mod, scene, tmp_path):
     """The CLI's PGM is the float restoration clamped to [0, maxval] and rounded to nearest."""
     frame = read_pnm(scene["grey8"])
     res = dhpsf_mod.process(frame, scene["cal"])
-    _, _, pgm, _ = cli_outputs(tmp_path, scene["cal"], scene["grey8"], restored_ext=".pgm")
+    _, _, pgm, _, _ = cli_outputs(tmp_path, scene["cal"], scene["grey8"], restored_ext=".pgm")
     r = res.restored
     expect = np.where(~(r > 0), 0, np.where(r >= 255, 255, np.rint(r))).astype(np.uint8)
     assert np.array_equal(pgm, expect)
@@ -101,6 +106,8 @@ OPTION_SETS = [
     ({"restore_q": 2, "threads": 1}, ["--restore-q", "2", "--threads", "1"]),
     ({"tile_w": 64, "tile_h": 128, "median": 1}, ["--tile-w", "64", "--tile-h", "128", "--median", "1"]),
     ({"depth_only": True, "threads": 2}, ["--depth-only", "--threads", "2"]),
+    ({"max_sigma": 0.8, "conf_min": "none"}, ["--max-sigma", "0.8", "--conf-min", "none"]),
+    ({"max_sigma": "none"}, ["--max-sigma", "none"]),
 ]
 
 
@@ -184,3 +191,19 @@ def test_threads_same_result(dhpsf_mod, scene):
         r = dhpsf_mod.process(frame, cal, threads=n)
         assert np.array_equal(bits(r.depth), bits(one.depth)), n
         assert np.array_equal(bits(r.restored), bits(one.restored)), n
+
+
+def test_max_sigma_limits_sigma(dhpsf_mod, scene):
+    """max_sigma invalidates the pixels above it, and only makes fewer valid."""
+    frame = read_pnm(scene["grey8"])
+    cal = dhpsf_mod.Calibration(scene["cal"])
+    free = dhpsf_mod.process(frame, cal, max_sigma="none", depth_only=True)
+    lim = float(np.nanmedian(free.sigma))
+    tight = dhpsf_mod.process(frame, cal, max_sigma=lim, depth_only=True)
+    assert dhpsf_mod.Processor(cal, 320, 256, max_sigma="none").config["max_sigma"] < 0
+    assert dhpsf_mod.Processor(cal, 320, 256, max_sigma=lim).config["max_sigma"] == pytest.approx(lim)
+    nf, nt = np.isfinite(free.depth).sum(), np.isfinite(tight.depth).sum()
+    assert 0 < nt < nf
+    # a pixel's σ is the weighted mean of valid tiles' σ, each within the limit
+    assert (tight.tiles["sigma"][tight.tiles["valid"]] <= np.float32(lim)).all()
+    assert (tight.sigma[np.isfinite(tight.sigma)] <= lim * (1 + 1e-6)).all()
