@@ -320,3 +320,10 @@ dhpsf_err dhpsf_calib_blob_load(const void *blob, size_t len, dhpsf_calib_buf *b
     if (e) memset(&buf->cal, 0, sizeof buf->cal);
     return e;
 }
+
+dhpsf_err dhpsf_calib_load(const void *data, size_t len, dhpsf_calib_buf *buf, int *line_out)
+{
+    if (line_out) *line_out = 0;
+    if (data && len >= 4 && memcmp(data, magic, 4) == 0) return dhpsf_calib_blob_load(data, len, buf);
+    return dhpsf_calib_parse((const char *)data, len, buf, line_out);
+}

@@ -78,6 +78,16 @@ DHPSF_API dhpsf_err dhpsf_calib_blob_view(const void *blob, size_t len, dhpsf_ca
 DHPSF_API dhpsf_err dhpsf_calib_blob_load(const void *blob, size_t len, dhpsf_calib_buf *buf);
 
 /*
+ * A calibration in either form, told apart by content: a blob when the bytes
+ * start with its magic "DHPC" (dhpsf_calib_blob_load), else the text format
+ * (dhpsf_calib_parse). What every reader of a calibration file does after
+ * reading its bytes; the bytes may be freed afterwards (buf->cal is a view
+ * into buf). *line_out, when not NULL, gets the text's 1-based line of the
+ * first error, 0 for a blob or an error of the whole table.
+ */
+DHPSF_API dhpsf_err dhpsf_calib_load(const void *data, size_t len, dhpsf_calib_buf *buf, int *line_out);
+
+/*
  * CRC-32 of data[0..len): the IEEE 802.3 / zlib one (reflected polynomial
  * 0xEDB88320, initial value and final XOR 0xFFFFFFFF); "123456789" gives
  * 0xCBF43926. The blob stores it over every byte before the CRC field.

@@ -189,8 +189,7 @@ static gboolean load_calibration(GstDhpsfDepth *self)
         return FALSE;
     }
     if (!self->cb) self->cb = g_malloc(sizeof *self->cb);
-    if (len >= 4 && memcmp(bytes, "DHPC", 4) == 0) e = dhpsf_calib_blob_load(bytes, len, self->cb);
-    else e = dhpsf_calib_parse(bytes, len, self->cb, &line);
+    e = dhpsf_calib_load(bytes, len, self->cb, &line);
     if (e != DHPSF_OK) {
         if (line > 0)
             GST_ELEMENT_ERROR(self, RESOURCE, READ, ("Bad calibration %s:%d: %s", spec, line, dhpsf_strerror(e)),
@@ -203,9 +202,7 @@ static gboolean load_calibration(GstDhpsfDepth *self)
         self->cal_loaded_from = NULL;
         return FALSE;
     }
-    /* a blob's view points into its bytes: they live as long as cb does */
-    g_free(self->cal_bytes);
-    self->cal_bytes = bytes;
+    g_free(bytes); /* cb holds a copy of the tables */
     g_free(self->cal_loaded_from);
     self->cal_loaded_from = spec;
     self->ctx = NULL; /* the context references the old tables */
@@ -789,7 +786,6 @@ static void finalize(GObject *obj)
     gst_flow_combiner_free(self->flow);
     g_free(self->set.calibration);
     g_free(self->cb);
-    g_free(self->cal_bytes);
     g_free(self->cal_loaded_from);
     G_OBJECT_CLASS(gst_dhpsf_depth_parent_class)->finalize(obj);
 }

@@ -49,7 +49,6 @@ struct _GstDhpsfDepth {
 
     /* streaming thread only */
     dhpsf_calib_buf *cb;
-    gchar *cal_bytes;           /* a blob calibration points into these */
     gchar *cal_loaded_from;     /* the calibration property cb was loaded from */
     guint32 fourcc;             /* pixfmt.h fourcc of the negotiated input */
     gint width, height;

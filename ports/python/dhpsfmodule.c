@@ -101,10 +101,7 @@ static PyObject *calib_from_memory(PyTypeObject *type, const char *data, size_t 
     int line = 0;
     buf = calloc(1, sizeof *buf);
     if (buf == NULL) return PyErr_NoMemory();
-    if (len >= 4 && memcmp(data, "DHPC", 4) == 0)
-        e = dhpsf_calib_blob_load(data, len, buf);
-    else
-        e = dhpsf_calib_parse(data, len, buf, &line);
+    e = dhpsf_calib_load(data, len, buf, &line);
     if (e != DHPSF_OK) {
         dhpsf_problem why;
         memset(&why, 0, sizeof why);

@@ -372,6 +372,51 @@ static void test_every_bit_flip(void **state)
     free(buf);
 }
 
+/* dhpsf_calib_load tells the forms apart by the magic: a blob gives what
+ * the blob loader gives, text what the parser gives (with its line), and a
+ * blob that is broken is reported as a blob, not parsed as text. */
+static void test_load_either_form(void **state)
+{
+    fixture f;
+    dhpsf_calib_buf *buf = (dhpsf_calib_buf *)tu_xmalloc(sizeof *buf);
+    dhpsf_calib_buf *ref = (dhpsf_calib_buf *)tu_xmalloc(sizeof *ref);
+    static const char bad_text[] = "dhpsf-calibration 1\nsigma_px 2\nsigma_px 2\n";
+    size_t len, tlen;
+    unsigned char *b;
+    char *t;
+    int line = -1;
+    (void)state;
+    make_rgb(&f, 25);
+    b = blob_of(&f.cal, &len, 0);
+    assert_int_equal(dhpsf_calib_load(b, len, buf, &line), DHPSF_OK);
+    assert_int_equal(line, 0);
+    assert_int_equal(dhpsf_calib_blob_load(b, len, ref), DHPSF_OK);
+    assert_same_calib(&buf->cal, &ref->cal);
+    assert_ptr_equal(buf->cal.z_mm, buf->z_mm);
+    tlen = (size_t)dhpsf_calib_format(&ref->cal, NULL, 0);
+    t = (char *)tu_xmalloc(tlen + 1);
+    assert_int_equal(dhpsf_calib_format(&ref->cal, t, tlen + 1), (int)tlen);
+    line = -1;
+    assert_int_equal(dhpsf_calib_load(t, tlen, buf, &line), DHPSF_OK);
+    assert_int_equal(line, 0);
+    assert_same_calib(&buf->cal, &ref->cal);
+    /* text errors keep their line; the line pointer may be NULL */
+    assert_int_equal(dhpsf_calib_load(bad_text, sizeof bad_text - 1, buf, &line), DHPSF_ERR_CAL_SYNTAX);
+    assert_int_equal(line, 3);
+    assert_int_equal(dhpsf_calib_load(bad_text, sizeof bad_text - 1, buf, NULL), DHPSF_ERR_CAL_SYNTAX);
+    /* a corrupted blob is a CRC error, not a text syntax error */
+    b[DHPSF_CALIB_BLOB_HEADER_BYTES] ^= 1;
+    line = -1;
+    assert_int_equal(dhpsf_calib_load(b, len, buf, &line), DHPSF_CALIB_BLOB_ERR_CRC);
+    assert_int_equal(line, 0);
+    assert_int_equal(dhpsf_calib_load(NULL, 10, buf, &line), DHPSF_ERR_ARG);
+    assert_int_equal(dhpsf_calib_load(t, tlen, NULL, &line), DHPSF_ERR_ARG);
+    free(t);
+    free(b);
+    free(ref);
+    free(buf);
+}
+
 /* A view at an odd address is refused; the loader copies from anywhere. */
 static void test_misaligned(void **state)
 {
@@ -636,6 +681,7 @@ int main(void)
         cmocka_unit_test(test_every_truncation),
         cmocka_unit_test(test_every_bit_flip),
         cmocka_unit_test(test_misaligned),
+        cmocka_unit_test(test_load_either_form),
         cmocka_unit_test(test_trailing_padding),
         cmocka_unit_test(test_header_errors),
         cmocka_unit_test(test_golden_layout),

@@ -20,8 +20,7 @@ int tool_load_calib(const char *path, dhpsf_calib_buf *cb, char *err, size_t err
     int line = 0;
     dhpsf_err e;
     if (tool_read_file(path, TOOL_CAL_MAX_BYTES, &text, &len, err, errlen) != 0) return -1;
-    if (len >= 4 && memcmp(text, "DHPC", 4) == 0) e = dhpsf_calib_blob_load(text, len, cb);
-    else e = dhpsf_calib_parse(text, len, cb, &line);
+    e = dhpsf_calib_load(text, len, cb, &line);
     free(text);
     if (e == DHPSF_OK) return 0;
     if (line > 0) snprintf(err, errlen, "%s:%d: %s", path, line, dhpsf_strerror(e));
