@@ -3,9 +3,12 @@
 elements, scored per pixel as a user sees it (docs/accuracy.md).
 
     B=build /usr/bin/python3 eval/run.py [--cases c01,c05] [--sets ours256,paper256] [--out out/eval]
+        [--case-file eval/cases1080.txt]
 
-Cases come from eval/cases.txt (committed, held-out third fixed before any
-tuning); textures from eval/textures.txt (Debian data packages). For every
+Cases come from eval/cases.txt (640x448; committed, held-out third fixed
+before any tuning) or another case file of eval/cases.py (eval/cases1080.txt:
+1920x1080, its own held-out third); textures from eval/textures.txt (Debian
+data packages). For every
 case: simulate the scene with dhpsf-sim, run dhpsf with our defaults at
 M = 256 and 128 and with the paper's method at M = 256 (its depth map from
 the inner tiles alone, held to the edges: paper_border), and score.
@@ -39,7 +42,8 @@ B = os.environ.get("B", "build")
 SIM = os.path.join(B, "dhpsf-sim")
 CALIB = os.path.join(B, "dhpsf-calib")
 DHPSF = os.path.join(B, "dhpsf")
-W, H = 640, 448
+W, H = 640, 448   # the frame of a case file without a size column (eval/cases.txt)
+CASES = "eval/cases.txt"
 
 # The three phase elements: the paper's design (dhpsf-sim defaults) and two
 # that differ in rotation range, depth range and lobe separation in pixels.
@@ -166,9 +170,10 @@ def textures():
     return out
 
 
-def make_texture(name, spec, out_dir):
+def make_texture(name, spec, out_dir, W=W, H=H):
     """The photograph resized to cover W×H and cropped to its centre; PPM for
-    colour sources, PGM for grey ones (dhpsf-sim copies grey into colour)."""
+    colour sources, PGM for grey ones (dhpsf-sim copies grey into colour).
+    The scene takes its size from this file."""
     kind, src, extra = spec
     im = Image.open(src)
     if im.mode not in ("L", "RGB"):
@@ -193,7 +198,7 @@ def make_texture(name, spec, out_dir):
 
 # ----------------------------------------------------------------- shapes
 
-def smooth_surface(seed, corr_px, zn, zf):
+def smooth_surface(seed, corr_px, zn, zf, W=W, H=H):
     """Gaussian-filtered white noise, stretched to fill zn..zf: a smooth
     random surface whose slope grows as corr_px falls."""
     rng = np.random.default_rng(seed)
@@ -206,15 +211,28 @@ def smooth_surface(seed, corr_px, zn, zf):
 # sensor: a plane tilted 25 mm across 640 px is 170 mm across the paper's
 # 4384 px sensor. Steps use the element's whole scene range (the jumps are
 # masked). The span's centre is drawn per case (seed) inside the range.
+# A larger frame (eval/cases1080.txt) keeps the depth per pixel and the step
+# bands' width in pixels: slants' and the sphere's spans and the number of
+# bands grow with the frame (frame_scale), so size is the factor that
+# changes, not slope; the smooth surfaces keep span and correlation in px.
 SPANS = {"steps": None, "slant-x": 25.0, "slant-y": 25.0, "sphere": 30.0, "smooth-gentle": 12.0,
          "smooth-steep": 40.0}
 
 
-def shape_args(shape, seed, zn, zf, d):
+def frame_scale(shape, W, H):
+    """The span's (or the band count's) factor on a W×H frame against
+    640x448: the slant's length, the sphere's radius (the short side);
+    1 on the 640x448 cases, whose arguments are unchanged by it."""
+    return {"steps": W / 640, "slant-x": W / 640, "slant-y": H / 448, "sphere": min(W, H) / 448}.get(shape, 1.0)
+
+
+def shape_args(shape, seed, zn, zf, d, W=W, H=H):
     """dhpsf-sim scene arguments for the depth map of one case."""
     span = SPANS[shape]
+    k = frame_scale(shape, W, H)
     if span is None:
-        return ["--shape", "steps", "--bands", "3", "--z-near", str(zn), "--z-far", str(zf)]
+        return ["--shape", "steps", "--bands", str(int(round(3 * k))), "--z-near", str(zn), "--z-far", str(zf)]
+    span = min(span * k, zf - zn)
     rng = np.random.default_rng(seed + 7)
     zc = zn + span / 2 + rng.random() * (zf - zn - span)
     lo, hi = zc - span / 2, zc + span / 2
@@ -225,9 +243,9 @@ def shape_args(shape, seed, zn, zf, d):
     elif shape == "sphere":
         return ["--shape", "sphere", "--z-near", "%.1f" % lo, "--z-far", "%.1f" % hi]
     elif shape == "smooth-gentle":
-        z = smooth_surface(seed, 90, lo, hi)
+        z = smooth_surface(seed, 90, lo, hi, W, H)
     elif shape == "smooth-steep":
-        z = smooth_surface(seed, 40, lo, hi)
+        z = smooth_surface(seed, 40, lo, hi, W, H)
     else:
         sys.exit("eval: unknown shape " + shape)
     p = os.path.join(d, "shape.pfm")
@@ -411,16 +429,20 @@ def tile_errors(csv_path, truth, m, step):
 
 # ------------------------------------------------------------------- main
 
-def read_cases():
+def read_cases(path=CASES):
+    """A case file of eval/cases.py; its optional 13th column is the frame
+    size WxH (640x448 without it)."""
     cases = []
-    with open("eval/cases.txt") as f:
+    with open(path) as f:
         for line in f:
             if line.startswith("#") or not line.strip():
                 continue
             p = line.split()
+            w, h = (int(v) for v in p[12].split("x")) if len(p) > 12 else (W, H)
             cases.append({"id": p[0], "split": p[1], "texture": p[2], "shape": p[3], "element": p[4],
                           "cal_step": int(p[5]), "photons": float(p[6]), "read": float(p[7]),
-                          "bits": int(p[8]), "colour": p[9], "flat": int(p[10]), "seed": int(p[11])})
+                          "bits": int(p[8]), "colour": p[9], "flat": int(p[10]), "seed": int(p[11]),
+                          "w": w, "h": h})
     return cases
 
 
@@ -431,11 +453,12 @@ def run_case(case, cals, tex, out, logf, sets):
     el = ELEMENTS[case["element"]]
     cal = cals[(case["element"], case["cal_step"])]
     zn, zf = el["scene"]
-    tpath = make_texture(case["texture"], tex[case["texture"]], d)
+    cw, ch = case.get("w", W), case.get("h", H)
+    tpath = make_texture(case["texture"], tex[case["texture"]], d, cw, ch)
     cmd = [SIM, "scene", "--out", sc, "--cgh", cal["cgh"], "--texture", tpath,
            "--photons", str(case["photons"]), "--read-noise", str(case["read"]),
            "--bits", str(case["bits"]), "--seed", str(case["seed"])]
-    cmd += shape_args(case["shape"], case["seed"], zn, zf, d)
+    cmd += shape_args(case["shape"], case["seed"], zn, zf, d, cw, ch)
     if case["flat"]:
         cmd += ["--flat", str(case["flat"]), "--flat-size", "0.35"]
     if case["colour"] == "rgb":
@@ -619,6 +642,7 @@ def main():
     only = None
     report = False
     sets = ["ours256", "paper256", "ours128"]
+    case_file = CASES
     i = 0
     while i < len(args):
         if args[i] == "--out":
@@ -627,10 +651,12 @@ def main():
             only = set(args[i + 1].split(",")); i += 1
         elif args[i] == "--sets":
             sets = args[i + 1].split(","); i += 1
+        elif args[i] == "--case-file":
+            case_file = args[i + 1]; i += 1
         elif args[i] == "--report":
             report = True
         else:
-            sys.exit("usage: eval/run.py [--cases ID,...] [--sets SET,...] [--out DIR] [--report]\n"
+            sys.exit("usage: eval/run.py [--cases ID,...] [--sets SET,...] [--out DIR] [--case-file FILE] [--report]\n"
                      "  --report: no runs, the tables again from DIR/results.json (the oracle added if missing)")
         i += 1
     for t in (SIM, CALIB, DHPSF):
@@ -646,15 +672,15 @@ def main():
             if "oracle256" not in results[c["id"]]:
                 results[c["id"]]["oracle256"] = score_oracle(os.path.join(out, c["id"], "scene"))
         with open(os.path.join(out, "results.json"), "w") as f:
-            json.dump({"cases": j["cases"], "results": results}, f)
-        print_report(cases, results, sets, {}, time.time())
+            json.dump({"cases": j["cases"], "results": results, "case_file": j.get("case_file", CASES)}, f)
+        print_report(cases, results, sets, {}, time.time(), j.get("case_file", CASES))
         return
     os.makedirs(out, exist_ok=True)
     logf = os.path.join(out, "log")
     open(logf, "w").close()
     open(os.path.join(out, "agree.txt"), "w").close()
     t0 = time.time()
-    cases = [c for c in read_cases() if only is None or c["id"] in only]
+    cases = [c for c in read_cases(case_file) if only is None or c["id"] in only]
     tex = textures()
     need = sorted({(c["element"], c["cal_step"]) for c in cases})
     cals = calibrations(out, sorted({e for e, _ in need}), sorted({s for _, s in need}), logf)
@@ -663,23 +689,24 @@ def main():
         log("eval: %s (%s) %s %s el %s" % (c["id"], c["split"], c["texture"], c["shape"], c["element"]))
         results[c["id"]] = run_case(c, cals, tex, out, logf, sets)
     with open(os.path.join(out, "results.json"), "w") as f:
-        json.dump({"cases": cases, "results": results}, f)
-    print_report(cases, results, sets, cals, t0)
+        json.dump({"cases": cases, "results": results, "case_file": case_file}, f)
+    print_report(cases, results, sets, cals, t0, case_file)
 
 
-def print_report(cases, results, sets, cals, t0):
+def print_report(cases, results, sets, cals, t0, case_file=CASES):
     held = [c for c in cases if c["split"] == "held"]
     dev = [c for c in cases if c["split"] == "dev"]
-    print("## Held-out third (never used to choose a default)\n")
+    sizes = sorted({"%dx%d" % (c.get("w", W), c.get("h", H)) for c in cases})
+    print("## Held-out third, %s (never used to choose a default)\n" % ", ".join(sizes))
     if held:
         table(held, results, sets)
         summary(held, results, "Held-out")
-    print("\n## Development cases\n")
+    print("\n## Development cases, %s\n" % ", ".join(sizes))
     if dev:
         table(dev, results, sets)
         summary(dev, results, "Development")
         confidence_curve(dev, results, "ungated256" if "ungated256" in sets else "ours256")
-    print("\nScenes %dx%d px; textures eval/textures.txt; cases eval/cases.txt; elements:" % (W, H))
+    print("\nScenes %s px; textures eval/textures.txt; cases %s; elements:" % (", ".join(sizes), case_file))
     for k, e in ELEMENTS.items():
         print("  %s: %s; calibrated %d..%d mm, scene depths %d..%d mm" % (k, e["what"], e["cal"][0], e["cal"][1],
               e["scene"][0], e["scene"][1]))
