@@ -68,6 +68,9 @@ OPTIONS = {
     # development only (--sets): the restoration on the q = 2 grid of the depth tiles (issue #10)
     "rq2_256": ["--tile", "256", "--q", "4", "--restore-q", "2"],
 }
+# development only (--sets): the texture test's threshold swept (docs/accuracy.md, issue 18)
+for _t in ("0.75", "1.25", "1.5", "1.75"):
+    OPTIONS["tex%s_256" % _t.replace(".", "")] = ["--tile", "256", "--q", "4", "--tex-min", _t]
 
 
 def log(msg):

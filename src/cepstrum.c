@@ -50,28 +50,91 @@ static dhpsf_s fit_offset(dhpsf_s fl, dhpsf_s f0, dhpsf_s fr)
 #endif
 }
 
-/* Is there signal? The tile's mean log power over the rings that carry the
- * lobe pair (tex_lo..tex_hi, setup.c) against its mean over the noise band
- * (the rings above the optical cut-off that the Wiener filter measures the
- * noise on: ring_noise, rings.c), from the log power the cepstrum is made
- * of. A flat tile has noise in both (difference ≈ 0 up to a few hundredths
- * of a nat); a textured one nats more in its band. Nothing else decides
- * "flat". */
-static int textured(const dhpsf_ctx *ctx)
+/* First k in [0, m/2] whose ring (ring_of's column rc) is at least r,
+ * m/2 + 1 if none: along a column the ring grows with |k| up to k = m/2 and
+ * is the same at k and m − k. */
+static int ring_from(const unsigned char *rc, int m, int r)
 {
-    const int total = ctx->nh * ctx->m, lo = ctx->tex_lo, hi = ctx->tex_hi, nr = ctx->ring_noise;
-    const unsigned char *ring = ctx->ring_of;
+    int a = 0, b = m / 2 + 1;
+    while (a < b) {
+        const int h = (a + b) / 2;
+        if (rc[h] >= r) b = h; else a = h + 1;
+    }
+    return a;
+}
+
+/* Σ of n log powers at the samples' precision (a run of one column, n <= M) */
+static dhpsf_d run_sum(const dhpsf_s *lp, int n)
+{
+    dhpsf_w s = 0;
+    int i;
+    for (i = 0; i < n; i++) s += lp[i];
+    return (dhpsf_d)s;
+}
+
+/* Is there signal? The tile's mean log power over the rings that carry the
+ * lobe pair (tex_lo..tex_hi, setup.c) against what noise alone would give
+ * there, the noise measured on the noise band (the rings above the optical
+ * cut-off that the Wiener filter measures the noise on: ring_noise,
+ * rings.c). With noise only the difference is ≈ 0 up to a few hundredths
+ * of a nat; with texture it is the band's mean log(1 + S/N). Nothing else
+ * decides "flat".
+ * Which log power: the cepstrum's own (s.logp) has a floor ε 60 dB below
+ * the tile's peak (dhpsf_log_power). Where ε is above the noise N (a bright
+ * frame: up to 14 N on the development cases; a noise-free one) the
+ * cepstrum sees nothing below ε, so the floored band is compared with the
+ * floored noise band, as it always was; a noise-free gradient's window
+ * leakage then stays flat (tests/unit/test_cepstrum.c, the ramp). Where ε
+ * is below N (a dim frame: 0.01 to 0.6 N) the floor lifts the noise's logs
+ * far more than the band's bright bins' (log(N·X + ε) for X exponential):
+ * the floored difference read up to 0.4 nat less than the band carries, and
+ * a dim 8-bit frame lost half its right tiles to "flat" (c28, issue 18);
+ * there the band's logs are of the power itself and the noise's mean log
+ * is that of white noise of the band's mean power, log N̄ − γ. Both are
+ * unbiased for noise alone, so the switch moves no flat tile. The bins of
+ * one spectrum column (ring_of's layout) fall into runs of one class. */
+#if DHPSF_FIXED
+#define TEX_GAMMA 13971162              /* γ/ln 2 in log2 Q24 */
+#else
+#define TEX_GAMMA 0.5772156649015329    /* γ, nats */
+#endif
+
+static int textured(const dhpsf_ctx *ctx, dhpsf_pow peak)
+{
+    const int m = ctx->m, nh = ctx->nh, h = m / 2;
+    const dhpsf_cpx *spec = ctx->s.spec;
     const dhpsf_s *lp = ctx->s.logp;
-    dhpsf_d sb = 0, sn = 0;
-    int i, nb = 0, nn = 0;
+    dhpsf_d fb = 0, fn = 0, sb = 0, pn = 0, lmean;
+    int c, r, nb = 0, nn = 0;
     if (!ctx->tex_on) return 1;
-    for (i = 0; i < total; i++) {
-        const int k = ring[i];
-        if (k >= nr) { sn += lp[i]; nn++; }
-        else if (k >= lo && k <= hi) { sb += lp[i]; nb++; }
+    for (c = 0; c < nh; c++) {
+        const size_t o = (size_t)c * m;
+        const unsigned char *rc = ctx->ring_of + o;
+        const int ka = ring_from(rc, m, ctx->tex_lo), kb = ring_from(rc, m, ctx->tex_hi + 1);
+        const int kn = ring_from(rc, m, ctx->ring_noise);
+        /* the band: k in [ka, kb) and its mirror m − k (k = 0 and m/2 have none) */
+        int run[2][2];
+        run[0][0] = ka; run[0][1] = kb;
+        run[1][0] = m - (kb > h ? h : kb) + 1; run[1][1] = m - (ka < 1 ? 1 : ka) + 1;
+        for (r = 0; r < 2; r++) {
+            const int k0 = r ? (run[1][0] > h ? run[1][0] : h + 1) : run[0][0], k1 = run[r][1];
+            if (k1 <= k0) continue;
+            fb += run_sum(lp + o + k0, k1 - k0);
+            sb += dhpsf_log_power_sum(spec + o + k0, k1 - k0);
+            nb += k1 - k0;
+        }
+        /* the noise band: k in [kn, m − kn] */
+        if (kn <= h) {
+            const int k0 = kn, k1 = kn == 0 ? m : m - kn + 1;
+            fn += run_sum(lp + o + k0, k1 - k0);
+            pn += dhpsf_power_sum(spec + o + k0, k1 - k0);
+            nn += k1 - k0;
+        }
     }
     if (nb == 0 || nn == 0) return 1;
-    return sb / nb - sn / nn >= ctx->tex_min;
+    lmean = dhpsf_log_mean_power(pn, nn);
+    return dhpsf_floor_mix(lmean - dhpsf_log_floor(peak), fb / nb - fn / nn, sb / nb - (lmean - TEX_GAMMA)) >=
+           ctx->tex_min;
 }
 
 void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
@@ -90,8 +153,8 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
             if (pw > peak) peak = pw;
         }
         dhpsf_log_power(ctx, peak);
+        if (locus) tex = textured(ctx, peak);
     }
-    if (locus) tex = textured(ctx);
     dhpsf_fft2_inverse_sym_partial(&ctx->fft, s->logp, r, s->colbuf, s->cep_rows, s->rowout, cep);
 
     for (v = -r; v <= r; v++)

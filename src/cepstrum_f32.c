@@ -3,11 +3,13 @@
 #include "internal.h"
 #include "logf_f32.h"
 
+/* ε relative to the spectrum's peak (docs/algorithm.md §2.2): a floor 60 dB
+ * down that only keeps log() finite where the spectrum vanishes */
+#define LOG_FLOOR(peak) (1e-6f * (peak) + 1e-30f)
+
 DHPSF_BODY void log_power_body(dhpsf_ctx *ctx, float peak)
 {
-    /* ε relative to the spectrum's peak (docs/algorithm.md §2.2): a floor 60 dB
-     * down that only keeps log() finite where the spectrum vanishes */
-    const float eps = 1e-6f * peak + 1e-30f;
+    const float eps = LOG_FLOOR(peak);
     const int total = ctx->nh * ctx->m;
     const dhpsf_cpx *spec = ctx->s.spec;
     float *logp = ctx->s.logp;
@@ -17,6 +19,35 @@ DHPSF_BODY void log_power_body(dhpsf_ctx *ctx, float peak)
 }
 
 DHPSF_AVX_ENTRY_VOID(dhpsf_log_power, log_power_body, (dhpsf_ctx *ctx, float peak), (ctx, peak))
+
+/* 1e-30 only keeps log() finite on an exactly zero bin; a float sum in
+ * order within a run (n <= M), the runs' sums in double */
+double dhpsf_log_power_sum(const dhpsf_cpx *spec, int n)
+{
+    float s = 0.0f;
+    int i;
+    for (i = 0; i < n; i++) s += dhpsf_logf(s_power(spec[i]) + 1e-30f);
+    return (double)s;
+}
+
+/* a float sum within a run (n <= M), as dhpsf_log_power_sum */
+double dhpsf_power_sum(const dhpsf_cpx *spec, int n)
+{
+    float s = 0.0f;
+    int i;
+    for (i = 0; i < n; i++) s += s_power(spec[i]);
+    return (double)s;
+}
+
+double dhpsf_log_mean_power(double psum, int n) { return log(psum / n + 1e-30); }
+
+double dhpsf_log_floor(float peak) { return log((double)LOG_FLOOR(peak)); }
+
+double dhpsf_floor_mix(double d, double floored, double free_)
+{
+    const double w = 1.0 / (1.0 + exp(d));
+    return free_ + w * (floored - free_);
+}
 
 float dhpsf_log_peak(float x) { return logf(x); }
 

@@ -245,6 +245,18 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus);
  * the log of a positive cepstrum sample (for the peak fit); the polar form
  * of a peak at lag (su, sv) (build px units): θ in [0, 180), p = |lag|/2. */
 void dhpsf_log_power(dhpsf_ctx *ctx, dhpsf_pow peak);
+/* Σ log |F|² over n consecutive bins (build log units, no floor): the
+ * texture test's ring means (cepstrum.c). */
+dhpsf_d dhpsf_log_power_sum(const dhpsf_cpx *spec, int n);
+/* The texture test's noise (cepstrum.c): Σ |F|² over n consecutive bins
+ * (fixed: / 2^16); the log of the mean power of n bins that sum to psum;
+ * log ε, the floor dhpsf_log_power adds for this peak (build log units). */
+dhpsf_d dhpsf_power_sum(const dhpsf_cpx *spec, int n);
+dhpsf_d dhpsf_log_mean_power(dhpsf_d psum, int n);
+dhpsf_d dhpsf_log_floor(dhpsf_pow peak);
+/* free + w·(floored − free), w = ε/(ε + N) = 1/(1 + e^d) for d = log N − log ε
+ * (build log units; fixed: log2, so w = 1/(1 + 2^d)). */
+dhpsf_d dhpsf_floor_mix(dhpsf_d d, dhpsf_d floored, dhpsf_d free_);
 dhpsf_s dhpsf_log_peak(dhpsf_s x);
 void dhpsf_peak_polar(dhpsf_s su, dhpsf_s sv, dhpsf_s *theta, dhpsf_s *p);
 
