@@ -9,6 +9,7 @@
 #   make check-sanitize  ASan+UBSan (float, FIXED=1) and TSan runs of the tests (mk/sanitize.mk)
 #   make demo       make deps, then simulated scene -> calibrate -> depth + restored image in out/demo
 #   make bench      timing figures, one "name value unit" per line
+#   make sched      the two-worker speed-up the batch schedule allows (callgrind counts, no clock)
 #   make install    headers, libdhpsf.a, libdhpsf.so.*, dhpsf.pc and the tools (install-lib: no tools)
 
 CROSS_COMPILE ?=
@@ -73,7 +74,7 @@ TOOL_LIBS := $(LIB) -lpng -lm
 TEST_NAMES := $(basename $(notdir $(wildcard tests/unit/test_*.c)))
 TESTS := $(TEST_NAMES:%=$(B)/tests/%)
 
-.PHONY: all lib tools check check-run test demo demo-run bench install install-lib install-tools \
+.PHONY: all lib tools check check-run test demo demo-run bench sched install install-lib install-tools \
         clean deps deps-build deps-test deps-locale kissfft kissfft-fetch
 
 all: lib tools
@@ -186,6 +187,10 @@ demo-run: all
 bench: deps-build $(LIB) $(B)/dhpsf-bench
 	@$(MAKE) --no-print-directory FIXED=1 B=build/fixed build/fixed/dhpsf-bench >/dev/null
 	@B=$(B) sh scripts/bench.sh
+
+sched: deps-build $(LIB) $(B)/dhpsf-bench
+	@B=$(B) sh scripts/sched.sh
+	@B=$(B) RESTORE_Q=2 sh scripts/sched.sh
 
 # ---------------------------------------------------------------- install
 # Every step fails the install when it fails (no "|| true").

@@ -39,6 +39,8 @@ if command -v valgrind >/dev/null 2>&1; then
   done
   echo "fixed_over_float_instructions $(awk -v a="$ir_fixed" -v b="$ir_float" 'BEGIN { printf "%.2f", a / b }') ratio (target <= 1.3)"
   rm -rf "$tmp"
+  echo "# the schedule's own two-worker bound (scripts/sched.sh: instruction counts per job, no clock)"
+  B="$B" sh scripts/sched.sh
 else
   echo "# valgrind not installed: no instruction counts (apt-get install valgrind)"
 fi

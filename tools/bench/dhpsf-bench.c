@@ -22,6 +22,10 @@
  *  - depth_restore_mt_ms: the same frame through the pthread runner with
  *    `threads` workers (--threads N, default the online cores).
  * --frames N [--threads T]: only process N frames (for callgrind).
+ * --sched W: one frame through a serial runner that tells the core it has W
+ *   workers (ids in turn) and, under callgrind, dumps the counts after every
+ *   job and before every batch (scripts/sched.sh turns them into the
+ *   structural speed-up bound: work over the critical path of W workers).
  * --restore-q R: the restoration grid's sampling factor (dhpsf_config.restore_q). */
 #include <fftw3.h>
 #include <math.h>
@@ -34,6 +38,15 @@
 #include "dhpsf/dhpsf.h"
 #include "dhpsf/threads.h"
 #include "internal.h"
+#if defined(__has_include)
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#define HAVE_CALLGRIND 1
+#endif
+#endif
+#ifndef HAVE_CALLGRIND
+#define CALLGRIND_DUMP_STATS_AT(s) ((void)(s))
+#endif
 
 #define W 1024
 #define H 1024
@@ -77,6 +90,29 @@ static dhpsf_ctx *make_ctx_rq(int planes, int depth_only, int workers, int rq, c
 static dhpsf_ctx *make_ctx(int planes, int depth_only, int workers, const dhpsf_calib *cal, size_t *bytes)
 {
     return make_ctx_rq(planes, depth_only, workers, restore_q, cal, bytes);
+}
+
+/* --sched: the serial instrumented runner. Each dump holds the instructions
+ * since the previous one: "serial B" what ran between batch B-1 and B, "job
+ * B I" job I of batch B, in the order the pthread runner hands them out. */
+typedef struct { int workers, batch; } sched_state;
+
+static int sched_run(void *opaque, void *jobs, dhpsf_job_init_fn init, dhpsf_job_fn run, int begin, int end)
+{
+    sched_state *st = (sched_state *)opaque;
+    char name[64];
+    int i, rc;
+    snprintf(name, sizeof name, "serial %d", st->batch);
+    CALLGRIND_DUMP_STATS_AT(name);
+    rc = init(jobs, st->workers);
+    if (rc) return rc;
+    for (i = begin; i < end; i++) {
+        run(jobs, i, (i - begin) % st->workers);
+        snprintf(name, sizeof name, "job %d %d", st->batch, i - begin);
+        CALLGRIND_DUMP_STATS_AT(name);
+    }
+    st->batch++;
+    return 0;
 }
 
 /* The KissFFT path instead of the vector transforms (no-op without them). */
@@ -299,13 +335,14 @@ int main(int argc, char **argv)
     double t_method, t_rq2, t_proc1, t_proc2;
     dhpsf_threads *pool;
     double t_depth, t_dr, t_rgb, t_fft, t_fft_s, t_fftw, t_mt, t_dr_s;
-    int i, inner, border, threads = 0, frames = -1;
+    int i, inner, border, threads = 0, frames = -1, sched = 0;
 
     for (i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc) threads = atoi(argv[++i]);
         else if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--sched") == 0 && i + 1 < argc) sched = atoi(argv[++i]);
         else if (strcmp(argv[i], "--restore-q") == 0 && i + 1 < argc) restore_q = atoi(argv[++i]);
-        else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N] [--restore-q R]\n"); return 2; }
+        else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N] [--sched W] [--restore-q R]\n"); return 2; }
     }
     if (threads <= 0) threads = dhpsf_threads_online_cores();
     memset(&cal, 0, sizeof cal);
@@ -320,6 +357,17 @@ int main(int argc, char **argv)
     /* --frames N: just process N frames (one plane, depth + restore), for
      * instruction counting under callgrind: the difference of two counts
      * is the cost of one frame without the set-up. */
+    if (sched > 0) {
+        sched_state st;
+        st.workers = sched; st.batch = 0;
+        c1 = make_ctx(1, 0, sched, &cal, &bytes1);
+        dhpsf_set_runner(c1, sched_run, &st);
+        CALLGRIND_DUMP_STATS_AT("setup");
+        if (dhpsf_process_frame(c1, &b, NULL) != DHPSF_OK) return 1;
+        CALLGRIND_DUMP_STATS_AT("serial end");
+        printf("batches %d workers %d workspace_bytes %zu\n", st.batch, sched, bytes1);
+        return 0;
+    }
     if (frames >= 0) {
         int k;
         c1 = make_ctx(1, 0, threads, &cal, &bytes1);
