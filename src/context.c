@@ -69,6 +69,11 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
 {
     carver k;
     int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, slots, med, i;
+    /* with workers, restore row k runs beside depth row k + 1 (stream.c,
+     * "batches"): a second set of slots, and the ring keeps the step rows
+     * depth row k + 1 brings in while restore row k still reads its tiles */
+    const int pipe = !cfg->depth_only && cfg->workers > 1;
+    const int ring_rows = m + (pipe ? m / cfg->q : 0);
     size_t plan = dhpsf_fft2_plan_bytes(m, n);
     void *plan_mem;
     dhpsf_ctx *c;
@@ -79,7 +84,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         dhpsf_axis ax;
         dhpsf_axis_setup(&ax, cfg->width, n, n / cfg->q > 0 ? n / cfg->q : 1);
         cols_cap = ax.kr1 - ax.kr0 + 1;     /* the depth grid, border tiles included */
-        slots = ax.kd + 1;                  /* inner tiles keep their spectra */
+        slots = (ax.kd + 1) * (pipe ? 2 : 1); /* inner tiles keep their spectra */
     }
     k.base = base; k.used = 0; k.bad = 0;
     c = CARVE(&k, dhpsf_ctx, 1);
@@ -91,6 +96,8 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         c->m = m; c->n = n; c->nh = nh; c->r = r; c->ks = ks;
         c->cols_cap = cols_cap;
         c->raw_rows = med;
+        c->ring_rows = ring_rows;
+        c->slot_sets = pipe ? 2 : 1;
         c->depth_plane = cfg->planes == 3 ? 1 : 0;
         c->log2_mn = 0;
         while ((1 << c->log2_mn) < m * n) c->log2_mn++;
@@ -125,7 +132,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     FIELD(win_m, dhpsf_s, m);
     FIELD(win_n, dhpsf_s, n);
     FIELD(gauss, dhpsf_s, 2 * ks + 1);
-    FIELD(ring, dhpsf_s, mulsz(mulsz((size_t)cfg->planes, (size_t)m), (size_t)cfg->width));
+    FIELD(ring, dhpsf_s, mulsz(mulsz((size_t)cfg->planes, (size_t)ring_rows), (size_t)cfg->width));
     FIELD(col_j0, int, cfg->width);
     FIELD(col_f, dhpsf_s, cfg->width);
     FIELD(raw, dhpsf_est, med * cols_cap);

@@ -91,6 +91,11 @@ typedef struct {
                    * of the edges: the restoration grid and the depth grid */
 } dhpsf_axis;
 
+/* Restoration rows waiting at once (stream.c): the rows above the frame
+ * (at most 2: dhpsf_axis_setup's e <= 2 for steps >= M/8) and one more; the
+ * rows below the frame number at most 3. */
+#define DHPSF_PEND_MAX 4
+
 /* Final depth rows kept (ring): a border row's stand-ins come from the
  * nearest inner row, at most 3 rows away (q <= 8). */
 #define DHPSF_FIN_ROWS 4
@@ -160,7 +165,7 @@ struct dhpsf_ctx {
     dhpsf_s *gauss;            /* smoothing kernel, 2*ks+1 (fixed: Q15, sums to 2^15) */
     dhpsf_tab tab;
     /* streaming state */
-    dhpsf_s *ring;             /* planes × m rows × width: input rows, slot y % m */
+    dhpsf_s *ring;             /* planes × ring_rows × width: input rows, slot y % ring_rows */
     dhpsf_s *acc;              /* planes × m rows × width: overlap-add accumulator */
     dhpsf_s *wx;               /* width: 1 / overlap-added window weight per column (fixed: Q29) */
     int *col_j0; dhpsf_s *col_f; /* width: depth-map interpolation per column (fixed: Q16) */
@@ -179,7 +184,8 @@ struct dhpsf_ctx {
     dhpsf_scratch *wscratch;   /* cfg.workers */
     dhpsf_fft2 *wfft;          /* cfg.workers; [0] = fft */
     dhpsf_ctx *views;          /* cfg.workers */
-    dhpsf_slot *slots;         /* ax.kd + 1: the inner tiles' spectra (not with depth_only) */
+    dhpsf_slot *slots;         /* slot_sets × (ax.kd + 1): the inner tiles' spectra (not with depth_only);
+                                  depth row k's in set k % slot_sets */
     dhpsf_runner_fn runner;
     void *runner_opaque;
     /* integer outputs (sink_int.c): the caller's sink, and its rows */
@@ -188,6 +194,8 @@ struct dhpsf_ctx {
     int32_t *irow_out;                 /* width */
     dhpsf_tile_int *itiles;            /* cols_cap */
     int cols_cap, raw_rows;
+    int ring_rows;             /* m, or m + m/q when restore rows run beside depth rows (slot_sets 2) */
+    int slot_sets;             /* 1, or 2 with more than one worker (stream.c, "batches") */
     /* frame state */
     int in_frame;
     dhpsf_sink sink;
@@ -198,6 +206,12 @@ struct dhpsf_ctx {
     int ring_shift;            /* fixed: ring samples are input << ring_shift */
     int rows_in;               /* rows received */
     int next_rrow;             /* next restoration tile row to process (after the top ones) */
+    int pend[DHPSF_PEND_MAX];  /* restoration rows waiting to run beside the next depth row (stream.c) */
+    int npend;
+    int rdone;                 /* the last inner restoration row added, −1 before row 0 */
+    int top_left;              /* restoration rows above the frame not yet added */
+    int bottom_done;           /* the rows below the frame ran beside the last depth row */
+    int restored_y;            /* rows above it have every restoration tile added */
     int depth_rows_est;        /* raw depth rows estimated */
     int depth_rows_fin;        /* final depth rows */
     int emitted_restored;      /* restored rows emitted */

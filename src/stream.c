@@ -14,6 +14,7 @@
  * Rows are kept in a ring of M rows; an inner tile row is processed the
  * moment its last row arrives, border rows when the depth row they lean on
  * is known. Outputs leave through the sink as soon as they are final. */
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -22,18 +23,28 @@
 /* ------------------------------------------------------------ batches */
 
 /* Tiles are independent jobs of a batch, run by the caller's runner (or
- * serially): a depth batch estimates every depth tile of a tile row; then
- * restoration batches filter and overlap-add. Overlapping tiles must not add
- * into acc at the same time, and float sums must not depend on who finished
- * first, so restoration runs in `passes` batches, pass p holding the tiles
- * whose column index is p modulo passes: they are at least one tile width
- * apart. Every pixel then receives its contributions in pass order, for any
- * worker count. */
-enum { BATCH_DEPTH, BATCH_RESTORE };
-
+ * serially): depth jobs estimate the depth tiles of a tile row; restoration
+ * jobs filter and overlap-add. Overlapping tiles must not add into acc at
+ * the same time, and float sums must not depend on who finished first, so a
+ * restoration row runs in `passes` batches, pass p holding the tiles whose
+ * column index is p modulo passes: they are at least one tile width apart.
+ * Every pixel then receives its contributions in row order and, within a
+ * row, in pass order, for any worker count and any batching.
+ *
+ * A pass has only 3-4 jobs (q = 4), which two workers split unevenly, and a
+ * lone depth row of 15 tiles is odd too. With more than one worker
+ * (slot_sets 2), restoration row k therefore waits and runs beside depth row
+ * k + 1 (which touches neither acc nor row k's slots): that row's depth jobs
+ * are dealt out over the passes, so each batch holds about 2·15/4 jobs and
+ * depth row k + 1 costs no batch of its own. Restored rows then leave one
+ * depth row later. One worker keeps the serial order without the second
+ * slot set and the longer input ring; both orders add the same numbers in
+ * the same order, so the outputs are bit-identical. */
 typedef struct {
     dhpsf_ctx *ctx;
-    int kind, k, pass, passes;
+    int k, d0, nd;          /* depth jobs: row k, columns ax.kr0 + d0 .. + nd − 1 */
+    int rk, pass, passes;   /* restoration jobs: row rk, pass `pass` */
+    int heavy, nr;          /* restoration jobs, and those that transform their own tile */
 } dhpsf_batch;
 
 static int batch_init(void *opaque, int workers)
@@ -67,13 +78,19 @@ static dhpsf_est *raw_row(dhpsf_ctx *ctx, int k)
     return ctx->raw + (size_t)((k - ctx->ay.kr0) % ctx->raw_rows) * ctx->cols_cap - ctx->ax.kr0;
 }
 
+/* Inner depth tile (k, j)'s slot (k >= 0). */
+static dhpsf_slot *slot_of(dhpsf_ctx *ctx, int k, int j)
+{
+    return &ctx->slots[(size_t)(k % ctx->slot_sets) * (size_t)(ctx->ax.kd + 1) + (size_t)j];
+}
+
 /* Depth tile j of row k: its estimate into the raw ring; an inner tile's
- * spectrum, mean and scaling kept in slot j for the restoration. */
+ * spectrum, mean and scaling kept in its slot for the restoration. */
 static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
 {
     const int inner = k >= 0 && k <= ctx->ay.kd && j >= 0 && j <= ctx->ax.kd;
     const int cy = k * ctx->ay.step + ctx->m / 2, cx = j * ctx->ax.step + ctx->n / 2;
-    dhpsf_slot *sl = ctx->cfg.depth_only || !inner ? NULL : &ctx->slots[j];
+    dhpsf_slot *sl = ctx->cfg.depth_only || !inner ? NULL : slot_of(ctx, k, j);
     dhpsf_est *raw = raw_row(ctx, k);
     dhpsf_s mu;
     /* A border tile centred on or beyond the edge (q <= 2) would see half
@@ -100,7 +117,7 @@ static void restore_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j, int pl)
     const int y0 = k * ctx->ry.step, x0 = j * ctx->rx.step;
     dhpsf_s mu, th, p;
     if (inner) {
-        const dhpsf_slot *sl = &ctx->slots[dj];
+        const dhpsf_slot *sl = slot_of(ctx, k * ctx->rr, dj);
         v->s.spec = sl->spec;
         v->s.in_shift = sl->in_shift;
         v->s.flat = sl->flat;
@@ -114,17 +131,43 @@ static void restore_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j, int pl)
     dhpsf_tile_overlap_add(v, pl, y0, x0, mu);
 }
 
+/* Restoration tile of plane pl, column j (restoration grid) of row rk that
+ * reuses its depth tile's spectrum: it skips the cut and the forward transform. */
+static int restore_light(const dhpsf_ctx *ctx, int rk, int j, int pl)
+{
+    return rk >= 0 && rk <= ctx->ry.kd && j >= 0 && j <= ctx->rx.kd && pl == ctx->depth_plane;
+}
+
+/* The idx-th restoration job of the batch's pass among the light ones (or
+ * the heavy ones), columns then planes in order. */
+static void restore_pick(const dhpsf_ctx *ctx, const dhpsf_batch *bt, int idx, int light, int *j, int *pl)
+{
+    const int planes = ctx->cfg.planes;
+    int t, p;
+    for (t = 0; t < bt->nr / planes; t++)
+        for (p = 0; p < planes; p++) {
+            const int jj = ctx->rx.kr0 + bt->pass + t * bt->passes;
+            if (restore_light(ctx, bt->rk, jj, p) == light && idx-- == 0) { *j = jj; *pl = p; return; }
+        }
+}
+
+/* Jobs in falling cost (the runner hands them out in index order, each to
+ * the next free worker, so the cheap ones fill in at the end): restoration
+ * tiles that transform their own tile, depth tiles, restoration tiles that
+ * reuse a depth spectrum. */
 static void batch_job(void *opaque, int i, int worker)
 {
     const dhpsf_batch *bt = (const dhpsf_batch *)opaque;
     dhpsf_ctx *ctx = bt->ctx, *v = &ctx->views[worker];
+    int j = 0, pl = 0;
     v->s.spec = ctx->wscratch[worker].spec;
-    if (bt->kind == BATCH_DEPTH) {
-        depth_job(ctx, v, bt->k, ctx->ax.kr0 + i);
-    } else {
-        const int planes = ctx->cfg.planes;
-        restore_job(ctx, v, bt->k, ctx->rx.kr0 + bt->pass + (i / planes) * bt->passes, i % planes);
+    if (i >= bt->heavy && i < bt->heavy + bt->nd) {
+        depth_job(ctx, v, bt->k, ctx->ax.kr0 + bt->d0 + i - bt->heavy);
+        return;
     }
+    if (i < bt->heavy) restore_pick(ctx, bt, i, 0, &j, &pl);
+    else restore_pick(ctx, bt, i - bt->heavy - bt->nd, 1, &j, &pl);
+    restore_job(ctx, v, bt->rk, j, pl);
 }
 
 /* One batch of jobs [0, count), through the runner or serially on worker 0. */
@@ -139,34 +182,126 @@ static dhpsf_err run_batch(dhpsf_ctx *ctx, dhpsf_batch *bt, int count)
     return DHPSF_OK;
 }
 
-/* Every restoration tile of restoration row k, all planes, in passes. */
-static dhpsf_err restore_row(dhpsf_ctx *ctx, int k)
+/* Restoration rows rows[0..n) in order, every tile of every plane, each
+ * row in passes; depth row dk's tiles (dk > INT_MIN) dealt out over the
+ * same batches so that each holds about the same number of jobs, or alone
+ * in one batch when n = 0. */
+static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int n, int dk)
 {
-    const int cols = ctx->rx.kr1 - ctx->rx.kr0 + 1;
+    const int cols = ctx->rx.kr1 - ctx->rx.kr0 + 1, planes = ctx->cfg.planes;
+    const int dcols = dk > INT_MIN ? ctx->ax.kr1 - ctx->ax.kr0 + 1 : 0;
     dhpsf_batch bt;
     dhpsf_err e;
-    bt.ctx = ctx; bt.kind = BATCH_RESTORE; bt.k = k;
+    int np, nb, b, i, total, done = 0;
+    bt.ctx = ctx; bt.k = dk; bt.d0 = 0;
     /* tiles `passes` columns apart do not overlap: passes·step >= N */
     bt.passes = (ctx->n + ctx->rx.step - 1) / ctx->rx.step;
-    for (bt.pass = 0; bt.pass < bt.passes && bt.pass < cols; bt.pass++) {
-        e = run_batch(ctx, &bt, ctx->cfg.planes * ((cols - bt.pass + bt.passes - 1) / bt.passes));
+    np = bt.passes < cols ? bt.passes : cols;
+    nb = n * np;
+    total = n * planes * cols + dcols;
+    if (nb == 0) {
+        bt.rk = 0; bt.pass = 0; bt.nr = bt.heavy = 0; bt.nd = dcols;
+        return run_batch(ctx, &bt, dcols);
+    }
+    for (b = 0; b < nb; b++) {
+        /* jobs so far after this batch: (b + 1)/nb of the total */
+        const int want = b + 1 == nb ? total : (int)(((long)total * (b + 1) + nb / 2) / nb);
+        bt.rk = rows[b / np];
+        bt.pass = b % np;
+        bt.nr = planes * ((cols - bt.pass + bt.passes - 1) / bt.passes);
+        for (i = bt.heavy = 0; i < bt.nr / planes; i++) {
+            int pl;
+            for (pl = 0; pl < planes; pl++)
+                bt.heavy += !restore_light(ctx, bt.rk, ctx->rx.kr0 + bt.pass + i * bt.passes, pl);
+        }
+        bt.nd = want - done - bt.nr;
+        if (bt.nd < 0) bt.nd = 0;
+        if (bt.nd > dcols - bt.d0) bt.nd = dcols - bt.d0;
+        e = run_batch(ctx, &bt, bt.nd + bt.nr);
         if (e) return e;
+        done += bt.nd + bt.nr;
+        bt.d0 += bt.nd;
     }
     return DHPSF_OK;
 }
 
-/* Tile row k: estimate every depth tile; an inner row then picks the lobe
- * pairs it restores with (its own, or a neighbour's when unusable) and
- * restores. */
+static dhpsf_err rows_done(dhpsf_ctx *ctx, const int *rows, int n);
+
+/* Restoration row rk has its inputs (its depth row's slots and lobe pairs,
+ * its input rows): run it now, or with two slot sets let it wait for the
+ * next depth row. */
+static dhpsf_err row_due(dhpsf_ctx *ctx, int rk)
+{
+    dhpsf_err e;
+    if (ctx->slot_sets > 1) {
+        ctx->pend[ctx->npend++] = rk;   /* at most the rows above the frame and one more */
+        return DHPSF_OK;
+    }
+    e = run_rows(ctx, &rk, 1, INT_MIN);
+    return e ? e : rows_done(ctx, &rk, 1);
+}
+
+/* Restoration rows rows[0..n) are added: restored rows above the next
+ * row's tiles are final once the rows above the frame are in too. The next
+ * row must not start before they leave: its tiles reach the acc ring's rows
+ * of those. */
+static dhpsf_err rows_done(dhpsf_ctx *ctx, const int *rows, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        if (rows[i] < 0) ctx->top_left--;
+        else if (rows[i] <= ctx->ry.kd) ctx->rdone = rows[i];
+    }
+    ctx->restored_y = ctx->top_left == 0 && ctx->rdone >= 0 ? (ctx->rdone + 1) * ctx->ry.step : 0;
+    return DHPSF_OK;
+}
+
+/* The waiting restoration rows (and the rows they make due), alone. */
+static dhpsf_err flush_pending(dhpsf_ctx *ctx)
+{
+    int rows[DHPSF_PEND_MAX], n, i;
+    dhpsf_err e = DHPSF_OK;
+    while (!e && ctx->npend > 0) {
+        n = ctx->npend;
+        for (i = 0; i < n; i++) rows[i] = ctx->pend[i];
+        ctx->npend = 0;
+        e = run_rows(ctx, rows, n, INT_MIN);
+        if (!e) e = rows_done(ctx, rows, n);
+    }
+    return e;
+}
+
+/* The rows below the frame (they lean on the last inner depth row). */
+static int bottom_rows(const dhpsf_ctx *ctx, int *rows)
+{
+    int n = 0, k;
+    for (k = ctx->ry.kd + 1; k <= ctx->ry.kr1; k++) rows[n++] = k;
+    return n;
+}
+
+/* Tile row k: estimate every depth tile (beside the restoration row that
+ * waits, if any); an inner row then picks the lobe pairs it restores with
+ * (its own, or a neighbour's when unusable) and restores, or leaves its
+ * restoration waiting for the next depth row. */
 static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
 {
     dhpsf_est *raw = raw_row(ctx, k);
     const int inner_row = k >= 0 && k <= ctx->ay.kd;
-    dhpsf_batch bt;
+    int rows[2 * DHPSF_PEND_MAX], n = ctx->npend, j;
     dhpsf_err e;
-    int j;
-    bt.ctx = ctx; bt.kind = BATCH_DEPTH; bt.k = k; bt.pass = 0; bt.passes = 1;
-    e = run_batch(ctx, &bt, ctx->ax.kr1 - ctx->ax.kr0 + 1);
+    for (j = 0; j < n; j++) rows[j] = ctx->pend[j];
+    ctx->npend = 0;
+    /* the last depth row, below the frame, once every row is in: the rows
+     * below the frame need nothing more and join its batches (after the
+     * waiting ones, the order of one worker) if the waiting ones and they
+     * reach no row of the acc ring twice (the last inner row's tiles end at
+     * the frame's end) */
+    if (n > 0 && k == ctx->ay.kr1 && k > ctx->ay.kd && ctx->rows_in == ctx->ay.len && ctx->top_left == 0 &&
+        ctx->ay.len <= ctx->ry.kd * ctx->ry.step + ctx->m) {
+        n += bottom_rows(ctx, rows + n);
+        ctx->bottom_done = 1;
+    }
+    e = run_rows(ctx, rows, n, k);
     if (e) return e;
     for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) {
         dhpsf_est *t = &raw[j];
@@ -189,8 +324,13 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
             ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
     }
-    /* the restoration row on this depth row, if any, while the slots hold its spectra */
-    return ctx->cfg.depth_only || !inner_row || k % ctx->rr ? DHPSF_OK : restore_row(ctx, k / ctx->rr);
+    if ((e = rows_done(ctx, rows, n)) != DHPSF_OK) return e;
+    /* the restoration row on this depth row, if any, while the slots hold
+     * its spectra; after row 0 the rows above the frame, which lean on it */
+    if (ctx->cfg.depth_only || !inner_row || k % ctx->rr) return DHPSF_OK;
+    e = row_due(ctx, k / ctx->rr);
+    for (j = ctx->ry.kr0; k == 0 && j < 0 && !e; j++) e = row_due(ctx, j);
+    return e;
 }
 
 dhpsf_err dhpsf_set_runner(dhpsf_ctx *ctx, dhpsf_runner_fn runner, void *runner_opaque)
@@ -267,6 +407,11 @@ dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink)
     if (sink) ctx->sink = *sink; else memset(&ctx->sink, 0, sizeof ctx->sink);
     ctx->rows_in = 0;
     ctx->next_rrow = ctx->ay.kr0;
+    ctx->npend = 0;
+    ctx->rdone = -1;
+    ctx->top_left = ctx->ry.kr0 < 0 ? -ctx->ry.kr0 : 0;
+    ctx->restored_y = 0;
+    ctx->bottom_done = 0;
     ctx->depth_rows_est = ctx->depth_rows_fin = 0;
     ctx->emitted_restored = ctx->emitted_depth = 0;
     if (!ctx->cfg.depth_only)
@@ -280,7 +425,7 @@ static void store_row(dhpsf_ctx *ctx, const dhpsf_band *b, int i, int y)
 {
     int pl;
     for (pl = 0; pl < ctx->cfg.planes; pl++)
-        dhpsf_row_store(ctx, ctx->ring + ((size_t)pl * ctx->m + (size_t)(y % ctx->m)) * ctx->cfg.width,
+        dhpsf_row_store(ctx, ctx->ring + ((size_t)pl * ctx->ring_rows + (size_t)(y % ctx->ring_rows)) * ctx->cfg.width,
                         (const char *)b->plane[pl] + (size_t)i * b->row_stride, b->type, b->pixel_stride);
 }
 
@@ -296,15 +441,13 @@ static dhpsf_err process_ready(dhpsf_ctx *ctx)
         e = process_depth_row(ctx, k);
         if (e) return e;
         ctx->depth_rows_est = k - a->kr0 + 1;
-        if (k == 0 && !ctx->cfg.depth_only) {
-            int kk;
-            for (kk = ctx->ry.kr0; kk < 0; kk++)
-                if ((e = restore_row(ctx, kk)) != DHPSF_OK) return e;
-        }
         ctx->next_rrow++;
-        /* restored rows above the next inner tile row are final */
-        if (k >= 0 && k <= a->kd)
-            emit_restored_until(ctx, (k + 1) * a->step < a->len ? (k + 1) * a->step : a->len);
+        /* restored rows above the next inner tile row are final once the
+         * restoration rows over them are added */
+        if (k >= 0 && k <= a->kd) {
+            int y = (k + 1) * a->step < a->len ? (k + 1) * a->step : a->len;
+            emit_restored_until(ctx, y < ctx->restored_y ? y : ctx->restored_y);
+        }
         advance_depth(ctx, 0);
     }
     return DHPSF_OK;
@@ -395,13 +538,17 @@ dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx)
 {
     const dhpsf_axis *a;
     dhpsf_err e;
-    int k;
     if (!DHPSF_CTX_OK(ctx)) return DHPSF_ERR_ARG;
     if (!ctx->in_frame || ctx->rows_in != ctx->ay.len) return DHPSF_ERR_STATE;
     a = &ctx->ay;
     e = process_ready(ctx);
-    if (!ctx->cfg.depth_only)
-        for (k = ctx->ry.kd + 1; k <= ctx->ry.kr1 && !e; k++) e = restore_row(ctx, k);
+    if (!e) e = flush_pending(ctx);
+    /* before the rows below the frame reach their acc ring rows */
+    if (!e) emit_restored_until(ctx, ctx->restored_y < a->len ? ctx->restored_y : a->len);
+    if (!e && !ctx->cfg.depth_only && !ctx->bottom_done) {
+        int rows[DHPSF_PEND_MAX];
+        e = run_rows(ctx, rows, bottom_rows(ctx, rows), INT_MIN);
+    }
     if (e) { ctx->in_frame = 0; return e; }
     emit_restored_until(ctx, a->len);
     advance_depth(ctx, 1);

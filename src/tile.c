@@ -23,13 +23,13 @@ static int reflect(int i, int len)
  * with it. */
 static dhpsf_s region_mean(const dhpsf_ctx *ctx, int plane, int y0, int x0, const int R[4])
 {
-    const int m = ctx->m, w = ctx->cfg.width;
+    const int w = ctx->cfg.width;
     const int r0 = R[0] - y0, r1 = R[1] - y0, c0 = R[2] - x0, c1 = R[3] - x0;
     dhpsf_d s = 0, wr = 0, wc = 0;
     int r, c;
     for (c = c0; c < c1; c++) wc += ctx->win_n[c];
     for (r = r0; r < r1; r++) {
-        const dhpsf_s *row = ctx->ring + ((size_t)plane * m + (size_t)((y0 + r) % m)) * w + x0;
+        const dhpsf_s *row = ctx->ring + ((size_t)plane * ctx->ring_rows + (size_t)((y0 + r) % ctx->ring_rows)) * w + x0;
         const dhpsf_s wm = ctx->win_m[r];
         dhpsf_d rs = 0;
         for (c = c0; c < c1; c++) rs += S_IM_TERM(row[c], wm, ctx->win_n[c]);
@@ -63,7 +63,7 @@ DHPSF_BODY dhpsf_s tile_extract_body(dhpsf_ctx *ctx, int plane, int y0, int x0, 
     }
     for (r = 0; r < m; r++) {
         const int y = reflect(y0 + r, h);
-        const dhpsf_s *row = ctx->ring + ((size_t)plane * m + (size_t)(y % m)) * w;
+        const dhpsf_s *row = ctx->ring + ((size_t)plane * ctx->ring_rows + (size_t)(y % ctx->ring_rows)) * w;
         const dhpsf_s wm = ctx->win_m[r];
         dhpsf_s *o = ctx->s.tile + (size_t)r * n;
         dhpsf_w re = 0;

@@ -179,6 +179,80 @@ static void check_planes(int planes)
 static void test_grey_bit_identical(void **state) { (void)state; check_planes(1); }
 static void test_rgb_bit_identical(void **state) { (void)state; check_planes(3); }
 
+/* The restored plane and depth map of one frame of height h (rows of img,
+ * W wide), tile grid q, restoration grid rq, in bands of `band` rows. */
+static void geometry_frame(int h, int q, int rq, int workers, dhpsf_runner_fn runner, void *opaque, int band,
+                           const float *img, float *depth, float *restored)
+{
+    tu_calib cal;
+    dhpsf_config cfg = tu_config(W, TILE, q);
+    tu_ws ws;
+    dhpsf_ctx *ctx;
+    dhpsf_framebuf fb;
+    dhpsf_sink sink;
+    uint8_t *u8 = (uint8_t *)tu_xmalloc((size_t)W * h);
+    dhpsf_err e = DHPSF_OK;
+    int i, y;
+    tu_calib_default(&cal);
+    cfg.restore_q = rq;
+    cfg.workers = workers;
+    ctx = tu_ctx_new(&ws, &cfg, &cal.cal, NULL);
+    assert_non_null(ctx);
+    for (i = 0; i < W * h; i++) u8[i] = (uint8_t)img[i];
+    memset(&fb, 0, sizeof fb);
+    fb.width = W; fb.height = h;
+    fb.depth_mm = depth; fb.depth_stride = W;
+    fb.restored[0] = restored; fb.restored_stride = W;
+    dhpsf_framebuf_sink(&fb, &sink);
+    assert_int_equal(dhpsf_set_runner(ctx, runner, opaque), DHPSF_OK);
+    assert_int_equal(dhpsf_frame_begin(ctx, h, &sink), DHPSF_OK);
+    for (y = 0; y < h && !e; y += band) {
+        dhpsf_band b;
+        memset(&b, 0, sizeof b);
+        b.width = W; b.rows = y + band > h ? h - y : band; b.planes = 1; b.type = DHPSF_SAMPLE_U8;
+        b.plane[0] = u8 + (size_t)y * W; b.pixel_stride = 1; b.row_stride = W;
+        e = dhpsf_push_rows(ctx, &b);
+    }
+    assert_int_equal(e, DHPSF_OK);
+    assert_int_equal(dhpsf_frame_end(ctx), DHPSF_OK);
+    assert_int_equal(fb.overflow, 0);
+    assert_true(tu_ws_canary_ok(&ws));
+    tu_ws_free(&ws);
+    free(u8);
+}
+
+/* With two workers or more, restoration rows wait for the next depth row
+ * and the rows below the frame may join the last one (stream.c): heights
+ * whose last inner tile ends at the frame's end and heights where it does
+ * not, a frame of one tile row, every q and restore_q, band by band and
+ * whole, give the bytes of one worker. */
+static void test_pipeline_geometries(void **state)
+{
+    static const int heights[] = { TILE, TILE + 5, 100, H - 8, H };
+    static const int qs[][2] = { { 2, 2 }, { 4, 4 }, { 4, 2 }, { 8, 8 }, { 8, 4 }, { 8, 2 } };
+    float *img = scene(1), *d1 = tu_image(W, H), *r1 = tu_image(W, H), *d2 = tu_image(W, H), *r2 = tu_image(W, H);
+    size_t hi, qi;
+    hostile h;
+    (void)state;
+    for (hi = 0; hi < sizeof heights / sizeof heights[0]; hi++)
+        for (qi = 0; qi < sizeof qs / sizeof qs[0]; qi++) {
+            const int ht = heights[hi];
+            double sum = 0;
+            int i;
+            memset(r1, 0, sizeof(float) * W * H); memset(r2, 0, sizeof(float) * W * H);
+            geometry_frame(ht, qs[qi][0], qs[qi][1], 1, NULL, NULL, ht, img, d1, r1);
+            h.workers = 2; h.fail = 0; h.batches = 0;
+            geometry_frame(ht, qs[qi][0], qs[qi][1], 2, hostile_run, &h, 7, img, d2, r2);
+            assert_true(h.batches > 0);
+            assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
+            assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
+            /* a restored frame, not an empty one: near the input's mean */
+            for (i = 0; i < W * ht; i++) sum += r1[i];
+            assert_true(sum / (W * ht) > 20.0 && sum / (W * ht) < 235.0);
+        }
+    free(img); free(d1); free(r1); free(d2); free(r2);
+}
+
 static void test_runner_errors(void **state)
 {
     float *img = scene(1);
@@ -201,15 +275,30 @@ static void test_workspace_grows_with_workers(void **state)
 {
     tu_calib cal;
     dhpsf_config cfg = tu_config(W, TILE, 4);
-    size_t one, two, three;
+    size_t one, two, three, four, pipe, d1, d2, d3;
+    /* from two workers on, restoration row k runs beside depth row k + 1
+     * (stream.c): a second set of the inner tiles' spectra, (W − T)/(T/q) + 1
+     * of them, (T/2 + 1)·T complex values each, and T/q more input rows */
+    const size_t slots = (W - TILE) / (TILE / 4) + 1, cpx = 2 * sizeof(float);
     (void)state;
     tu_calib_default(&cal);
+    pipe = slots * (TILE / 2 + 1) * TILE * cpx + (size_t)(TILE / 4) * W * sizeof(float);
     cfg.workers = 1; one = dhpsf_workspace_size(&cfg, &cal.cal);
     cfg.workers = 2; two = dhpsf_workspace_size(&cfg, &cal.cal);
     cfg.workers = 3; three = dhpsf_workspace_size(&cfg, &cal.cal);
+    cfg.workers = 4; four = dhpsf_workspace_size(&cfg, &cal.cal);
     assert_true(one > 0 && two > one);
     /* one more worker costs the same scratch each time (up to the alignment of the arrays) */
-    assert_true(three > two && three - two <= two - one + 64 && two - one <= three - two + 64);
+    assert_true(three > two && four - three <= three - two + 64 && three - two <= four - three + 64);
+    /* the second worker that plus the pipeline's buffers (and their slot records, alignment) */
+    assert_true(two - one >= three - two + pipe && two - one <= three - two + pipe + 64 * (slots + 4));
+    /* without restoration no pipeline: every worker costs the same */
+    cfg.depth_only = 1;
+    cfg.workers = 1; d1 = dhpsf_workspace_size(&cfg, &cal.cal);
+    cfg.workers = 2; d2 = dhpsf_workspace_size(&cfg, &cal.cal);
+    cfg.workers = 3; d3 = dhpsf_workspace_size(&cfg, &cal.cal);
+    assert_true(d1 > 0 && d2 > d1 && d3 - d2 <= d2 - d1 + 64 && d2 - d1 <= d3 - d2 + 64);
+    cfg.depth_only = 0;
     cfg.workers = 0;
     assert_int_equal(dhpsf_workspace_size(&cfg, &cal.cal), one);
     cfg.workers = DHPSF_MAX_WORKERS + 1;
@@ -225,6 +314,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_grey_bit_identical),
         cmocka_unit_test(test_rgb_bit_identical),
+        cmocka_unit_test(test_pipeline_geometries),
         cmocka_unit_test(test_runner_errors),
         cmocka_unit_test(test_workspace_grows_with_workers),
     };
