@@ -215,6 +215,11 @@ static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int n, int dk)
                 bt.heavy += !restore_light(ctx, bt.rk, ctx->rx.kr0 + bt.pass + i * bt.passes, pl);
         }
         bt.nd = want - done - bt.nr;
+        /* a whole number of jobs per worker where the depth row allows */
+        if (bt.nd + bt.nr > 0 && (bt.nd + bt.nr) % ctx->cfg.workers) {
+            const int over = (bt.nd + bt.nr) % ctx->cfg.workers;
+            bt.nd += 2 * over >= ctx->cfg.workers ? ctx->cfg.workers - over : -over;
+        }
         if (bt.nd < 0) bt.nd = 0;
         if (bt.nd > dcols - bt.d0) bt.nd = dcols - bt.d0;
         e = run_batch(ctx, &bt, bt.nd + bt.nr);
