@@ -69,11 +69,12 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
 {
     carver k;
     int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, slots, med, i;
-    /* with workers, restore row k runs beside depth row k + 1 (stream.c,
-     * "batches"): a second set of slots, and the ring keeps the step rows
-     * depth row k + 1 brings in while restore row k still reads its tiles */
+    /* with workers, restoration row r runs beside the depth rows up to the
+     * next restoring one (stream.c, "batches"): a second set of slots, a
+     * copy of the lobe pairs, and the ring keeps the restoration step of
+     * rows those depth rows bring in while row r still reads its tiles */
     const int pipe = !cfg->depth_only && cfg->workers > 1;
-    const int ring_rows = m + (pipe ? m / cfg->q : 0);
+    const int ring_rows = m + (pipe ? (cfg->q / cfg->restore_q) * (m / cfg->q) : 0);
     size_t plan = dhpsf_fft2_plan_bytes(m, n);
     void *plan_mem;
     dhpsf_ctx *c;
@@ -142,6 +143,11 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     FIELD(res_theta, dhpsf_s, cols_cap);
     FIELD(res_p, dhpsf_s, cols_cap);
     FIELD(res_z, dhpsf_s, cols_cap);
+    if (pipe) {
+        FIELD(snap_theta, dhpsf_s, cols_cap);
+        FIELD(snap_p, dhpsf_s, cols_cap);
+        FIELD(snap_z, dhpsf_s, cols_cap);
+    }
 #if DHPSF_FIXED
     /* the calibration in Q formats, converted once (setup_q31.c) */
     FIELD(qtab, int32_t, (size_t)cal->n * (cal->channels == 3 ? 9 : 3));

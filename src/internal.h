@@ -194,7 +194,7 @@ struct dhpsf_ctx {
     int32_t *irow_out;                 /* width */
     dhpsf_tile_int *itiles;            /* cols_cap */
     int cols_cap, raw_rows;
-    int ring_rows;             /* m, or m + m/q when restore rows run beside depth rows (slot_sets 2) */
+    int ring_rows;             /* m, or m + ry.step when restore rows run beside depth rows (slot_sets 2) */
     int slot_sets;             /* 1, or 2 with more than one worker (stream.c, "batches") */
     /* frame state */
     int in_frame;
@@ -208,6 +208,9 @@ struct dhpsf_ctx {
     int next_rrow;             /* next restoration tile row to process (after the top ones) */
     int pend[DHPSF_PEND_MAX];  /* restoration rows waiting to run beside the next depth row (stream.c) */
     int npend;
+    int pend_b;                /* their batches run so far (row b / passes, pass b % passes) */
+    int pend_last;             /* the depth row by whose batches they are all run */
+    dhpsf_s *snap_theta, *snap_p, *snap_z; /* cols_cap, slot_sets 2: res_* when they became due */
     int rdone;                 /* the last inner restoration row added, −1 before row 0 */
     int top_left;              /* restoration rows above the frame not yet added */
     int bottom_done;           /* the rows below the frame ran beside the last depth row */

@@ -33,18 +33,24 @@
  *
  * A pass has only 3-4 jobs (q = 4), which two workers split unevenly, and a
  * lone depth row of 15 tiles is odd too. With more than one worker
- * (slot_sets 2), restoration row k therefore waits and runs beside depth row
- * k + 1 (which touches neither acc nor row k's slots): that row's depth jobs
- * are dealt out over the passes, so each batch holds about 2·15/4 jobs and
- * depth row k + 1 costs no batch of its own. Restored rows then leave one
- * depth row later. One worker keeps the serial order without the second
- * slot set and the longer input ring; both orders add the same numbers in
- * the same order, so the outputs are bit-identical. */
+ * (slot_sets 2), a restoration row therefore waits and its passes run
+ * beside the depth rows after its own up to the next restoring one (k + 1
+ * at restore_q = q, k + 1 and k + 2 at q/restore_q = 2), which touch neither
+ * acc nor its slots; their depth jobs are dealt out over those batches, a
+ * whole number per worker where they allow, so a q = 4 frame needs 62
+ * batches instead of 75 and each holds 6-8 jobs. The rows above the frame
+ * wait with row 0, those below the frame join the last depth row. Restored
+ * rows then leave up to one restoration step later. One worker keeps the
+ * serial order without the second slot set, the copy of the lobe pairs and
+ * the longer input ring; both orders add the same numbers in the same
+ * order, so the outputs are bit-identical (tests/unit/test_runner.c).
+ * make sched counts what the schedule allows two workers. */
 typedef struct {
     dhpsf_ctx *ctx;
     int k, d0, nd;          /* depth jobs: row k, columns ax.kr0 + d0 .. + nd − 1 */
     int rk, pass, passes;   /* restoration jobs: row rk, pass `pass` */
     int heavy, nr;          /* restoration jobs, and those that transform their own tile */
+    const dhpsf_s *th, *p, *z; /* the lobe pairs row rk restores with (res_* or their copy) */
 } dhpsf_batch;
 
 static int batch_init(void *opaque, int workers)
@@ -64,12 +70,12 @@ static int batch_init(void *opaque, int workers)
 /* Lobe pair to restore plane pl of depth column jd with: the depth plane's
  * own estimate, or, with per-colour tables, that colour's θ and p at the
  * tile's distance (docs/algorithm.md §4: removes the colour fringes one table leaves). */
-static void params_for(const dhpsf_ctx *ctx, int pl, int jd, dhpsf_s *theta, dhpsf_s *p)
+static void params_for(const dhpsf_ctx *ctx, const dhpsf_batch *bt, int pl, int jd, dhpsf_s *theta, dhpsf_s *p)
 {
-    *theta = ctx->res_theta[jd];
-    *p = ctx->res_p[jd];
+    *theta = bt->th[jd];
+    *p = bt->p[jd];
     if (ctx->cal->channels == 3 && ctx->cfg.planes == 3 && pl != ctx->depth_plane)
-        dhpsf_lookup_channel(ctx, pl, ctx->res_z[jd], theta, p);
+        dhpsf_lookup_channel(ctx, pl, bt->z[jd], theta, p);
 }
 
 /* Raw estimates of grid row k (k from ay.kr0), columns from ax.kr0. */
@@ -78,10 +84,10 @@ static dhpsf_est *raw_row(dhpsf_ctx *ctx, int k)
     return ctx->raw + (size_t)((k - ctx->ay.kr0) % ctx->raw_rows) * ctx->cols_cap - ctx->ax.kr0;
 }
 
-/* Inner depth tile (k, j)'s slot (k >= 0). */
-static dhpsf_slot *slot_of(dhpsf_ctx *ctx, int k, int j)
+/* The slot of inner depth tile j of restoration row rk's depth row (rk >= 0). */
+static dhpsf_slot *slot_of(dhpsf_ctx *ctx, int rk, int j)
 {
-    return &ctx->slots[(size_t)(k % ctx->slot_sets) * (size_t)(ctx->ax.kd + 1) + (size_t)j];
+    return &ctx->slots[(size_t)(rk % ctx->slot_sets) * (size_t)(ctx->ax.kd + 1) + (size_t)j];
 }
 
 /* Depth tile j of row k: its estimate into the raw ring; an inner tile's
@@ -90,7 +96,7 @@ static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
 {
     const int inner = k >= 0 && k <= ctx->ay.kd && j >= 0 && j <= ctx->ax.kd;
     const int cy = k * ctx->ay.step + ctx->m / 2, cx = j * ctx->ax.step + ctx->n / 2;
-    dhpsf_slot *sl = ctx->cfg.depth_only || !inner ? NULL : slot_of(ctx, k, j);
+    dhpsf_slot *sl = ctx->cfg.depth_only || !inner || k % ctx->rr ? NULL : slot_of(ctx, k / ctx->rr, j);
     dhpsf_est *raw = raw_row(ctx, k);
     dhpsf_s mu;
     /* A border tile centred on or beyond the edge (q <= 2) would see half
@@ -110,14 +116,14 @@ static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
 /* Restoration tile (row k, column j of the restoration grid, at depth tile
  * (k·rr, j·rr)) of plane pl: the depth plane's inner tiles reuse their slot,
  * every other tile is transformed here. */
-static void restore_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j, int pl)
+static void restore_job(dhpsf_ctx *ctx, const dhpsf_batch *bt, dhpsf_ctx *v, int k, int j, int pl)
 {
     const int inner = k >= 0 && k <= ctx->ry.kd && j >= 0 && j <= ctx->rx.kd && pl == ctx->depth_plane;
     const int dj = j * ctx->rr, jd = dj < 0 ? 0 : (dj > ctx->ax.kd ? ctx->ax.kd : dj);
     const int y0 = k * ctx->ry.step, x0 = j * ctx->rx.step;
     dhpsf_s mu, th, p;
     if (inner) {
-        const dhpsf_slot *sl = slot_of(ctx, k * ctx->rr, dj);
+        const dhpsf_slot *sl = slot_of(ctx, k, dj);
         v->s.spec = sl->spec;
         v->s.in_shift = sl->in_shift;
         v->s.flat = sl->flat;
@@ -126,7 +132,7 @@ static void restore_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j, int pl)
         mu = dhpsf_tile_extract(v, pl, y0, x0, 0);
         dhpsf_fft2_forward(&v->fft, v->s.tile, v->s.rowspec, v->s.spec);
     }
-    params_for(ctx, pl, jd, &th, &p);
+    params_for(ctx, bt, pl, jd, &th, &p);
     dhpsf_wiener_apply(v, th, p);
     dhpsf_tile_overlap_add(v, pl, y0, x0, mu);
 }
@@ -167,7 +173,7 @@ static void batch_job(void *opaque, int i, int worker)
     }
     if (i < bt->heavy) restore_pick(ctx, bt, i, 0, &j, &pl);
     else restore_pick(ctx, bt, i - bt->heavy - bt->nd, 1, &j, &pl);
-    restore_job(ctx, v, bt->rk, j, pl);
+    restore_job(ctx, bt, v, bt->rk, j, pl);
 }
 
 /* One batch of jobs [0, count), through the runner or serially on worker 0. */
@@ -182,32 +188,44 @@ static dhpsf_err run_batch(dhpsf_ctx *ctx, dhpsf_batch *bt, int count)
     return DHPSF_OK;
 }
 
-/* Restoration rows rows[0..n) in order, every tile of every plane, each
- * row in passes; depth row dk's tiles (dk > INT_MIN) dealt out over the
- * same batches so that each holds about the same number of jobs, or alone
- * in one batch when n = 0. */
-static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int n, int dk)
+/* Batches per restoration row: its passes. */
+static int row_batches(const dhpsf_ctx *ctx, int *passes)
+{
+    const int cols = ctx->rx.kr1 - ctx->rx.kr0 + 1;
+    /* tiles `passes` columns apart do not overlap: passes·step >= N */
+    *passes = (ctx->n + ctx->rx.step - 1) / ctx->rx.step;
+    return *passes < cols ? *passes : cols;
+}
+
+/* Batches b0..b1−1 of restoration rows rows[0..n) in order (row b/np, pass
+ * b%np), every tile of every plane; rows from index `live` on restore with
+ * the lobe pairs of the latest depth row, those before with ctx->snap_*
+ * when they wait (slot_sets 2). Depth row dk's tiles (dk > INT_MIN) are
+ * dealt out over the same batches so that each holds about the same number
+ * of jobs, or run alone in one batch when b0 = b1. */
+static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int live, int b0, int b1, int dk)
 {
     const int cols = ctx->rx.kr1 - ctx->rx.kr0 + 1, planes = ctx->cfg.planes;
     const int dcols = dk > INT_MIN ? ctx->ax.kr1 - ctx->ax.kr0 + 1 : 0;
     dhpsf_batch bt;
     dhpsf_err e;
-    int np, nb, b, i, total, done = 0;
+    int np, b, i, total, done = 0;
     bt.ctx = ctx; bt.k = dk; bt.d0 = 0;
-    /* tiles `passes` columns apart do not overlap: passes·step >= N */
-    bt.passes = (ctx->n + ctx->rx.step - 1) / ctx->rx.step;
-    np = bt.passes < cols ? bt.passes : cols;
-    nb = n * np;
-    total = n * planes * cols + dcols;
-    if (nb == 0) {
+    np = row_batches(ctx, &bt.passes);
+    if (b1 <= b0) {
         bt.rk = 0; bt.pass = 0; bt.nr = bt.heavy = 0; bt.nd = dcols;
         return run_batch(ctx, &bt, dcols);
     }
-    for (b = 0; b < nb; b++) {
-        /* jobs so far after this batch: (b + 1)/nb of the total */
-        const int want = b + 1 == nb ? total : (int)(((long)total * (b + 1) + nb / 2) / nb);
+    for (b = b0, total = dcols; b < b1; b++) total += planes * ((cols - b % np + bt.passes - 1) / bt.passes);
+    for (b = b0; b < b1; b++) {
+        /* jobs so far after this batch: (b + 1 − b0)/(b1 − b0) of the total */
+        const int want = b + 1 == b1 ? total : (int)(((long)total * (b + 1 - b0) + (b1 - b0) / 2) / (b1 - b0));
+        const int snap = ctx->slot_sets > 1 && b / np < live;
         bt.rk = rows[b / np];
         bt.pass = b % np;
+        bt.th = snap ? ctx->snap_theta : ctx->res_theta;
+        bt.p = snap ? ctx->snap_p : ctx->res_p;
+        bt.z = snap ? ctx->snap_z : ctx->res_z;
         bt.nr = planes * ((cols - bt.pass + bt.passes - 1) / bt.passes);
         for (i = bt.heavy = 0; i < bt.nr / planes; i++) {
             int pl;
@@ -215,12 +233,13 @@ static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int n, int dk)
                 bt.heavy += !restore_light(ctx, bt.rk, ctx->rx.kr0 + bt.pass + i * bt.passes, pl);
         }
         bt.nd = want - done - bt.nr;
-        /* a whole number of jobs per worker where the depth row allows */
-        if (bt.nd + bt.nr > 0 && (bt.nd + bt.nr) % ctx->cfg.workers) {
+        /* a whole number of jobs per worker where the depth row allows; the
+         * last batch takes every depth job left */
+        if (b + 1 < b1 && bt.nd + bt.nr > 0 && (bt.nd + bt.nr) % ctx->cfg.workers) {
             const int over = (bt.nd + bt.nr) % ctx->cfg.workers;
             bt.nd += 2 * over >= ctx->cfg.workers ? ctx->cfg.workers - over : -over;
         }
-        if (bt.nd < 0) bt.nd = 0;
+        if (bt.nd < 0 || b + 1 == b1) bt.nd = b + 1 == b1 ? dcols - bt.d0 : 0;
         if (bt.nd > dcols - bt.d0) bt.nd = dcols - bt.d0;
         e = run_batch(ctx, &bt, bt.nd + bt.nr);
         if (e) return e;
@@ -232,17 +251,29 @@ static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int n, int dk)
 
 static dhpsf_err rows_done(dhpsf_ctx *ctx, const int *rows, int n);
 
-/* Restoration row rk has its inputs (its depth row's slots and lobe pairs,
- * its input rows): run it now, or with two slot sets let it wait for the
- * next depth row. */
-static dhpsf_err row_due(dhpsf_ctx *ctx, int rk)
+/* Restoration row rk has its inputs after depth row k (its depth row's
+ * slots and lobe pairs, its input rows): run it now, or with two slot sets
+ * let it wait and spread its passes over the depth rows up to the next
+ * restoring one, k + rr, restoring with a copy of the lobe pairs (the depth
+ * rows between move them on). */
+static dhpsf_err row_due(dhpsf_ctx *ctx, int rk, int k)
 {
     dhpsf_err e;
+    int np, passes;
     if (ctx->slot_sets > 1) {
+        if (ctx->npend == 0) {
+            const size_t bytes = sizeof(dhpsf_s) * (size_t)ctx->cols_cap;
+            memcpy(ctx->snap_theta, ctx->res_theta, bytes);
+            memcpy(ctx->snap_p, ctx->res_p, bytes);
+            memcpy(ctx->snap_z, ctx->res_z, bytes);
+            ctx->pend_b = 0;
+            ctx->pend_last = k + ctx->rr;
+        }
         ctx->pend[ctx->npend++] = rk;   /* at most the rows above the frame and one more */
         return DHPSF_OK;
     }
-    e = run_rows(ctx, &rk, 1, INT_MIN);
+    np = row_batches(ctx, &passes);
+    e = run_rows(ctx, &rk, 1, 0, np, INT_MIN);
     return e ? e : rows_done(ctx, &rk, 1);
 }
 
@@ -261,19 +292,16 @@ static dhpsf_err rows_done(dhpsf_ctx *ctx, const int *rows, int n)
     return DHPSF_OK;
 }
 
-/* The waiting restoration rows (and the rows they make due), alone. */
+/* What is left of the waiting restoration rows, alone. */
 static dhpsf_err flush_pending(dhpsf_ctx *ctx)
 {
-    int rows[DHPSF_PEND_MAX], n, i;
-    dhpsf_err e = DHPSF_OK;
-    while (!e && ctx->npend > 0) {
-        n = ctx->npend;
-        for (i = 0; i < n; i++) rows[i] = ctx->pend[i];
-        ctx->npend = 0;
-        e = run_rows(ctx, rows, n, INT_MIN);
-        if (!e) e = rows_done(ctx, rows, n);
-    }
-    return e;
+    int rows[DHPSF_PEND_MAX], n = ctx->npend, i, passes;
+    dhpsf_err e;
+    if (n == 0) return DHPSF_OK;
+    for (i = 0; i < n; i++) rows[i] = ctx->pend[i];
+    ctx->npend = 0;
+    e = run_rows(ctx, rows, n, ctx->pend_b, n * row_batches(ctx, &passes), INT_MIN);
+    return e ? e : rows_done(ctx, rows, n);
 }
 
 /* The rows below the frame (they lean on the last inner depth row). */
@@ -284,18 +312,19 @@ static int bottom_rows(const dhpsf_ctx *ctx, int *rows)
     return n;
 }
 
-/* Tile row k: estimate every depth tile (beside the restoration row that
- * waits, if any); an inner row then picks the lobe pairs it restores with
- * (its own, or a neighbour's when unusable) and restores, or leaves its
- * restoration waiting for the next depth row. */
+/* Tile row k: estimate every depth tile (beside the waiting restoration
+ * rows' next passes, if any); an inner row then picks the lobe pairs it
+ * restores with (its own, or a neighbour's when unusable) and restores, or
+ * leaves its restoration waiting for the next depth rows. */
 static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
 {
     dhpsf_est *raw = raw_row(ctx, k);
     const int inner_row = k >= 0 && k <= ctx->ay.kd;
-    int rows[2 * DHPSF_PEND_MAX], n = ctx->npend, j;
+    int rows[2 * DHPSF_PEND_MAX], n = ctx->npend, all = n, j, passes;
+    const int np = row_batches(ctx, &passes), nb = n * np;
+    int b1 = nb;
     dhpsf_err e;
     for (j = 0; j < n; j++) rows[j] = ctx->pend[j];
-    ctx->npend = 0;
     /* the last depth row, below the frame, once every row is in: the rows
      * below the frame need nothing more and join its batches (after the
      * waiting ones, the order of one worker) if the waiting ones and they
@@ -303,11 +332,20 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
      * the frame's end) */
     if (n > 0 && k == ctx->ay.kr1 && k > ctx->ay.kd && ctx->rows_in == ctx->ay.len && ctx->top_left == 0 &&
         ctx->ay.len <= ctx->ry.kd * ctx->ry.step + ctx->m) {
-        n += bottom_rows(ctx, rows + n);
+        all += bottom_rows(ctx, rows + n);
+        b1 = all * np;
         ctx->bottom_done = 1;
+    } else if (n > 0 && k < ctx->pend_last) {
+        /* an equal share of what is left for each depth row up to pend_last */
+        const int left = ctx->pend_last - k + 1;
+        b1 = ctx->pend_b + (nb - ctx->pend_b + left - 1) / left;
     }
-    e = run_rows(ctx, rows, n, k);
+    e = run_rows(ctx, rows, n, n > 0 ? ctx->pend_b : 0, n > 0 ? b1 : 0, k);
     if (e) return e;
+    if (n > 0) {
+        ctx->pend_b = b1;
+        if (b1 >= nb) ctx->npend = 0;
+    }
     for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) {
         dhpsf_est *t = &raw[j];
         dhpsf_s pc = 0;
@@ -329,12 +367,12 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
             ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
     }
-    if ((e = rows_done(ctx, rows, n)) != DHPSF_OK) return e;
+    if (n > 0 && b1 >= nb && (e = rows_done(ctx, rows, all)) != DHPSF_OK) return e;
     /* the restoration row on this depth row, if any, while the slots hold
      * its spectra; after row 0 the rows above the frame, which lean on it */
     if (ctx->cfg.depth_only || !inner_row || k % ctx->rr) return DHPSF_OK;
-    e = row_due(ctx, k / ctx->rr);
-    for (j = ctx->ry.kr0; k == 0 && j < 0 && !e; j++) e = row_due(ctx, j);
+    e = row_due(ctx, k / ctx->rr, k);
+    for (j = ctx->ry.kr0; k == 0 && j < 0 && !e; j++) e = row_due(ctx, j, k);
     return e;
 }
 
@@ -412,7 +450,7 @@ dhpsf_err dhpsf_frame_begin(dhpsf_ctx *ctx, int height, const dhpsf_sink *sink)
     if (sink) ctx->sink = *sink; else memset(&ctx->sink, 0, sizeof ctx->sink);
     ctx->rows_in = 0;
     ctx->next_rrow = ctx->ay.kr0;
-    ctx->npend = 0;
+    ctx->npend = ctx->pend_b = 0;
     ctx->rdone = -1;
     ctx->top_left = ctx->ry.kr0 < 0 ? -ctx->ry.kr0 : 0;
     ctx->restored_y = 0;
@@ -551,8 +589,9 @@ dhpsf_err dhpsf_frame_end(dhpsf_ctx *ctx)
     /* before the rows below the frame reach their acc ring rows */
     if (!e) emit_restored_until(ctx, ctx->restored_y < a->len ? ctx->restored_y : a->len);
     if (!e && !ctx->cfg.depth_only && !ctx->bottom_done) {
-        int rows[DHPSF_PEND_MAX];
-        e = run_rows(ctx, rows, bottom_rows(ctx, rows), INT_MIN);
+        int rows[DHPSF_PEND_MAX], passes;
+        const int n = bottom_rows(ctx, rows);
+        e = run_rows(ctx, rows, 0, 0, n * row_batches(ctx, &passes), INT_MIN);
     }
     if (e) { ctx->in_frame = 0; return e; }
     emit_restored_until(ctx, a->len);

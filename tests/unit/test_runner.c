@@ -241,11 +241,14 @@ static void test_pipeline_geometries(void **state)
             int i;
             memset(r1, 0, sizeof(float) * W * H); memset(r2, 0, sizeof(float) * W * H);
             geometry_frame(ht, qs[qi][0], qs[qi][1], 1, NULL, NULL, ht, img, d1, r1);
-            h.workers = 2; h.fail = 0; h.batches = 0;
-            geometry_frame(ht, qs[qi][0], qs[qi][1], 2, hostile_run, &h, 7, img, d2, r2);
-            assert_true(h.batches > 0);
-            assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
-            assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
+            /* the depth jobs are dealt out by the workspace's worker count */
+            for (h.workers = 2; h.workers <= 3; h.workers++) {
+                h.fail = 0; h.batches = 0;
+                geometry_frame(ht, qs[qi][0], qs[qi][1], h.workers, hostile_run, &h, 7, img, d2, r2);
+                assert_true(h.batches > 0);
+                assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
+                assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
+            }
             /* a restored frame, not an empty one: near the input's mean */
             for (i = 0; i < W * ht; i++) sum += r1[i];
             assert_true(sum / (W * ht) > 20.0 && sum / (W * ht) < 235.0);
@@ -276,22 +279,30 @@ static void test_workspace_grows_with_workers(void **state)
     tu_calib cal;
     dhpsf_config cfg = tu_config(W, TILE, 4);
     size_t one, two, three, four, pipe, d1, d2, d3;
-    /* from two workers on, restoration row k runs beside depth row k + 1
+    /* from two workers on, restoration rows run beside the next depth rows
      * (stream.c): a second set of the inner tiles' spectra, (W − T)/(T/q) + 1
-     * of them, (T/2 + 1)·T complex values each, and T/q more input rows */
+     * of them, (T/2 + 1)·T complex values each, and the restoration step
+     * (q/restore_q · T/q) of input rows more */
     const size_t slots = (W - TILE) / (TILE / 4) + 1, cpx = 2 * sizeof(float);
+    int rq;
     (void)state;
     tu_calib_default(&cal);
-    pipe = slots * (TILE / 2 + 1) * TILE * cpx + (size_t)(TILE / 4) * W * sizeof(float);
+    for (rq = 4; rq >= 2; rq /= 2) {
+        cfg.restore_q = rq;
+        pipe = slots * (TILE / 2 + 1) * TILE * cpx + (size_t)(4 / rq) * (TILE / 4) * W * sizeof(float);
+        cfg.workers = 1; one = dhpsf_workspace_size(&cfg, &cal.cal);
+        cfg.workers = 2; two = dhpsf_workspace_size(&cfg, &cal.cal);
+        cfg.workers = 3; three = dhpsf_workspace_size(&cfg, &cal.cal);
+        cfg.workers = 4; four = dhpsf_workspace_size(&cfg, &cal.cal);
+        assert_true(one > 0 && two > one);
+        /* one more worker costs the same scratch each time (up to the alignment of the arrays) */
+        assert_true(three > two && four - three <= three - two + 64 && three - two <= four - three + 64);
+        /* the second worker that plus the pipeline's buffers (and their slot
+         * records, the copy of the lobe pairs, alignment) */
+        assert_true(two - one >= three - two + pipe && two - one <= three - two + pipe + 64 * (slots + 8));
+    }
+    cfg.restore_q = 0;
     cfg.workers = 1; one = dhpsf_workspace_size(&cfg, &cal.cal);
-    cfg.workers = 2; two = dhpsf_workspace_size(&cfg, &cal.cal);
-    cfg.workers = 3; three = dhpsf_workspace_size(&cfg, &cal.cal);
-    cfg.workers = 4; four = dhpsf_workspace_size(&cfg, &cal.cal);
-    assert_true(one > 0 && two > one);
-    /* one more worker costs the same scratch each time (up to the alignment of the arrays) */
-    assert_true(three > two && four - three <= three - two + 64 && three - two <= four - three + 64);
-    /* the second worker that plus the pipeline's buffers (and their slot records, alignment) */
-    assert_true(two - one >= three - two + pipe && two - one <= three - two + pipe + 64 * (slots + 4));
     /* without restoration no pipeline: every worker costs the same */
     cfg.depth_only = 1;
     cfg.workers = 1; d1 = dhpsf_workspace_size(&cfg, &cal.cal);

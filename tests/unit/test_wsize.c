@@ -2,11 +2,12 @@
  * 32-bit size_t: the size is a sum of buffer sizes, and on armhf (make
  * check-cross runs this under qemu-arm) the sum must not wrap. Width 65536,
  * tile 1024x1024, RGB, 64 workers, annulus 5-200 px, smoothing 16, q 2, 4, 8:
- * dhpsf_config_check accepts them, and the true sizes (this test on 64 bits)
- * are 4.5, 5.0 and 6.1 GB (the fixed build: 4.2, 4.7, 5.8 GB; its q 2 fits). With a 32-bit size_t the query must say 0
+ * dhpsf_config_check accepts them, and the true sizes (this test on 64 bits,
+ * float build) are 5.4, 6.3 and 8.3 GB (the second slot set and longer input
+ * ring of more than one worker included, stream.c "batches"; 4.5, 5.0 and
+ * 6.1 GB without). With a 32-bit size_t the query must say 0
  * (impossible, as for a bad configuration: dhpsf.h), not a wrapped size
- * (199,882,864 / 729,426,560 / 1,788,514,480 bytes) that dhpsf_init would then
- * accept and write past. With a 64-bit size_t it must be at least the sum of
+ * that dhpsf_init would then accept and write past. With a 64-bit size_t it must be at least the sum of
  * the buffers every such context needs, computed here in uint64_t. */
 #include <setjmp.h>
 #include <stdarg.h>
