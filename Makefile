@@ -191,6 +191,7 @@ bench: deps-build $(LIB) $(B)/dhpsf-bench
 sched: deps-build $(LIB) $(B)/dhpsf-bench
 	@B=$(B) sh scripts/sched.sh
 	@B=$(B) RESTORE_Q=2 sh scripts/sched.sh
+	@B=$(B) PLANES=3 sh scripts/sched.sh
 
 # ---------------------------------------------------------------- install
 # Every step fails the install when it fails (no "|| true").

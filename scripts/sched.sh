@@ -8,11 +8,12 @@
 # next free one), the critical path is the serial part plus every batch's
 # longest worker, and work / critical path the speed-up this schedule allows
 # on an idle machine with no memory contention: the bound wall clock cannot
-# beat. RESTORE_Q=R sets restore_q, WORKERS=W the worker count (2).
+# beat. RESTORE_Q=R sets restore_q, WORKERS=W the worker count (2), PLANES=3
+# an RGB frame.
 set -eu
 B=${B:-build}
 W=${WORKERS:-2}
-RQ=${RESTORE_Q:+--restore-q $RESTORE_Q}
+RQ="${RESTORE_Q:+--restore-q $RESTORE_Q}${PLANES:+ --planes $PLANES}"
 command -v valgrind >/dev/null 2>&1 || { echo "# sched: valgrind not installed"; exit 0; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -24,7 +25,7 @@ while [ "$i" -le "$n" ]; do
   awk '/^desc: Trigger: Client Request:/ { sub(/^desc: Trigger: Client Request: /, ""); d = $0 }
        /^summary:/ { print d "|" $2 }' "$tmp/cg.$i"
   i=$((i + 1))
-done | awk -F'|' -v W="$W" -v tag="${RESTORE_Q:+rq${RESTORE_Q}_}" '
+done | awk -F'|' -v W="$W" -v tag="${PLANES:+rgb_}${RESTORE_Q:+rq${RESTORE_Q}_}" '
   function flush(   k, j, best, m) {
     if (nj == 0) return
     for (k = 0; k < W; k++) t[k] = 0

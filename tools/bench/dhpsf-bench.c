@@ -25,7 +25,8 @@
  * --sched W: one frame through a serial runner that tells the core it has W
  *   workers (ids in turn) and, under callgrind, dumps the counts after every
  *   job and before every batch (scripts/sched.sh turns them into the
- *   structural speed-up bound: work over the critical path of W workers).
+ *   structural speed-up bound: work over the critical path of W workers);
+ *   --planes 3: an RGB frame instead of one plane.
  * --restore-q R: the restoration grid's sampling factor (dhpsf_config.restore_q). */
 #include <fftw3.h>
 #include <math.h>
@@ -335,14 +336,15 @@ int main(int argc, char **argv)
     double t_method, t_rq2, t_proc1, t_proc2;
     dhpsf_threads *pool;
     double t_depth, t_dr, t_rgb, t_fft, t_fft_s, t_fftw, t_mt, t_dr_s;
-    int i, inner, border, threads = 0, frames = -1, sched = 0;
+    int i, inner, border, threads = 0, frames = -1, sched = 0, sched_planes = 1;
 
     for (i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc) threads = atoi(argv[++i]);
         else if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = atoi(argv[++i]);
         else if (strcmp(argv[i], "--sched") == 0 && i + 1 < argc) sched = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--planes") == 0 && i + 1 < argc) sched_planes = atoi(argv[++i]) == 3 ? 3 : 1;
         else if (strcmp(argv[i], "--restore-q") == 0 && i + 1 < argc) restore_q = atoi(argv[++i]);
-        else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N] [--sched W] [--restore-q R]\n"); return 2; }
+        else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N] [--sched W [--planes 3]] [--restore-q R]\n"); return 2; }
     }
     if (threads <= 0) threads = dhpsf_threads_online_cores();
     memset(&cal, 0, sizeof cal);
@@ -360,8 +362,12 @@ int main(int argc, char **argv)
     if (sched > 0) {
         sched_state st;
         st.workers = sched; st.batch = 0;
-        c1 = make_ctx(1, 0, sched, &cal, &bytes1);
+        c1 = make_ctx(sched_planes, 0, sched, &cal, &bytes1);
         dhpsf_set_runner(c1, sched_run, &st);
+        if (sched_planes == 3) {
+            b.planes = 3; b.pixel_stride = 3; b.row_stride = 3 * W;
+            b.plane[0] = img; b.plane[1] = img + 1; b.plane[2] = img + 2;
+        }
         CALLGRIND_DUMP_STATS_AT("setup");
         if (dhpsf_process_frame(c1, &b, NULL) != DHPSF_OK) return 1;
         CALLGRIND_DUMP_STATS_AT("serial end");
