@@ -11,7 +11,8 @@
  * Inner tiles compute their forward FFT once, for cepstrum and Wiener alike.
  * The tiles of a row are jobs of batches that a caller's runner may spread
  * over workers (see "batches" below); the bookkeeping stays serial.
- * Rows are kept in a ring of M rows; an inner tile row is processed the
+ * Rows are kept in a ring of M rows (one restoration step more with
+ * workers, see "batches"); an inner tile row is processed the
  * moment its last row arrives, border rows when the depth row they lean on
  * is known. Outputs leave through the sink as soon as they are final. */
 #include <limits.h>
@@ -38,7 +39,7 @@
  * at restore_q = q, k + 1 and k + 2 at q/restore_q = 2), which touch neither
  * acc nor its slots; their depth jobs are dealt out over those batches, a
  * whole number per worker where they allow, so a q = 4 frame needs 62
- * batches instead of 75 and each holds 6-8 jobs. The rows above the frame
+ * batches instead of 75, most of them of 6 or 8 jobs. The rows above the frame
  * wait with row 0, those below the frame join the last depth row. Restored
  * rows then leave up to one restoration step later. One worker keeps the
  * serial order without the second slot set, the copy of the lobe pairs and
@@ -249,7 +250,7 @@ static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int live, int b0, int
     return DHPSF_OK;
 }
 
-static dhpsf_err rows_done(dhpsf_ctx *ctx, const int *rows, int n);
+static void rows_done(dhpsf_ctx *ctx, const int *rows, int n);
 
 /* Restoration row rk has its inputs after depth row k (its depth row's
  * slots and lobe pairs, its input rows): run it now, or with two slot sets
@@ -274,14 +275,15 @@ static dhpsf_err row_due(dhpsf_ctx *ctx, int rk, int k)
     }
     np = row_batches(ctx, &passes);
     e = run_rows(ctx, &rk, 1, 0, np, INT_MIN);
-    return e ? e : rows_done(ctx, &rk, 1);
+    if (!e) rows_done(ctx, &rk, 1);
+    return e;
 }
 
 /* Restoration rows rows[0..n) are added: restored rows above the next
  * row's tiles are final once the rows above the frame are in too. The next
  * row must not start before they leave: its tiles reach the acc ring's rows
  * of those. */
-static dhpsf_err rows_done(dhpsf_ctx *ctx, const int *rows, int n)
+static void rows_done(dhpsf_ctx *ctx, const int *rows, int n)
 {
     int i;
     for (i = 0; i < n; i++) {
@@ -289,7 +291,6 @@ static dhpsf_err rows_done(dhpsf_ctx *ctx, const int *rows, int n)
         else if (rows[i] <= ctx->ry.kd) ctx->rdone = rows[i];
     }
     ctx->restored_y = ctx->top_left == 0 && ctx->rdone >= 0 ? (ctx->rdone + 1) * ctx->ry.step : 0;
-    return DHPSF_OK;
 }
 
 /* What is left of the waiting restoration rows, alone. */
@@ -301,7 +302,8 @@ static dhpsf_err flush_pending(dhpsf_ctx *ctx)
     for (i = 0; i < n; i++) rows[i] = ctx->pend[i];
     ctx->npend = 0;
     e = run_rows(ctx, rows, n, ctx->pend_b, n * row_batches(ctx, &passes), INT_MIN);
-    return e ? e : rows_done(ctx, rows, n);
+    if (!e) rows_done(ctx, rows, n);
+    return e;
 }
 
 /* The rows below the frame (they lean on the last inner depth row). */
@@ -367,7 +369,7 @@ static dhpsf_err process_depth_row(dhpsf_ctx *ctx, int k)
             ctx->res_z[j] = j > 0 ? ctx->res_z[j - 1] : ctx->z_fallback;
         } /* else: keep the previous row's parameters for this column */
     }
-    if (n > 0 && b1 >= nb && (e = rows_done(ctx, rows, all)) != DHPSF_OK) return e;
+    if (n > 0 && b1 >= nb) rows_done(ctx, rows, all);
     /* the restoration row on this depth row, if any, while the slots hold
      * its spectra; after row 0 the rows above the frame, which lean on it */
     if (ctx->cfg.depth_only || !inner_row || k % ctx->rr) return DHPSF_OK;
