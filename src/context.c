@@ -85,7 +85,13 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         dhpsf_axis ax;
         dhpsf_axis_setup(&ax, cfg->width, n, n / cfg->q > 0 ? n / cfg->q : 1);
         cols_cap = ax.kr1 - ax.kr0 + 1;     /* the depth grid, border tiles included */
-        slots = (ax.kd + 1) * (pipe ? 2 : 1); /* inner tiles keep their spectra */
+        slots = 0;
+        if (!cfg->depth_only) {
+            /* the inner depth tiles under restoration tiles keep their spectra */
+            dhpsf_axis rx;
+            dhpsf_axis_setup(&rx, cfg->width, n, (cfg->q / cfg->restore_q) * (n / cfg->q));
+            slots = (rx.kd + 1) * (pipe ? 2 : 1);
+        }
     }
     k.base = base; k.used = 0; k.bad = 0;
     c = CARVE(&k, dhpsf_ctx, 1);

@@ -184,8 +184,9 @@ struct dhpsf_ctx {
     dhpsf_scratch *wscratch;   /* cfg.workers */
     dhpsf_fft2 *wfft;          /* cfg.workers; [0] = fft */
     dhpsf_ctx *views;          /* cfg.workers */
-    dhpsf_slot *slots;         /* slot_sets × (ax.kd + 1): the inner tiles' spectra (not with depth_only);
-                                  depth row k's in set k % slot_sets */
+    dhpsf_slot *slots;         /* slot_sets × (rx.kd + 1): the spectra of the inner depth tiles under
+                                  restoration tiles (not with depth_only); restoration row r's in
+                                  set r % slot_sets, column j (restoration grid) in slot j */
     dhpsf_runner_fn runner;
     void *runner_opaque;
     /* integer outputs (sink_int.c): the caller's sink, and its rows */

@@ -85,19 +85,21 @@ static dhpsf_est *raw_row(dhpsf_ctx *ctx, int k)
     return ctx->raw + (size_t)((k - ctx->ay.kr0) % ctx->raw_rows) * ctx->cols_cap - ctx->ax.kr0;
 }
 
-/* The slot of inner depth tile j of restoration row rk's depth row (rk >= 0). */
+/* The slot of inner restoration tile (rk, j) (restoration grid, rk >= 0):
+ * its depth tile's spectrum. */
 static dhpsf_slot *slot_of(dhpsf_ctx *ctx, int rk, int j)
 {
-    return &ctx->slots[(size_t)(rk % ctx->slot_sets) * (size_t)(ctx->ax.kd + 1) + (size_t)j];
+    return &ctx->slots[(size_t)(rk % ctx->slot_sets) * (size_t)(ctx->rx.kd + 1) + (size_t)j];
 }
 
-/* Depth tile j of row k: its estimate into the raw ring; an inner tile's
- * spectrum, mean and scaling kept in its slot for the restoration. */
+/* Depth tile j of row k: its estimate into the raw ring; an inner tile
+ * under a restoration tile keeps its spectrum, mean and scaling in its slot. */
 static void depth_job(dhpsf_ctx *ctx, dhpsf_ctx *v, int k, int j)
 {
     const int inner = k >= 0 && k <= ctx->ay.kd && j >= 0 && j <= ctx->ax.kd;
     const int cy = k * ctx->ay.step + ctx->m / 2, cx = j * ctx->ax.step + ctx->n / 2;
-    dhpsf_slot *sl = ctx->cfg.depth_only || !inner || k % ctx->rr ? NULL : slot_of(ctx, k / ctx->rr, j);
+    dhpsf_slot *sl = ctx->cfg.depth_only || !inner || k % ctx->rr || j % ctx->rr ? NULL
+                     : slot_of(ctx, k / ctx->rr, j / ctx->rr);
     dhpsf_est *raw = raw_row(ctx, k);
     dhpsf_s mu;
     /* A border tile centred on or beyond the edge (q <= 2) would see half
@@ -124,7 +126,7 @@ static void restore_job(dhpsf_ctx *ctx, const dhpsf_batch *bt, dhpsf_ctx *v, int
     const int y0 = k * ctx->ry.step, x0 = j * ctx->rx.step;
     dhpsf_s mu, th, p;
     if (inner) {
-        const dhpsf_slot *sl = slot_of(ctx, k, dj);
+        const dhpsf_slot *sl = slot_of(ctx, k, j);
         v->s.spec = sl->spec;
         v->s.in_shift = sl->in_shift;
         v->s.flat = sl->flat;

@@ -280,15 +280,17 @@ static void test_workspace_grows_with_workers(void **state)
     dhpsf_config cfg = tu_config(W, TILE, 4);
     size_t one, two, three, four, pipe, d1, d2, d3;
     /* from two workers on, restoration rows run beside the next depth rows
-     * (stream.c): a second set of the inner tiles' spectra, (W − T)/(T/q) + 1
-     * of them, (T/2 + 1)·T complex values each, and the restoration step
-     * (q/restore_q · T/q) of input rows more */
-    const size_t slots = (W - TILE) / (TILE / 4) + 1, cpx = 2 * sizeof(float);
+     * (stream.c): a second set of the spectra of the inner restoration
+     * tiles, (W − T)/S + 1 of them with S = q/restore_q · T/q, (T/2 + 1)·T
+     * complex values each, and S input rows more */
+    const size_t cpx = 2 * sizeof(float);
+    size_t slots;
     int rq;
     (void)state;
     tu_calib_default(&cal);
     for (rq = 4; rq >= 2; rq /= 2) {
         cfg.restore_q = rq;
+        slots = (W - TILE) / ((4 / rq) * (TILE / 4)) + 1;
         pipe = slots * (TILE / 2 + 1) * TILE * cpx + (size_t)(4 / rq) * (TILE / 4) * W * sizeof(float);
         cfg.workers = 1; one = dhpsf_workspace_size(&cfg, &cal.cal);
         cfg.workers = 2; two = dhpsf_workspace_size(&cfg, &cal.cal);
