@@ -181,11 +181,13 @@ static void test_rgb_bit_identical(void **state) { (void)state; check_planes(3);
 
 /* The restored plane and depth map of one frame of height h (rows of img,
  * W wide), tile grid q, restoration grid rq, in bands of `band` rows. */
-static void geometry_frame(int h, int q, int rq, int workers, dhpsf_runner_fn runner, void *opaque, int band,
-                           const float *img, float *depth, float *restored)
+static void geometry_frame(int h, const int tile[2], int q, int rq, int workers, dhpsf_runner_fn runner,
+                           void *opaque, int band, const float *img, float *depth, float *restored)
 {
     tu_calib cal;
     dhpsf_config cfg = tu_config(W, TILE, q);
+    cfg.tile_h = tile[0];
+    cfg.tile_w = tile[1];
     tu_ws ws;
     dhpsf_ctx *ctx;
     dhpsf_framebuf fb;
@@ -224,11 +226,15 @@ static void geometry_frame(int h, int q, int rq, int workers, dhpsf_runner_fn ru
 /* With two workers or more, restoration rows wait for the next depth row
  * and the rows below the frame may join the last one (stream.c): heights
  * whose last inner tile ends at the frame's end and heights where it does
- * not, a frame of one tile row, every q and restore_q, band by band and
- * whole, give the bytes of one worker. */
+ * not, a frame of one tile row, tiles taller than wide, every q and
+ * restore_q, band by band and whole, give the bytes of one worker. */
 static void test_pipeline_geometries(void **state)
 {
-    static const int heights[] = { TILE, TILE + 5, 100, H - 8, H };
+    /* height, tile height and width (the last three: tiles twice as tall as
+     * wide, one tile row; twice as wide as tall) */
+    static const int heights[][3] = { { TILE, TILE, TILE }, { TILE + 5, TILE, TILE }, { 100, TILE, TILE },
+                                      { H - 8, TILE, TILE }, { H, TILE, TILE }, { H, 2 * TILE, TILE },
+                                      { 100, TILE, 2 * TILE }, { H, TILE, 2 * TILE } };
     static const int qs[][2] = { { 2, 2 }, { 4, 4 }, { 4, 2 }, { 8, 8 }, { 8, 4 }, { 8, 2 } };
     float *img = scene(1), *d1 = tu_image(W, H), *r1 = tu_image(W, H), *d2 = tu_image(W, H), *r2 = tu_image(W, H);
     size_t hi, qi;
@@ -236,15 +242,15 @@ static void test_pipeline_geometries(void **state)
     (void)state;
     for (hi = 0; hi < sizeof heights / sizeof heights[0]; hi++)
         for (qi = 0; qi < sizeof qs / sizeof qs[0]; qi++) {
-            const int ht = heights[hi];
+            const int ht = heights[hi][0], *th = heights[hi] + 1;
             double sum = 0;
             int i;
             memset(r1, 0, sizeof(float) * W * H); memset(r2, 0, sizeof(float) * W * H);
-            geometry_frame(ht, qs[qi][0], qs[qi][1], 1, NULL, NULL, ht, img, d1, r1);
+            geometry_frame(ht, th, qs[qi][0], qs[qi][1], 1, NULL, NULL, ht, img, d1, r1);
             /* the depth jobs are dealt out by the workspace's worker count */
             for (h.workers = 2; h.workers <= 3; h.workers++) {
                 h.fail = 0; h.batches = 0;
-                geometry_frame(ht, qs[qi][0], qs[qi][1], h.workers, hostile_run, &h, 7, img, d2, r2);
+                geometry_frame(ht, th, qs[qi][0], qs[qi][1], h.workers, hostile_run, &h, 7, img, d2, r2);
                 assert_true(h.batches > 0);
                 assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
                 assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
