@@ -70,8 +70,8 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     carver k;
     int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, slots, med, i;
     /* with workers, restoration row r runs beside the depth rows up to the
-     * next restoring one (stream.c, "batches"): a second set of slots, a
-     * copy of the lobe pairs, and the ring keeps the restoration step of
+     * next restoring one (stream.c, "batches"): spare slots, a copy of the
+     * lobe pairs, and the ring keeps the restoration step of
      * rows those depth rows bring in while row r still reads its tiles */
     const int pipe = !cfg->depth_only && cfg->workers > 1;
     const int ring_rows = m + (pipe ? (cfg->q / cfg->restore_q) * (m / cfg->q) : 0);
@@ -87,10 +87,14 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         cols_cap = ax.kr1 - ax.kr0 + 1;     /* the depth grid, border tiles included */
         slots = 0;
         if (!cfg->depth_only) {
-            /* the inner depth tiles under restoration tiles keep their spectra */
+            /* the inner depth tiles under restoration tiles keep their
+             * spectra; with workers, every other row keeps those of its last
+             * pass's columns in spares (stream.c, slot_of) */
             dhpsf_axis rx;
+            int passes;
             dhpsf_axis_setup(&rx, cfg->width, n, (cfg->q / cfg->restore_q) * (n / cfg->q));
-            slots = (rx.kd + 1) * (pipe ? 2 : 1);
+            passes = (n + rx.step - 1) / rx.step;
+            slots = rx.kd + 1 + (pipe ? (rx.kr1 - rx.kr0 + passes) / passes : 0);
         }
     }
     k.base = base; k.used = 0; k.bad = 0;
@@ -104,7 +108,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         c->cols_cap = cols_cap;
         c->raw_rows = med;
         c->ring_rows = ring_rows;
-        c->slot_sets = pipe ? 2 : 1;
+        c->pipe = pipe;
         c->depth_plane = cfg->planes == 3 ? 1 : 0;
         c->log2_mn = 0;
         while ((1 << c->log2_mn) < m * n) c->log2_mn++;

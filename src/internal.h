@@ -184,9 +184,10 @@ struct dhpsf_ctx {
     dhpsf_scratch *wscratch;   /* cfg.workers */
     dhpsf_fft2 *wfft;          /* cfg.workers; [0] = fft */
     dhpsf_ctx *views;          /* cfg.workers */
-    dhpsf_slot *slots;         /* slot_sets × (rx.kd + 1): the spectra of the inner depth tiles under
-                                  restoration tiles (not with depth_only); restoration row r's in
-                                  set r % slot_sets, column j (restoration grid) in slot j */
+    dhpsf_slot *slots;         /* rx.kd + 1, and with pipe ⌈restoration columns / passes⌉ spares:
+                                  the spectra of the inner depth tiles under restoration tiles (not
+                                  with depth_only), column j (restoration grid) in slot j or a spare
+                                  (stream.c, slot_of) */
     dhpsf_runner_fn runner;
     void *runner_opaque;
     /* integer outputs (sink_int.c): the caller's sink, and its rows */
@@ -195,8 +196,9 @@ struct dhpsf_ctx {
     int32_t *irow_out;                 /* width */
     dhpsf_tile_int *itiles;            /* cols_cap */
     int cols_cap, raw_rows;
-    int ring_rows;             /* m, or m + ry.step when restore rows run beside depth rows (slot_sets 2) */
-    int slot_sets;             /* 1, or 2 with more than one worker (stream.c, "batches") */
+    int ring_rows;             /* m, or m + ry.step with pipe */
+    int pipe;                  /* restoration rows run beside the next depth rows: more than one
+                                  worker and restoring (stream.c, "batches") */
     /* frame state */
     int in_frame;
     dhpsf_sink sink;
@@ -211,7 +213,7 @@ struct dhpsf_ctx {
     int npend;
     int pend_b;                /* their batches run so far (row b / passes, pass b % passes) */
     int pend_last;             /* the depth row by whose batches they are all run */
-    dhpsf_s *snap_theta, *snap_p, *snap_z; /* cols_cap, slot_sets 2: res_* when they became due */
+    dhpsf_s *snap_theta, *snap_p, *snap_z; /* cols_cap, with pipe: res_* when they became due */
     int rdone;                 /* the last inner restoration row added, −1 before row 0 */
     int top_left;              /* restoration rows above the frame not yet added */
     int bottom_done;           /* the rows below the frame ran beside the last depth row */

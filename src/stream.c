@@ -34,16 +34,16 @@
  *
  * A pass has only 3-4 jobs (q = 4), which two workers split unevenly, and a
  * lone depth row of 15 tiles is odd too. With more than one worker
- * (slot_sets 2), a restoration row therefore waits and its passes run
+ * (pipe), a restoration row therefore waits and its passes run
  * beside the depth rows after its own up to the next restoring one (k + 1
  * at restore_q = q, k + 1 and k + 2 at q/restore_q = 2), which touch neither
- * acc nor its slots; their depth jobs are dealt out over those batches, a
+ * acc nor the slots it has yet to read; their depth jobs are dealt out over those batches, a
  * whole number per worker where they allow, so a q = 4 frame needs 62
  * batches instead of 75, most of them of 6 or 8 jobs. The rows above the frame
  * wait with row 0, those below the frame join the last depth row. Restored
  * rows then leave up to one restoration step later. One worker keeps the
- * serial order without the second slot set, the copy of the lobe pairs and
- * the longer input ring; both orders add the same numbers in the same
+ * serial order without the spare slots (slot_of), the copy of the lobe pairs
+ * and the longer input ring; both orders add the same numbers in the same
  * order, so the outputs are bit-identical (tests/unit/test_runner.c).
  * make sched counts what the schedule allows two workers. */
 typedef struct {
@@ -85,11 +85,62 @@ static dhpsf_est *raw_row(dhpsf_ctx *ctx, int k)
     return ctx->raw + (size_t)((k - ctx->ay.kr0) % ctx->raw_rows) * ctx->cols_cap - ctx->ax.kr0;
 }
 
+/* Passes of a restoration row, and the pass of restoration column j. */
+static int row_passes(const dhpsf_ctx *ctx) { return (ctx->n + ctx->rx.step - 1) / ctx->rx.step; }
+static int pass_of(const dhpsf_ctx *ctx, int j) { return (j - ctx->rx.kr0) % row_passes(ctx); }
+
+/* Batches per restoration row: its passes, at most one per column. */
+static int row_batches(const dhpsf_ctx *ctx, int *passes)
+{
+    const int cols = ctx->rx.kr1 - ctx->rx.kr0 + 1;
+    /* tiles `passes` columns apart do not overlap: passes·step >= N */
+    *passes = row_passes(ctx);
+    return *passes < cols ? *passes : cols;
+}
+
 /* The slot of inner restoration tile (rk, j) (restoration grid, rk >= 0):
- * its depth tile's spectrum. */
+ * its depth tile's spectrum. With pipe, the depth row of restoration row
+ * rk + 1 runs beside row rk's passes and writes slot j only after row rk's
+ * pass of column j (run_rows deals its jobs so), except for the last
+ * pass's columns: those of odd rows are kept in spares. */
 static dhpsf_slot *slot_of(dhpsf_ctx *ctx, int rk, int j)
 {
-    return &ctx->slots[(size_t)(rk % ctx->slot_sets) * (size_t)(ctx->rx.kd + 1) + (size_t)j];
+    int passes;
+    const int np = row_batches(ctx, &passes);
+    if (ctx->pipe && (rk & 1) && pass_of(ctx, j) == np - 1)
+        return &ctx->slots[(size_t)(ctx->rx.kd + 1) + (size_t)((j - ctx->rx.kr0) / passes)];
+    return &ctx->slots[j];
+}
+
+/* The depth row k's columns in the order run_rows deals them out: those that
+ * may be written beside any pass of the restoration row before (no slot, or
+ * a last-pass column), then the columns of pass 0, 1, ...: rank(j) is the
+ * first batch of that row's passes the job may join. */
+static int depth_rank(const dhpsf_ctx *ctx, int k, int j)
+{
+    int passes;
+    const int np = row_batches(ctx, &passes);
+    int p;
+    if (!ctx->pipe || k < 0 || k > ctx->ay.kd || k % ctx->rr || j < 0 || j > ctx->ax.kd || j % ctx->rr) return 0;
+    p = pass_of(ctx, j / ctx->rr);
+    return p == np - 1 ? 0 : p + 1;
+}
+
+/* Depth row k's column at position pos of that order. */
+static int depth_col(const dhpsf_ctx *ctx, int k, int pos)
+{
+    int r, j;
+    for (r = 0; ; r++)
+        for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++)
+            if (depth_rank(ctx, k, j) == r && pos-- == 0) return j;
+}
+
+/* Depth row k's jobs that may join batch b of the restoration row before. */
+static int depth_allowed(const dhpsf_ctx *ctx, int k, int b)
+{
+    int j, n = 0;
+    for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++) n += depth_rank(ctx, k, j) <= b;
+    return n;
 }
 
 /* Depth tile j of row k: its estimate into the raw ring; an inner tile
@@ -171,7 +222,7 @@ static void batch_job(void *opaque, int i, int worker)
     int j = 0, pl = 0;
     v->s.spec = ctx->wscratch[worker].spec;
     if (i >= bt->heavy && i < bt->heavy + bt->nd) {
-        depth_job(ctx, v, bt->k, ctx->ax.kr0 + bt->d0 + i - bt->heavy);
+        depth_job(ctx, v, bt->k, depth_col(ctx, bt->k, bt->d0 + i - bt->heavy));
         return;
     }
     if (i < bt->heavy) restore_pick(ctx, bt, i, 0, &j, &pl);
@@ -191,19 +242,10 @@ static dhpsf_err run_batch(dhpsf_ctx *ctx, dhpsf_batch *bt, int count)
     return DHPSF_OK;
 }
 
-/* Batches per restoration row: its passes. */
-static int row_batches(const dhpsf_ctx *ctx, int *passes)
-{
-    const int cols = ctx->rx.kr1 - ctx->rx.kr0 + 1;
-    /* tiles `passes` columns apart do not overlap: passes·step >= N */
-    *passes = (ctx->n + ctx->rx.step - 1) / ctx->rx.step;
-    return *passes < cols ? *passes : cols;
-}
-
 /* Batches b0..b1−1 of restoration rows rows[0..n) in order (row b/np, pass
  * b%np), every tile of every plane; rows from index `live` on restore with
  * the lobe pairs of the latest depth row, those before with ctx->snap_*
- * when they wait (slot_sets 2). Depth row dk's tiles (dk > INT_MIN) are
+ * when they wait (pipe). Depth row dk's tiles (dk > INT_MIN) are
  * dealt out over the same batches so that each holds about the same number
  * of jobs, or run alone in one batch when b0 = b1. */
 static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int live, int b0, int b1, int dk)
@@ -223,7 +265,7 @@ static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int live, int b0, int
     for (b = b0; b < b1; b++) {
         /* jobs so far after this batch: (b + 1 − b0)/(b1 − b0) of the total */
         const int want = b + 1 == b1 ? total : (int)(((long)total * (b + 1 - b0) + (b1 - b0) / 2) / (b1 - b0));
-        const int snap = ctx->slot_sets > 1 && b / np < live;
+        const int snap = ctx->pipe && b / np < live;
         bt.rk = rows[b / np];
         bt.pass = b % np;
         bt.th = snap ? ctx->snap_theta : ctx->res_theta;
@@ -244,6 +286,8 @@ static dhpsf_err run_rows(dhpsf_ctx *ctx, const int *rows, int live, int b0, int
         }
         if (bt.nd < 0 || b + 1 == b1) bt.nd = b + 1 == b1 ? dcols - bt.d0 : 0;
         if (bt.nd > dcols - bt.d0) bt.nd = dcols - bt.d0;
+        /* no depth spectrum into a slot the restoration row has yet to read */
+        if (dcols && bt.d0 + bt.nd > depth_allowed(ctx, dk, b)) bt.nd = depth_allowed(ctx, dk, b) - bt.d0;
         e = run_batch(ctx, &bt, bt.nd + bt.nr);
         if (e) return e;
         done += bt.nd + bt.nr;
@@ -263,7 +307,7 @@ static dhpsf_err row_due(dhpsf_ctx *ctx, int rk, int k)
 {
     dhpsf_err e;
     int np, passes;
-    if (ctx->slot_sets > 1) {
+    if (ctx->pipe) {
         if (ctx->npend == 0) {
             const size_t bytes = sizeof(dhpsf_s) * (size_t)ctx->cols_cap;
             memcpy(ctx->snap_theta, ctx->res_theta, bytes);

@@ -247,11 +247,16 @@ static void test_pipeline_geometries(void **state)
             int i;
             memset(r1, 0, sizeof(float) * W * H); memset(r2, 0, sizeof(float) * W * H);
             geometry_frame(ht, th, qs[qi][0], qs[qi][1], 1, NULL, NULL, ht, img, d1, r1);
-            /* the depth jobs are dealt out by the workspace's worker count */
+            /* the depth jobs are dealt out by the workspace's worker count;
+             * jobs backwards and (no runner) forwards: a job reading what
+             * another of its batch writes differs one way or the other */
             for (h.workers = 2; h.workers <= 3; h.workers++) {
                 h.fail = 0; h.batches = 0;
                 geometry_frame(ht, th, qs[qi][0], qs[qi][1], h.workers, hostile_run, &h, 7, img, d2, r2);
                 assert_true(h.batches > 0);
+                assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
+                assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
+                geometry_frame(ht, th, qs[qi][0], qs[qi][1], h.workers, NULL, NULL, ht, img, d2, r2);
                 assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
                 assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
             }
@@ -286,18 +291,30 @@ static void test_workspace_grows_with_workers(void **state)
     dhpsf_config cfg = tu_config(W, TILE, 4);
     size_t one, two, three, four, pipe, d1, d2, d3;
     /* from two workers on, restoration rows run beside the next depth rows
-     * (stream.c): a second set of the spectra of the inner restoration
-     * tiles, (W − T)/S + 1 of them with S = q/restore_q · T/q, (T/2 + 1)·T
-     * complex values each, and S input rows more */
+     * (stream.c): spare spectra for the columns of a row's last pass,
+     * ⌈restoration columns / passes⌉ of them with passes = ⌈T/S⌉, S =
+     * q/restore_q · T/q, (T/2 + 1)·T complex values each, and S input rows
+     * more */
     const size_t cpx = 2 * sizeof(float);
     size_t slots;
     int rq;
     (void)state;
     tu_calib_default(&cal);
     for (rq = 4; rq >= 2; rq /= 2) {
+        const int step = (4 / rq) * (TILE / 4), passes = (TILE + step - 1) / step;
+        tu_ws ws;
+        dhpsf_grid g;
+        dhpsf_ctx *ctx;
         cfg.restore_q = rq;
-        slots = (W - TILE) / ((4 / rq) * (TILE / 4)) + 1;
-        pipe = slots * (TILE / 2 + 1) * TILE * cpx + (size_t)(4 / rq) * (TILE / 4) * W * sizeof(float);
+        cfg.workers = 1;
+        ctx = tu_ctx_new(&ws, &cfg, &cal.cal, NULL);
+        assert_non_null(ctx);
+        assert_int_equal(dhpsf_grid_for(ctx, H, &g), DHPSF_OK);
+        tu_ws_free(&ws);
+        slots = (size_t)((g.restore_cols + passes - 1) / passes);
+        /* at q = 4 a quarter of the columns (restore_q 4) or a half (2) */
+        assert_true(slots * (size_t)passes >= (size_t)g.restore_cols && slots < (size_t)g.restore_cols);
+        pipe = slots * (TILE / 2 + 1) * TILE * cpx + (size_t)step * W * sizeof(float);
         cfg.workers = 1; one = dhpsf_workspace_size(&cfg, &cal.cal);
         cfg.workers = 2; two = dhpsf_workspace_size(&cfg, &cal.cal);
         cfg.workers = 3; three = dhpsf_workspace_size(&cfg, &cal.cal);
