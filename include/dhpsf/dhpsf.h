@@ -217,8 +217,9 @@ typedef struct {
                              (the paper: centre of gravity of the s-neighbourhood); 0 → FIT */
     int workers;          /* per-worker scratch sets in the workspace: the most workers a
                              runner (dhpsf_set_runner) may use, [1, DHPSF_MAX_WORKERS]; 0 → 1.
-                             From 2 on, restoring contexts also hold a second set of depth
-                             spectra (restoration runs beside the next depth rows; docs/api.md) */
+                             From 2 on, restoring contexts also hold spare depth spectra and
+                             more input rows (restoration runs beside the next depth rows;
+                             docs/api.md) */
     int restore_q;        /* sampling factor of the restoration grid: restoration tiles every
                              M/restore_q rows, N/restore_q columns, each on a depth tile (whose
                              spectrum it reuses), so it divides q; [2, q]; 0 → q (the depth

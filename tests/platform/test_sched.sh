@@ -4,8 +4,8 @@
 # the serial order (15 depth batches and 4 restoration passes per row, 75);
 # with two, restoration rows run beside the next depth rows (stream.c,
 # "batches") in at most 62 batches (20 at restore_q 2) and the speed-up the
-# schedule allows stays above 1.78 (measured 1.828; 1.75 at restore_q 2,
-# measured 1.796; main before it: 1.711 and 1.728).
+# schedule allows stays above 1.78 (measured 1.829; 1.75 at restore_q 2,
+# measured 1.792; main before it: 1.711 and 1.728).
 #   B=build sh tests/platform/test_sched.sh
 set -u
 cd "$(dirname "$0")/../.."

@@ -3,8 +3,8 @@
  * check-cross runs this under qemu-arm) the sum must not wrap. Width 65536,
  * tile 1024x1024, RGB, 64 workers, annulus 5-200 px, smoothing 16, q 2, 4, 8:
  * dhpsf_config_check accepts them, and the true sizes (this test on 64 bits)
- * are 5.4, 6.3 and 8.3 GB (the fixed build: 5.2, 6.0, 8.0 GB; the second slot
- * set and longer input ring of more than one worker included, stream.c
+ * are 5.2, 5.5 and 6.5 GB (the fixed build: 4.9, 5.2, 6.2 GB; the spare slots
+ * and longer input ring of more than one worker included, stream.c
  * "batches"). With a 32-bit size_t the query must say 0
  * (impossible, as for a bad configuration: dhpsf.h), not a wrapped size
  * that dhpsf_init would then accept and write past. With a 64-bit size_t it must be at least the sum of
@@ -93,9 +93,9 @@ static void test_size_does_not_wrap(void **state)
         snprintf(what, sizeof what, "width 65536, tile 1024, RGB, 64 workers, q %d", qs[i]);
         /* a valid configuration: the size, not the values, is the problem */
         if (sizeof(size_t) >= 8) assert_int_equal(dhpsf_config_check(&cfg, &tc.cal, NULL), DHPSF_OK);
-        /* measured on x86-64: float 5.44, 6.30, 8.31 GB; fixed 5.16, 6.01, 8.03 GB (before the
-         * second slot set of more than one worker: float 4.50, 5.03, 6.09; fixed 4.22, under
-         * 4 GiB, 4.75, 5.81) */
+        /* measured on x86-64: float 5.18, 5.50, 6.46 GB; fixed 4.90, 5.22, 6.18 GB (before the
+         * spare slots and longer ring of more than one worker: float 4.50, 5.03, 6.09; fixed
+         * 4.22, under 4 GiB, 4.75, 5.81) */
         wrong += check_size(what, &cfg, &tc.cal, 1);
         /* whatever the size says, init into a small buffer refuses it */
         small = tu_xmalloc((size_t)1 << 20);
