@@ -69,6 +69,12 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
 {
     carver k;
     int m = cfg->tile_h, n = cfg->tile_w, nh = n / 2 + 1, r, ks, w, cols_cap, slots, med, i;
+    /* with workers, restoration row r runs beside the depth rows up to the
+     * next restoring one (stream.c, "batches"): spare slots, a copy of the
+     * lobe pairs, and the ring keeps the restoration step of
+     * rows those depth rows bring in while row r still reads its tiles */
+    const int pipe = !cfg->depth_only && cfg->workers > 1;
+    const int ring_rows = m + (pipe ? (cfg->q / cfg->restore_q) * (m / cfg->q) : 0);
     size_t plan = dhpsf_fft2_plan_bytes(m, n);
     void *plan_mem;
     dhpsf_ctx *c;
@@ -79,7 +85,17 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         dhpsf_axis ax;
         dhpsf_axis_setup(&ax, cfg->width, n, n / cfg->q > 0 ? n / cfg->q : 1);
         cols_cap = ax.kr1 - ax.kr0 + 1;     /* the depth grid, border tiles included */
-        slots = ax.kd + 1;                  /* inner tiles keep their spectra */
+        slots = 0;
+        if (!cfg->depth_only) {
+            /* the inner depth tiles under restoration tiles keep their
+             * spectra; with workers, every other row keeps those of its last
+             * pass's columns in spares (stream.c, slot_of) */
+            dhpsf_axis rx;
+            int passes;
+            dhpsf_axis_setup(&rx, cfg->width, n, (cfg->q / cfg->restore_q) * (n / cfg->q));
+            passes = (n + rx.step - 1) / rx.step;
+            slots = rx.kd + 1 + (pipe ? (rx.kr1 - rx.kr0 + passes) / passes : 0);
+        }
     }
     k.base = base; k.used = 0; k.bad = 0;
     c = CARVE(&k, dhpsf_ctx, 1);
@@ -91,6 +107,8 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
         c->m = m; c->n = n; c->nh = nh; c->r = r; c->ks = ks;
         c->cols_cap = cols_cap;
         c->raw_rows = med;
+        c->ring_rows = ring_rows;
+        c->pipe = pipe;
         c->depth_plane = cfg->planes == 3 ? 1 : 0;
         c->log2_mn = 0;
         while ((1 << c->log2_mn) < m * n) c->log2_mn++;
@@ -125,7 +143,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     FIELD(win_m, dhpsf_s, m);
     FIELD(win_n, dhpsf_s, n);
     FIELD(gauss, dhpsf_s, 2 * ks + 1);
-    FIELD(ring, dhpsf_s, mulsz(mulsz((size_t)cfg->planes, (size_t)m), (size_t)cfg->width));
+    FIELD(ring, dhpsf_s, mulsz(mulsz((size_t)cfg->planes, (size_t)ring_rows), (size_t)cfg->width));
     FIELD(col_j0, int, cfg->width);
     FIELD(col_f, dhpsf_s, cfg->width);
     FIELD(raw, dhpsf_est, med * cols_cap);
@@ -135,6 +153,11 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     FIELD(res_theta, dhpsf_s, cols_cap);
     FIELD(res_p, dhpsf_s, cols_cap);
     FIELD(res_z, dhpsf_s, cols_cap);
+    if (pipe) {
+        FIELD(snap_theta, dhpsf_s, cols_cap);
+        FIELD(snap_p, dhpsf_s, cols_cap);
+        FIELD(snap_z, dhpsf_s, cols_cap);
+    }
 #if DHPSF_FIXED
     /* the calibration in Q formats, converted once (setup_q31.c) */
     FIELD(qtab, int32_t, (size_t)cal->n * (cal->channels == 3 ? 9 : 3));

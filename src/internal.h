@@ -91,6 +91,11 @@ typedef struct {
                    * of the edges: the restoration grid and the depth grid */
 } dhpsf_axis;
 
+/* Restoration rows waiting at once (stream.c): the rows above the frame
+ * (at most 2: dhpsf_axis_setup's e <= 2 for steps >= M/8) and one more; the
+ * rows below the frame number at most 3. */
+#define DHPSF_PEND_MAX 4
+
 /* Final depth rows kept (ring): a border row's stand-ins come from the
  * nearest inner row, at most 3 rows away (q <= 8). */
 #define DHPSF_FIN_ROWS 4
@@ -163,7 +168,7 @@ struct dhpsf_ctx {
     dhpsf_s *gauss;            /* smoothing kernel, 2*ks+1 (fixed: Q15, sums to 2^15) */
     dhpsf_tab tab;
     /* streaming state */
-    dhpsf_s *ring;             /* planes × m rows × width: input rows, slot y % m */
+    dhpsf_s *ring;             /* planes × ring_rows × width: input rows, slot y % ring_rows */
     dhpsf_s *acc;              /* planes × m rows × width: overlap-add accumulator */
     dhpsf_s *wx;               /* width: 1 / overlap-added window weight per column (fixed: Q29) */
     int *col_j0; dhpsf_s *col_f; /* width: depth-map interpolation per column (fixed: Q16) */
@@ -182,7 +187,10 @@ struct dhpsf_ctx {
     dhpsf_scratch *wscratch;   /* cfg.workers */
     dhpsf_fft2 *wfft;          /* cfg.workers; [0] = fft */
     dhpsf_ctx *views;          /* cfg.workers */
-    dhpsf_slot *slots;         /* ax.kd + 1: the inner tiles' spectra (not with depth_only) */
+    dhpsf_slot *slots;         /* rx.kd + 1, and with pipe ⌈restoration columns / passes⌉ spares:
+                                  the spectra of the inner depth tiles under restoration tiles (not
+                                  with depth_only), column j (restoration grid) in slot j or a spare
+                                  (stream.c, slot_of) */
     dhpsf_runner_fn runner;
     void *runner_opaque;
     /* integer outputs (sink_int.c): the caller's sink, and its rows */
@@ -191,6 +199,9 @@ struct dhpsf_ctx {
     int32_t *irow_out;                 /* width */
     dhpsf_tile_int *itiles;            /* cols_cap */
     int cols_cap, raw_rows;
+    int ring_rows;             /* m, or m + ry.step with pipe */
+    int pipe;                  /* restoration rows run beside the next depth rows: more than one
+                                  worker and restoring (stream.c, "batches") */
     /* frame state */
     int in_frame;
     dhpsf_sink sink;
@@ -201,6 +212,15 @@ struct dhpsf_ctx {
     int ring_shift;            /* fixed: ring samples are input << ring_shift */
     int rows_in;               /* rows received */
     int next_rrow;             /* next restoration tile row to process (after the top ones) */
+    int pend[DHPSF_PEND_MAX];  /* restoration rows waiting to run beside the next depth row (stream.c) */
+    int npend;
+    int pend_b;                /* their batches run so far (row b / passes, pass b % passes) */
+    int pend_last;             /* the depth row by whose batches they are all run */
+    dhpsf_s *snap_theta, *snap_p, *snap_z; /* cols_cap, with pipe: res_* when they became due */
+    int rdone;                 /* the last inner restoration row added, −1 before row 0 */
+    int top_left;              /* restoration rows above the frame not yet added */
+    int bottom_done;           /* the rows below the frame ran beside the last depth row */
+    int restored_y;            /* rows above it have every restoration tile added */
     int depth_rows_est;        /* raw depth rows estimated */
     int depth_rows_fin;        /* final depth rows */
     int emitted_restored;      /* restored rows emitted */

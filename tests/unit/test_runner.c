@@ -179,6 +179,94 @@ static void check_planes(int planes)
 static void test_grey_bit_identical(void **state) { (void)state; check_planes(1); }
 static void test_rgb_bit_identical(void **state) { (void)state; check_planes(3); }
 
+/* The restored plane and depth map of one frame of height h (rows of img,
+ * W wide), tile grid q, restoration grid rq, in bands of `band` rows. */
+static void geometry_frame(int h, const int tile[2], int q, int rq, int workers, dhpsf_runner_fn runner,
+                           void *opaque, int band, const float *img, float *depth, float *restored)
+{
+    tu_calib cal;
+    dhpsf_config cfg = tu_config(W, TILE, q);
+    cfg.tile_h = tile[0];
+    cfg.tile_w = tile[1];
+    tu_ws ws;
+    dhpsf_ctx *ctx;
+    dhpsf_framebuf fb;
+    dhpsf_sink sink;
+    uint8_t *u8 = (uint8_t *)tu_xmalloc((size_t)W * h);
+    dhpsf_err e = DHPSF_OK;
+    int i, y;
+    tu_calib_default(&cal);
+    cfg.restore_q = rq;
+    cfg.workers = workers;
+    ctx = tu_ctx_new(&ws, &cfg, &cal.cal, NULL);
+    assert_non_null(ctx);
+    for (i = 0; i < W * h; i++) u8[i] = (uint8_t)img[i];
+    memset(&fb, 0, sizeof fb);
+    fb.width = W; fb.height = h;
+    fb.depth_mm = depth; fb.depth_stride = W;
+    fb.restored[0] = restored; fb.restored_stride = W;
+    dhpsf_framebuf_sink(&fb, &sink);
+    assert_int_equal(dhpsf_set_runner(ctx, runner, opaque), DHPSF_OK);
+    assert_int_equal(dhpsf_frame_begin(ctx, h, &sink), DHPSF_OK);
+    for (y = 0; y < h && !e; y += band) {
+        dhpsf_band b;
+        memset(&b, 0, sizeof b);
+        b.width = W; b.rows = y + band > h ? h - y : band; b.planes = 1; b.type = DHPSF_SAMPLE_U8;
+        b.plane[0] = u8 + (size_t)y * W; b.pixel_stride = 1; b.row_stride = W;
+        e = dhpsf_push_rows(ctx, &b);
+    }
+    assert_int_equal(e, DHPSF_OK);
+    assert_int_equal(dhpsf_frame_end(ctx), DHPSF_OK);
+    assert_int_equal(fb.overflow, 0);
+    assert_true(tu_ws_canary_ok(&ws));
+    tu_ws_free(&ws);
+    free(u8);
+}
+
+/* With two workers or more, restoration rows wait for the next depth row
+ * and the rows below the frame may join the last one (stream.c): heights
+ * whose last inner tile ends at the frame's end and heights where it does
+ * not, a frame of one tile row, tiles taller than wide, every q and
+ * restore_q, band by band and whole, give the bytes of one worker. */
+static void test_pipeline_geometries(void **state)
+{
+    /* height, tile height and width (the last three: tiles twice as tall as
+     * wide, one tile row; twice as wide as tall) */
+    static const int heights[][3] = { { TILE, TILE, TILE }, { TILE + 5, TILE, TILE }, { 100, TILE, TILE },
+                                      { H - 8, TILE, TILE }, { H, TILE, TILE }, { H, 2 * TILE, TILE },
+                                      { 100, TILE, 2 * TILE }, { H, TILE, 2 * TILE } };
+    static const int qs[][2] = { { 2, 2 }, { 4, 4 }, { 4, 2 }, { 8, 8 }, { 8, 4 }, { 8, 2 } };
+    float *img = scene(1), *d1 = tu_image(W, H), *r1 = tu_image(W, H), *d2 = tu_image(W, H), *r2 = tu_image(W, H);
+    size_t hi, qi;
+    hostile h;
+    (void)state;
+    for (hi = 0; hi < sizeof heights / sizeof heights[0]; hi++)
+        for (qi = 0; qi < sizeof qs / sizeof qs[0]; qi++) {
+            const int ht = heights[hi][0], *th = heights[hi] + 1;
+            double sum = 0;
+            int i;
+            memset(r1, 0, sizeof(float) * W * H); memset(r2, 0, sizeof(float) * W * H);
+            geometry_frame(ht, th, qs[qi][0], qs[qi][1], 1, NULL, NULL, ht, img, d1, r1);
+            /* the depth jobs are dealt out by the workspace's worker count;
+             * jobs backwards and (no runner) forwards: a job reading what
+             * another of its batch writes differs one way or the other */
+            for (h.workers = 2; h.workers <= 3; h.workers++) {
+                h.fail = 0; h.batches = 0;
+                geometry_frame(ht, th, qs[qi][0], qs[qi][1], h.workers, hostile_run, &h, 7, img, d2, r2);
+                assert_true(h.batches > 0);
+                assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
+                assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
+                geometry_frame(ht, th, qs[qi][0], qs[qi][1], h.workers, NULL, NULL, ht, img, d2, r2);
+                assert_memory_equal(d1, d2, sizeof(float) * W * (size_t)ht);
+                assert_memory_equal(r1, r2, sizeof(float) * W * (size_t)ht);
+            }
+            /* a restored frame, not an empty one: near the input's mean */
+            for (i = 0; i < W * ht; i++) sum += r1[i];
+            assert_true(sum / (W * ht) > 20.0 && sum / (W * ht) < 235.0);
+        }
+    free(img); free(d1); free(r1); free(d2); free(r2);
+}
+
 static void test_runner_errors(void **state)
 {
     float *img = scene(1);
@@ -201,15 +289,52 @@ static void test_workspace_grows_with_workers(void **state)
 {
     tu_calib cal;
     dhpsf_config cfg = tu_config(W, TILE, 4);
-    size_t one, two, three;
+    size_t one, two, three, four, pipe, d1, d2, d3;
+    /* from two workers on, restoration rows run beside the next depth rows
+     * (stream.c): spare spectra for the columns of a row's last pass,
+     * ⌈restoration columns / passes⌉ of them with passes = ⌈T/S⌉, S =
+     * q/restore_q · T/q, (T/2 + 1)·T complex values each, and S input rows
+     * more */
+    const size_t cpx = 2 * sizeof(float);
+    size_t slots;
+    int rq;
     (void)state;
     tu_calib_default(&cal);
+    for (rq = 4; rq >= 2; rq /= 2) {
+        const int step = (4 / rq) * (TILE / 4), passes = (TILE + step - 1) / step;
+        tu_ws ws;
+        dhpsf_grid g;
+        dhpsf_ctx *ctx;
+        cfg.restore_q = rq;
+        cfg.workers = 1;
+        ctx = tu_ctx_new(&ws, &cfg, &cal.cal, NULL);
+        assert_non_null(ctx);
+        assert_int_equal(dhpsf_grid_for(ctx, H, &g), DHPSF_OK);
+        tu_ws_free(&ws);
+        slots = (size_t)((g.restore_cols + passes - 1) / passes);
+        /* at q = 4 a quarter of the columns (restore_q 4) or a half (2) */
+        assert_true(slots * (size_t)passes >= (size_t)g.restore_cols && slots < (size_t)g.restore_cols);
+        pipe = slots * (TILE / 2 + 1) * TILE * cpx + (size_t)step * W * sizeof(float);
+        cfg.workers = 1; one = dhpsf_workspace_size(&cfg, &cal.cal);
+        cfg.workers = 2; two = dhpsf_workspace_size(&cfg, &cal.cal);
+        cfg.workers = 3; three = dhpsf_workspace_size(&cfg, &cal.cal);
+        cfg.workers = 4; four = dhpsf_workspace_size(&cfg, &cal.cal);
+        assert_true(one > 0 && two > one);
+        /* one more worker costs the same scratch each time (up to the alignment of the arrays) */
+        assert_true(three > two && four - three <= three - two + 64 && three - two <= four - three + 64);
+        /* the second worker that plus the pipeline's buffers (and their slot
+         * records, the copy of the lobe pairs, alignment) */
+        assert_true(two - one >= three - two + pipe && two - one <= three - two + pipe + 64 * (slots + 8));
+    }
+    cfg.restore_q = 0;
     cfg.workers = 1; one = dhpsf_workspace_size(&cfg, &cal.cal);
-    cfg.workers = 2; two = dhpsf_workspace_size(&cfg, &cal.cal);
-    cfg.workers = 3; three = dhpsf_workspace_size(&cfg, &cal.cal);
-    assert_true(one > 0 && two > one);
-    /* one more worker costs the same scratch each time (up to the alignment of the arrays) */
-    assert_true(three > two && three - two <= two - one + 64 && two - one <= three - two + 64);
+    /* without restoration no pipeline: every worker costs the same */
+    cfg.depth_only = 1;
+    cfg.workers = 1; d1 = dhpsf_workspace_size(&cfg, &cal.cal);
+    cfg.workers = 2; d2 = dhpsf_workspace_size(&cfg, &cal.cal);
+    cfg.workers = 3; d3 = dhpsf_workspace_size(&cfg, &cal.cal);
+    assert_true(d1 > 0 && d2 > d1 && d3 - d2 <= d2 - d1 + 64 && d2 - d1 <= d3 - d2 + 64);
+    cfg.depth_only = 0;
     cfg.workers = 0;
     assert_int_equal(dhpsf_workspace_size(&cfg, &cal.cal), one);
     cfg.workers = DHPSF_MAX_WORKERS + 1;
@@ -225,6 +350,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_grey_bit_identical),
         cmocka_unit_test(test_rgb_bit_identical),
+        cmocka_unit_test(test_pipeline_geometries),
         cmocka_unit_test(test_runner_errors),
         cmocka_unit_test(test_workspace_grows_with_workers),
     };
