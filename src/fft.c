@@ -6,6 +6,7 @@
 #include "_kiss_fft_guts.h"
 #include "fft.h"
 #include "fixmath.h"
+#include "kiss_plan.h"
 
 typedef char dhpsf_cpx_matches_kiss[(sizeof(dhpsf_cpx) == sizeof(kiss_fft_cpx)) ? 1 : -1];
 
@@ -24,7 +25,6 @@ static size_t align16(size_t v) { return (v + 15u) & ~(size_t)15u; }
  * The real-FFT state mirrors struct kiss_fftr_state of KissFFT 131
  * (kiss_fftr.c, pinned by scripts/kissfft.pin); tests/platform/kissplan.c compares
  * these plans with KissFFT's. */
-struct dhpsf_kfr_state { kiss_fft_cfg substate; kiss_fft_cpx *tmpbuf; kiss_fft_cpx *super_twiddles; };
 
 static kiss_fft_cpx q31_of_angle(uint32_t bam)
 {
@@ -86,7 +86,24 @@ static void *plan_r(int nfft, int inverse, void *mem, size_t *len)
 #define PLAN_C(n, inv, mem, len) ((void *)kiss_fft_alloc((n), (inv), (mem), (len)))
 #endif
 
-#if !DHPSF_FFT_VEC
+#if DHPSF_FFT_VEC_Q31
+/* the fixed build has one vector variant (fft_vec_neon_q31.c or
+ * fft_vec_gen_q31.c) */
+const struct dhpsf_fft_vec_ops *dhpsf_fft2_vec_variant(int i)
+{
+    return i == 0 ? &dhpsf_fft_vec_q31 : NULL;
+}
+
+size_t dhpsf_fft2_vec_bytes(int m, int n) { return dhpsf_fft_vec_q31.bytes(m, n); }
+
+void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem)
+{
+    f->vops = &dhpsf_fft_vec_q31;
+    f->vops->init(f, mem);
+}
+#endif
+
+#if !DHPSF_FFT_ANYVEC
 const struct dhpsf_fft_vec_ops *dhpsf_fft2_vec_variant(int i)
 {
     (void)i;
@@ -102,7 +119,7 @@ size_t dhpsf_fft2_plan_bytes(int m, int n)
     PLAN_R(n, 1, NULL, &b);
     PLAN_C(m, 0, NULL, &c);
     PLAN_C(m, 1, NULL, &d);
-#if DHPSF_FFT_VEC
+#if DHPSF_FFT_ANYVEC
     return align16(a) + align16(b) + align16(c) + align16(d) + align16(dhpsf_fft2_vec_bytes(m, n));
 #else
     return align16(a) + align16(b) + align16(c) + align16(d);
@@ -128,7 +145,7 @@ int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes)
     }
     f->vec = NULL;
     f->vops = NULL;
-#if DHPSF_FFT_VEC
+#if DHPSF_FFT_ANYVEC
     dhpsf_fft2_vec_init(f, p);
 #endif
     return 0;
@@ -137,7 +154,7 @@ int dhpsf_fft2_init(dhpsf_fft2 *f, int m, int n, void *mem, size_t bytes)
 void dhpsf_fft2_forward(const dhpsf_fft2 *f, const dhpsf_s *tile, dhpsf_cpx *rowspec, dhpsf_cpx *spec)
 {
     int r, c;
-#if DHPSF_FFT_VEC
+#if DHPSF_FFT_ANYVEC
     if (f->vec) { f->vops->forward(f, tile, spec); return; }
 #endif
     for (r = 0; r < f->m; r++)
@@ -151,7 +168,7 @@ void dhpsf_fft2_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *r
 {
     int r, c;
     const int m = f->m, nh = f->nh;
-#if DHPSF_FFT_VEC
+#if DHPSF_FFT_ANYVEC
     if (f->vec) { f->vops->inverse(f, spec, tile); return; }
 #endif
     for (c = 0; c < nh; c++) {
@@ -183,7 +200,7 @@ void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r
     const int m = f->m, n = f->n, nh = f->nh, w = 2 * r + 1;
     kiss_fft_cpx *in = (kiss_fft_cpx *)colbuf, *z = (kiss_fft_cpx *)colbuf + m;
     int c, k, v, u;
-#if DHPSF_FFT_VEC
+#if DHPSF_FFT_ANYVEC
     if (f->vec) { f->vops->inverse_sym_partial(f, L, r, out); return; }
 #endif
     for (c = 0; c < nh; c += 2) {

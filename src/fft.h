@@ -26,6 +26,18 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
 #else
 #define DHPSF_FFT_VEC 0
 #endif
+/* The fixed build's vectorised transforms (fft_vec_q31_tmpl.h): the same
+ * operations as KissFFT's FIXED_POINT=32 code, lane by lane, so the results
+ * are KissFFT's bit for bit. NEON on aarch64 (fft_vec_neon_q31.c); a generic
+ * GCC-vector build of the same template on x86-64 (fft_vec_gen_q31.c).
+ * DHPSF_NO_VEC keeps KissFFT. */
+#if DHPSF_FIXED && !defined(DHPSF_NO_VEC) && (defined(__GNUC__) || defined(__clang__)) && \
+    (defined(__aarch64__) || defined(__x86_64__))
+#define DHPSF_FFT_VEC_Q31 1
+#else
+#define DHPSF_FFT_VEC_Q31 0
+#endif
+#define DHPSF_FFT_ANYVEC (DHPSF_FFT_VEC || DHPSF_FFT_VEC_Q31)
 /* An 8-lane AVX variant besides, picked at run time (x86-64 only). */
 #if DHPSF_FFT_VEC && defined(__x86_64__) && !defined(DHPSF_NO_AVX)
 #define DHPSF_FFT_AVX 1
@@ -94,21 +106,30 @@ void dhpsf_fft2_inverse(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_cpx *r
 void dhpsf_fft2_inverse_sym_partial(const dhpsf_fft2 *f, const dhpsf_s *L, int r,
                                     dhpsf_cpx *colbuf, dhpsf_cpx *rows, dhpsf_s *rowout, dhpsf_s *out);
 
-#if DHPSF_FFT_VEC
-/* fft_vec_tmpl.h: the same three transforms, `lanes` at a time. */
+#if DHPSF_FFT_ANYVEC
+/* fft_vec_tmpl.h (float) and fft_vec_q31_tmpl.h (fixed): the same three
+ * transforms, `lanes` at a time. */
 typedef struct dhpsf_fft_vec_ops {
     int lanes;
     size_t (*bytes)(int m, int n);
     void (*init)(dhpsf_fft2 *f, void *mem);
-    void (*forward)(const dhpsf_fft2 *f, const float *tile, dhpsf_cpx *spec);
-    void (*inverse)(const dhpsf_fft2 *f, const dhpsf_cpx *spec, float *tile);
-    void (*inverse_sym_partial)(const dhpsf_fft2 *f, const float *L, int r, float *out);
+    void (*forward)(const dhpsf_fft2 *f, const dhpsf_s *tile, dhpsf_cpx *spec);
+    void (*inverse)(const dhpsf_fft2 *f, const dhpsf_cpx *spec, dhpsf_s *tile);
+    void (*inverse_sym_partial)(const dhpsf_fft2 *f, const dhpsf_s *L, int r, dhpsf_s *out);
 } dhpsf_fft_vec_ops;
+#endif
+#if DHPSF_FFT_VEC
 extern const dhpsf_fft_vec_ops dhpsf_fft_vec_v4;
 #if DHPSF_FFT_AVX
 extern const dhpsf_fft_vec_ops dhpsf_fft_vec_v8;
 #endif
-/* fft_vec_f32.c: work-area bytes of the widest variant; picks the variant. */
+#endif
+#if DHPSF_FFT_VEC_Q31
+extern const dhpsf_fft_vec_ops dhpsf_fft_vec_q31;
+#endif
+#if DHPSF_FFT_ANYVEC
+/* fft_vec_f32.c / the fixed build's file: work-area bytes of the widest
+ * variant; picks the variant. */
 size_t dhpsf_fft2_vec_bytes(int m, int n);
 void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem);
 #endif

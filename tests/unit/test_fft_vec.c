@@ -131,8 +131,8 @@ static void test_shapes(void **state)
     dhpsf_fft2 f;
     static char mem[1 << 16];
     (void)state;
+    if (tu_fixed()) return;   /* the fixed build's vector transforms: test_fft_q31 */
     assert_null(dhpsf_fft2_vec_variant(0));
-    if (tu_fixed()) return;
     assert_int_equal(dhpsf_fft2_init(&f, 32, 32, mem + 16 - (uintptr_t)mem % 16, sizeof mem - 16), 0);
     assert_null(f.vec);
     print_message("no vector transforms in this build (%s): KissFFT only\n", dhpsf_arithmetic());
