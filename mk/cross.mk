@@ -133,3 +133,30 @@ check-cross-fixed-golden:
 # the host's own build of the selected tests (native, same runner)
 check-cross-host: $(CROSS_TESTS:%=$(B)/tests/%)
 	@sh scripts/run-cross.sh x86-64 native - $(B)/logs $^
+
+# ------------------------------------------- aarch64 instruction counts
+#   make bench-aarch64   executed aarch64 instructions per tile of make bench's workload
+#                        (tools/frames: 1024², M = 256, q = 4, depth + restore, one worker)
+#                        for the float and the fixed build, counted under qemu-aarch64 by a
+#                        TCG plugin (tools/qemu-insn), and their ratio (docs/performance.md)
+.PHONY: bench-aarch64
+BENCH_A64_TRIPLE := $(CROSS_TRIPLE_aarch64)
+BENCH_A64_PLUGIN := $(B)/tools/qemu-insn/insncount.so
+BENCH_A64_CFLAGS = $(CROSS_CFLAGS) -std=c99 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -Iinclude
+
+$(BENCH_A64_PLUGIN): tools/qemu-insn/insncount.c
+	@mkdir -p $(@D)
+	$(CC) -O2 -std=c99 -Wall -Wextra -Werror -shared -fPIC -o $@ $<
+
+# the fixed library through the fixed build's own cross rules (B=$(B)/fixed)
+$(B)/fixed/cross-aarch64-fixed/libdhpsf.a: FORCE-cross $(KISSFFT_DIR)/kiss_fft.c | check-cross-deps
+	@$(MAKE) --no-print-directory FIXED=1 B=$(B)/fixed $@
+
+$(B)/cross-aarch64$(CROSS_FIXED)/dhpsf-frames: tools/frames/dhpsf-frames.c $(B)/cross-aarch64$(CROSS_FIXED)/libdhpsf.a
+	$(BENCH_A64_TRIPLE)-gcc $(BENCH_A64_CFLAGS) $(CROSS_LDFLAGS) -o $@ $< $(B)/cross-aarch64$(CROSS_FIXED)/libdhpsf.a -lm
+$(B)/fixed/cross-aarch64-fixed/dhpsf-frames: tools/frames/dhpsf-frames.c $(B)/fixed/cross-aarch64-fixed/libdhpsf.a
+	$(BENCH_A64_TRIPLE)-gcc $(BENCH_A64_CFLAGS) $(CROSS_LDFLAGS) -o $@ $< $(B)/fixed/cross-aarch64-fixed/libdhpsf.a -lm
+
+bench-aarch64: check-cross-deps $(BENCH_A64_PLUGIN) $(B)/cross-aarch64/dhpsf-frames $(B)/fixed/cross-aarch64-fixed/dhpsf-frames
+	@sh scripts/bench-aarch64.sh $(CROSS_QEMU_aarch64) $(BENCH_A64_PLUGIN) $(B)/cross-aarch64/dhpsf-frames \
+	    $(B)/fixed/cross-aarch64-fixed/dhpsf-frames
