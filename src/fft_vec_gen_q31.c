@@ -12,6 +12,17 @@
 #include "kiss_plan.h"
 
 #if DHPSF_FFT_VEC_Q31 && !defined(__aarch64__)
+#if defined(__x86_64__)
+/* SSE4.1's PMULDQ is the signed 32×32→64 multiply; without it (SSE2) the
+ * compiler builds each from unsigned ones and the transform costs more
+ * than KissFFT's scalar one. fft.c uses this variant only where the CPU has
+ * SSE4.1. */
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("sse4.1"))), apply_to = function)
+#else
+#pragma GCC target("sse4.1")
+#endif
+#endif
 #define V 4
 #define VEC(name) name##_q31
 typedef int32_t vi __attribute__((vector_size(V * sizeof(int32_t))));
@@ -37,6 +48,9 @@ static inline __attribute__((always_inline)) vi q_hsum(vi a, vi b) { return (a >
 static inline __attribute__((always_inline)) vi q_hdiff(vi a, vi b) { return (a >> 1) - (b >> 1) - (~a & b & 1); }
 
 #include "fft_vec_q31_tmpl.h"
+#if defined(__x86_64__) && defined(__clang__)
+#pragma clang attribute pop
+#endif
 #else
 /* ISO C wants a declaration in every translation unit */
 typedef int dhpsf_fft_vec_gen_unused;
