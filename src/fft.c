@@ -87,10 +87,14 @@ static void *plan_r(int nfft, int inverse, void *mem, size_t *len)
 #endif
 
 #if DHPSF_FFT_VEC_Q31
-/* the fixed build has one vector variant (fft_vec_neon_q31.c or
- * fft_vec_gen_q31.c) */
+/* The fixed build's one vector variant (fft_vec_neon_q31.c; on x86-64
+ * fft_vec_sse41_q31.c, where the CPU has SSE4.1, else none: KissFFT). */
 const struct dhpsf_fft_vec_ops *dhpsf_fft2_vec_variant(int i)
 {
+#if defined(__x86_64__)
+    __builtin_cpu_init();
+    if (!__builtin_cpu_supports("sse4.1")) return NULL;
+#endif
     return i == 0 ? &dhpsf_fft_vec_q31 : NULL;
 }
 
@@ -98,8 +102,8 @@ size_t dhpsf_fft2_vec_bytes(int m, int n) { return dhpsf_fft_vec_q31.bytes(m, n)
 
 void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem)
 {
-    f->vops = &dhpsf_fft_vec_q31;
-    f->vops->init(f, mem);
+    f->vops = dhpsf_fft2_vec_variant(0);
+    if (f->vops) f->vops->init(f, mem);
 }
 #endif
 

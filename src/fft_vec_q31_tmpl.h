@@ -1,5 +1,5 @@
 /* Body of the fixed build's vectorised transforms (fft.h), included by a
- * thin per-ISA file (fft_vec_neon_q31.c, fft_vec_gen_q31.c) that defines
+ * thin per-ISA file (fft_vec_neon_q31.c, fft_vec_sse41_q31.c) that defines
  * V (4), VEC(name), the vector type vi (V int32 lanes, GCC vector
  * semantics for + - >> and [] ) and four primitives:
  *   vi   q_mulc(vi x, int32_t c)      KissFFT's sround(x·c): (x·c + 2^30) >> 31

@@ -9,8 +9,9 @@
 /* Leading zeros of a non-zero value. */
 int dhpsf_clz64(uint64_t x);
 
-/* log2(x) in Q24 for x >= 1 (0 for x = 0); |error| < 2e-7 (one Q24 step is
- * 6e-8): exponent by CLZ, mantissa by a degree-8 polynomial. */
+/* log2(x) in Q24 for x >= 1 (0 for x = 0); |error| < 1e-7 (one Q24 step is
+ * 6e-8; 8.6e-8 measured, tests/unit/test_fixmath.c): exponent by CLZ,
+ * mantissa by a 64-segment quadratic table. */
 int32_t dhpsf_log2_q24(uint64_t x);
 
 /* 2^(-t) in Q30 for t in Q16, t >= 0; error < 4e-9 relative. */

@@ -1,5 +1,5 @@
 /* The fixed build's vectorised transforms (src/fft_vec_q31_tmpl.h: NEON on
- * aarch64, GCC vectors on x86-64) against the scalar KissFFT Q31 path they
+ * aarch64, SSE4.1 on x86-64) against the scalar KissFFT Q31 path they
  * replace: forward 2-D, inverse 2-D and the partial cepstrum inverse on
  * every shape class, random and full-scale data. They are built to do
  * KissFFT's operations lane by lane, so the bound is bit for bit (maximum

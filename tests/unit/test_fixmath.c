@@ -1,6 +1,8 @@
 /* Integer helpers of the fixed build that the golden vectors do not pin on
  * their own: the Newton reciprocal that replaced the Wiener gain's 64-bit
- * division (fixmath.c), against the exact quotient it stands for. */
+ * division (fixmath.c), against the exact quotient it stands for; the table
+ * log2 against libm's, over every segment of its table and the whole range. */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -63,11 +65,47 @@ static void test_gain_matches_division(void **state)
     }
 }
 
+/* |log2_q24(x)/2^24 − log2 x| < 1e-7 (fixmath.h); the worst is printed */
+static void check_log2(uint64_t x, double *worst)
+{
+    const double e = fabs((double)dhpsf_log2_q24(x) / 16777216.0 - log2((double)x));
+    if (e > *worst) *worst = e;
+}
+
+static void test_log2_q24(void **state)
+{
+    tu_rng g;
+    double worst = 0;
+    uint64_t k;
+    int i;
+    (void)state;
+    assert_int_equal(dhpsf_log2_q24(0), 0);
+    /* every segment densely, at a large exponent (all mantissa bits live) */
+    for (k = 0; k < ((uint64_t)1 << 20); k++) check_log2(((uint64_t)1 << 52) + (k << 32) + (k & 0xffff), &worst);
+    for (i = 0; i < 64; i++) {
+        check_log2((uint64_t)1 << i, &worst);
+        if (i > 0) check_log2(((uint64_t)1 << i) - 1 + ((uint64_t)1 << i), &worst);
+    }
+    check_log2(UINT64_MAX, &worst);
+    check_log2(3, &worst);
+    tu_rng_seed(&g, 11);
+    for (i = 0; i < 200000; i++) check_log2((tu_rng_u64(&g) >> (tu_rng_u64(&g) % 64)) | 1, &worst);
+    print_message("log2_q24: worst absolute error %.3g (%.2f Q24 steps; bound 1e-7)\n", worst, worst * 16777216.0);
+    assert_true(worst < 1e-7);
+    /* monotone: no step down between neighbours (the segments join) */
+    for (k = 1; k < 4096; k++) assert_true(dhpsf_log2_q24(k + 1) >= dhpsf_log2_q24(k));
+    for (k = 0; k < ((uint64_t)1 << 16); k++) {
+        const uint64_t x = ((uint64_t)1 << 40) + (k << 24) - 1;
+        assert_true(dhpsf_log2_q24(x + 1) >= dhpsf_log2_q24(x));
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_recip_q30),
         cmocka_unit_test(test_gain_matches_division),
+        cmocka_unit_test(test_log2_q24),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
