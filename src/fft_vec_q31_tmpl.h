@@ -94,6 +94,11 @@ static int cfft(const struct kiss_fft_state *st, vi *xr, vi *xi, vi *yr, vi *yi)
     const int N = st->nfft, inv = st->inverse;
     const kiss_fft_cpx *tw = st->twiddles;
     int radix[MAXFACTORS], nst = 0, i, l = 1, in_y = 0;
+    /* tw[0] is (2^31 − 1, 0), and sround(x·(2^31 − 1)) = x for |x| < 2^30,
+     * which every value after C_FIXDIV by 2 or 4 is: KissFFT's product by
+     * the first twiddle changes nothing, so it is skipped (k = 0: the whole
+     * first stage). Checked, not assumed, on the plan's own table. */
+    const int unit0 = tw[0].r == INT32_MAX && tw[0].i == 0;
     do radix[nst] = st->factors[2 * nst]; while (st->factors[2 * nst++ + 1] > 1);
     for (i = nst - 1; i >= 0; i--) {
         const int p = radix[i], lp = l * p, sp = N / lp;   /* sp: kf_work's fstride */
@@ -112,9 +117,13 @@ static int cfft(const struct kiss_fft_state *st, vi *xr, vi *xi, vi *yr, vi *yi)
                     const vi f3r = DIV4(ar[a + 3 * st1]), f3i = DIV4(ai[a + 3 * st1]);
                     vi s0r, s0i, s1r, s1i, s2r, s2i;
                     vi s5r, s5i, ur, ui, s3r, s3i, s4r, s4i;
-                    q_cmul(f1r, f1i, w1.r, w1.i, &s0r, &s0i);
-                    q_cmul(f2r, f2i, w2.r, w2.i, &s1r, &s1i);
-                    q_cmul(f3r, f3i, w3.r, w3.i, &s2r, &s2i);
+                    if (k == 0 && unit0) {
+                        s0r = f1r; s0i = f1i; s1r = f2r; s1i = f2i; s2r = f3r; s2i = f3i;
+                    } else {
+                        q_cmul(f1r, f1i, w1.r, w1.i, &s0r, &s0i);
+                        q_cmul(f2r, f2i, w2.r, w2.i, &s1r, &s1i);
+                        q_cmul(f3r, f3i, w3.r, w3.i, &s2r, &s2i);
+                    }
                     s5r = f0r - s1r; s5i = f0i - s1i;
                     ur = f0r + s1r; ui = f0i + s1i;
                     s3r = s0r + s2r; s3i = s0i + s2i;
@@ -138,8 +147,8 @@ static int cfft(const struct kiss_fft_state *st, vi *xr, vi *xi, vi *yr, vi *yi)
                     const size_t a = (size_t)q * l + k, o = (size_t)q * lp + k;
                     const vi f0r = DIV2(xr[a]), f0i = DIV2(xi[a]);
                     const vi f1r = DIV2(xr[a + st1]), f1i = DIV2(xi[a + st1]);
-                    vi tr, ti;
-                    q_cmul(f1r, f1i, w.r, w.i, &tr, &ti);
+                    vi tr = f1r, ti = f1i;
+                    if (k != 0 || !unit0) q_cmul(f1r, f1i, w.r, w.i, &tr, &ti);
                     yr[o + l] = f0r - tr; yi[o + l] = f0i - ti;
                     yr[o] = f0r + tr; yi[o] = f0i + ti;
                 }
