@@ -87,6 +87,68 @@ static void vec_init(dhpsf_fft2 *f, void *mem) { f->vec = mem; }
 
 static void get(const dhpsf_fft2 *f, vplan *p) { vplan_carve(p, (char *)f->vec, f->m, f->n); }
 
+/* One kf_bfly4: inputs at x[a + t·st1] (t = 0..3), outputs at y[o + u·l],
+ * twiddles w[0..2]. inv is a constant at every call, so each loop below is
+ * branch-free. (The plans' tw[0] is (2^31 − 1, 12), the CORDIC's, not
+ * KissFFT's exact (2^31 − 1, 0): its product is not the identity, so no
+ * butterfly skips it.) */
+INLINE void bf4(const vi *xr, const vi *xi, vi *yr, vi *yi, size_t a, size_t o, size_t st1, size_t l,
+                const kiss_fft_cpx *w, int inv)
+{
+    const vi f0r = DIV4(xr[a]), f0i = DIV4(xi[a]);
+    const vi f1r = DIV4(xr[a + st1]), f1i = DIV4(xi[a + st1]);
+    const vi f2r = DIV4(xr[a + 2 * st1]), f2i = DIV4(xi[a + 2 * st1]);
+    const vi f3r = DIV4(xr[a + 3 * st1]), f3i = DIV4(xi[a + 3 * st1]);
+    vi s0r, s0i, s1r, s1i, s2r, s2i, s5r, s5i, ur, ui, s3r, s3i, s4r, s4i;
+    q_cmul(f1r, f1i, w[0].r, w[0].i, &s0r, &s0i);
+    q_cmul(f2r, f2i, w[1].r, w[1].i, &s1r, &s1i);
+    q_cmul(f3r, f3i, w[2].r, w[2].i, &s2r, &s2i);
+    s5r = f0r - s1r; s5i = f0i - s1i;
+    ur = f0r + s1r; ui = f0i + s1i;
+    s3r = s0r + s2r; s3i = s0i + s2i;
+    s4r = s0r - s2r; s4i = s0i - s2i;
+    yr[o] = ur + s3r; yi[o] = ui + s3i;
+    yr[o + 2 * l] = ur - s3r; yi[o + 2 * l] = ui - s3i;
+    if (inv) {
+        yr[o + l] = s5r - s4i; yi[o + l] = s5i + s4r;
+        yr[o + 3 * l] = s5r + s4i; yi[o + 3 * l] = s5i - s4r;
+    } else {
+        yr[o + l] = s5r + s4i; yi[o + l] = s5i - s4r;
+        yr[o + 3 * l] = s5r - s4i; yi[o + 3 * l] = s5i + s4r;
+    }
+}
+
+/* One radix-4 stage, sub-length l, sp sub-transforms (kf_work's fstride):
+ * Y[q·4l + k + u·l] from X[(q + sp·t)·l + k], twiddles tw[t·k·sp]. */
+INLINE void stage4(const vi *xr, const vi *xi, vi *yr, vi *yi, const kiss_fft_cpx *tw, size_t l, size_t sp, int inv)
+{
+    const size_t st1 = sp * l;
+    size_t k, q;
+    for (k = 0; k < l; k++) {
+        const kiss_fft_cpx w[3] = { tw[k * sp], tw[2 * k * sp], tw[3 * k * sp] };
+        for (q = 0; q < sp; q++) bf4(xr, xi, yr, yi, q * l + k, q * 4 * l + k, st1, l, w, inv);
+    }
+}
+
+/* kf_bfly2 likewise (the innermost stage of an odd power of two) */
+static void stage2(const vi *xr, const vi *xi, vi *yr, vi *yi, const kiss_fft_cpx *tw, size_t l, size_t sp)
+{
+    const size_t st1 = sp * l;
+    size_t k, q;
+    for (k = 0; k < l; k++) {
+        const kiss_fft_cpx w = tw[k * sp];
+        for (q = 0; q < sp; q++) {
+            const size_t a = q * l + k, o = q * 2 * l + k;
+            const vi f0r = DIV2(xr[a]), f0i = DIV2(xi[a]);
+            const vi f1r = DIV2(xr[a + st1]), f1i = DIV2(xi[a + st1]);
+            vi tr, ti;
+            q_cmul(f1r, f1i, w.r, w.i, &tr, &ti);
+            yr[o + l] = f0r - tr; yi[o + l] = f0i - ti;
+            yr[o] = f0r + tr; yi[o] = f0i + ti;
+        }
+    }
+}
+
 /* KissFFT's kiss_fft of plan st on V signals (x: re, im; y: work). Returns 1
  * when the result ended in y, 0 in x. */
 static int cfft(const struct kiss_fft_state *st, vi *xr, vi *xi, vi *yr, vi *yi)
@@ -94,65 +156,14 @@ static int cfft(const struct kiss_fft_state *st, vi *xr, vi *xi, vi *yr, vi *yi)
     const int N = st->nfft, inv = st->inverse;
     const kiss_fft_cpx *tw = st->twiddles;
     int radix[MAXFACTORS], nst = 0, i, l = 1, in_y = 0;
-    /* tw[0] is (2^31 − 1, 0), and sround(x·(2^31 − 1)) = x for |x| < 2^30,
-     * which every value after C_FIXDIV by 2 or 4 is: KissFFT's product by
-     * the first twiddle changes nothing, so it is skipped (k = 0: the whole
-     * first stage). Checked, not assumed, on the plan's own table. */
-    const int unit0 = tw[0].r == INT32_MAX && tw[0].i == 0;
     do radix[nst] = st->factors[2 * nst]; while (st->factors[2 * nst++ + 1] > 1);
     for (i = nst - 1; i >= 0; i--) {
         const int p = radix[i], lp = l * p, sp = N / lp;   /* sp: kf_work's fstride */
-        int k, q;
         if (p == 4) {
-            for (k = 0; k < l; k++) {
-                const kiss_fft_cpx w1 = tw[k * sp], w2 = tw[2 * k * sp], w3 = tw[3 * k * sp];
-                const vi *ar = xr + k, *ai = xi + k;
-                const size_t st1 = (size_t)sp * l;      /* from sub-transform t to t + 1 */
-                vi *o0r = yr + k, *o0i = yi + k;
-                for (q = 0; q < sp; q++) {
-                    const size_t a = (size_t)q * l, o = (size_t)q * lp;
-                    const vi f0r = DIV4(ar[a]), f0i = DIV4(ai[a]);
-                    const vi f1r = DIV4(ar[a + st1]), f1i = DIV4(ai[a + st1]);
-                    const vi f2r = DIV4(ar[a + 2 * st1]), f2i = DIV4(ai[a + 2 * st1]);
-                    const vi f3r = DIV4(ar[a + 3 * st1]), f3i = DIV4(ai[a + 3 * st1]);
-                    vi s0r, s0i, s1r, s1i, s2r, s2i;
-                    vi s5r, s5i, ur, ui, s3r, s3i, s4r, s4i;
-                    if (k == 0 && unit0) {
-                        s0r = f1r; s0i = f1i; s1r = f2r; s1i = f2i; s2r = f3r; s2i = f3i;
-                    } else {
-                        q_cmul(f1r, f1i, w1.r, w1.i, &s0r, &s0i);
-                        q_cmul(f2r, f2i, w2.r, w2.i, &s1r, &s1i);
-                        q_cmul(f3r, f3i, w3.r, w3.i, &s2r, &s2i);
-                    }
-                    s5r = f0r - s1r; s5i = f0i - s1i;
-                    ur = f0r + s1r; ui = f0i + s1i;
-                    s3r = s0r + s2r; s3i = s0i + s2i;
-                    s4r = s0r - s2r; s4i = s0i - s2i;
-                    o0r[o] = ur + s3r; o0i[o] = ui + s3i;
-                    o0r[o + 2 * (size_t)l] = ur - s3r; o0i[o + 2 * (size_t)l] = ui - s3i;
-                    if (inv) {
-                        o0r[o + l] = s5r - s4i; o0i[o + l] = s5i + s4r;
-                        o0r[o + 3 * (size_t)l] = s5r + s4i; o0i[o + 3 * (size_t)l] = s5i - s4r;
-                    } else {
-                        o0r[o + l] = s5r + s4i; o0i[o + l] = s5i - s4r;
-                        o0r[o + 3 * (size_t)l] = s5r - s4i; o0i[o + 3 * (size_t)l] = s5i + s4r;
-                    }
-                }
-            }
+            if (inv) stage4(xr, xi, yr, yi, tw, (size_t)l, (size_t)sp, 1);
+            else stage4(xr, xi, yr, yi, tw, (size_t)l, (size_t)sp, 0);
         } else {   /* p == 2 (the plans factor powers of two into 4s and one 2) */
-            for (k = 0; k < l; k++) {
-                const kiss_fft_cpx w = tw[k * sp];
-                const size_t st1 = (size_t)sp * l;
-                for (q = 0; q < sp; q++) {
-                    const size_t a = (size_t)q * l + k, o = (size_t)q * lp + k;
-                    const vi f0r = DIV2(xr[a]), f0i = DIV2(xi[a]);
-                    const vi f1r = DIV2(xr[a + st1]), f1i = DIV2(xi[a + st1]);
-                    vi tr = f1r, ti = f1i;
-                    if (k != 0 || !unit0) q_cmul(f1r, f1i, w.r, w.i, &tr, &ti);
-                    yr[o + l] = f0r - tr; yi[o + l] = f0i - ti;
-                    yr[o] = f0r + tr; yi[o] = f0i + ti;
-                }
-            }
+            stage2(xr, xi, yr, yi, tw, (size_t)l, (size_t)sp);
         }
         { vi *t = xr; xr = yr; yr = t; t = xi; xi = yi; yi = t; }
         in_y = !in_y;
