@@ -4,29 +4,12 @@
  * points, CORDIC angles atan(2^-i)/(2π)·2^32, gain Π 1/√(1+2^-2i). */
 #include "fixmath.h"
 
-int dhpsf_clz64(uint64_t x)
-{
-#if defined(__GNUC__) || defined(__clang__)
-    /* one instruction (CLZ, LZCNT/BSR) where the target has it */
-    return __builtin_clzll(x);
-#else
-    int n = 0;
-    if (!(x >> 32)) { n += 32; x <<= 32; }
-    if (!(x >> 48)) { n += 16; x <<= 16; }
-    if (!(x >> 56)) { n += 8; x <<= 8; }
-    if (!(x >> 60)) { n += 4; x <<= 4; }
-    if (!(x >> 62)) { n += 2; x <<= 2; }
-    if (!(x >> 63)) { n += 1; }
-    return n;
-#endif
-}
-
-/* log2(1 + t), t in [0, 1), in 64 segments of t: a quadratic in the
- * segment's own s in [0, 1) each, near-minimax (Chebyshev nodes, centred
- * error). Two multiplies a call where the degree-8 polynomial over the whole
- * octave took eight, for a smaller error; 768 bytes. */
-/* tools/fixmath/log2_table.py 64: c0 Q30, c1 Q36, c2 Q42 */
-static const int32_t LOG2_TAB[64][3] = {
+/* log2(1 + t), t in [0, 1), in 64 segments of t (fixmath.h
+ * dhpsf_log2_q24): a quadratic in the segment's own s in [0, 1) each,
+ * near-minimax (Chebyshev nodes, centred error), c0 Q30, c1 Q36, c2 Q42. Two
+ * multiplies a call where the degree-8 polynomial over the whole octave took
+ * eight, for a smaller error; 768 bytes. */
+const int32_t dhpsf_log2_tab[64][3] = {
     { 60, 1549012277, -762596344 }, { 24017314, 1525183398, -739488205 },
     { 47667878, 1502076515, -717414711 }, { 70962781, 1479659304, -696315001 },
     { 93912561, 1457901344, -676132630 }, { 116527296, 1436773977, -656815180 },
@@ -61,23 +44,6 @@ static const int32_t LOG2_TAB[64][3] = {
     { 1049346336, 786826091, -198255779 }, { 1061592107, 780630752, -195158062 },
 };
 /* max |error| 8.64e-08 (1.45 Q24 steps) over 1248581 inputs */
-
-int32_t dhpsf_log2_q24(uint64_t x)
-{
-    int lz, e;
-    uint64_t u;
-    int64_t p, s;
-    const int32_t *c;
-    if (x == 0) return 0;
-    lz = dhpsf_clz64(x);
-    e = 63 - lz;                                   /* integer part */
-    u = (x << lz) << 1;                            /* t = u·2^-64, the bits below the leading one */
-    c = LOG2_TAB[u >> 58];
-    s = (int64_t)((u >> 27) & 0x7fffffffu);        /* s in the segment, Q31 */
-    p = ((int64_t)c[2] * s) >> 31;                 /* Q42 */
-    p = ((p >> 6) + c[1]) * s >> 31;               /* Q36 */
-    return (int32_t)(((int64_t)e << 24) + ((c[0] + (p >> 6) + 32) >> 6));
-}
 
 /* 2^-t − 1, t in [0, 1) Q30: c1·t + ... + c6·t^6. */
 static const int32_t EXP2_POLY[6] = { -744261006, 257939207, -59584173, 10288817, -1372013, 118259 };
