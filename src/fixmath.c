@@ -1,6 +1,7 @@
 /* Integer elementary functions (see fixmath.h). Constants were computed
  * once with Python's math module: the log2 table by
- * tools/fixmath/log2_table.py, the exp2 polynomial by least squares on 2001
+ * tools/fixmath/log2_table.py, the reciprocal's seeds by
+ * tools/fixmath/recip_seed.py, the exp2 polynomial by least squares on 2001
  * points, CORDIC angles atan(2^-i)/(2π)·2^32, gain Π 1/√(1+2^-2i). */
 #include "fixmath.h"
 
@@ -44,6 +45,24 @@ const int32_t dhpsf_log2_tab[64][3] = {
     { 1049346336, 786826091, -198255779 }, { 1061592107, 780630752, -195158062 },
 };
 /* max |error| 8.64e-08 (1.45 Q24 steps) over 1248581 inputs */
+
+/* The reciprocal's seeds (fixmath.h dhpsf_recip_q30): 2/(a + b) of each
+ * of 128 intervals of [1/2, 1), the best constant there. */
+/* tools/fixmath/recip_seed.py: (y0 - 2^30) >> 15 */
+const uint16_t dhpsf_recip_seed[128] = {
+    32513, 32009, 31513, 31024, 30542, 30068, 29601, 29141, 28687, 28240, 27800, 27365,
+    26937, 26515, 26099, 25689, 25285, 24886, 24492, 24104, 23721, 23343, 22970, 22602,
+    22239, 21881, 21527, 21178, 20833, 20493, 20157, 19825, 19497, 19174, 18854, 18538,
+    18227, 17918, 17614, 17313, 17016, 16722, 16432, 16145, 15862, 15581, 15304, 15030,
+    14760, 14492, 14227, 13965, 13706, 13450, 13197, 12946, 12699, 12454, 12211, 11971,
+    11734, 11499, 11267, 11037, 10809, 10584, 10361, 10140, 9922, 9706, 9492, 9280,
+    9070, 8863, 8657, 8454, 8252, 8052, 7855, 7659, 7465, 7273, 7083, 6894,
+    6708, 6523, 6340, 6158, 5978, 5800, 5624, 5449, 5276, 5104, 4934, 4765,
+    4598, 4432, 4268, 4105, 3944, 3784, 3625, 3468, 3312, 3158, 3004, 2852,
+    2702, 2552, 2404, 2258, 2112, 1967, 1824, 1682, 1541, 1401, 1263, 1125,
+    989, 854, 719, 586, 454, 323, 193, 64,
+};
+/* worst relative error 9.19e-10 over 5407 denominators */
 
 /* 2^-t − 1, t in [0, 1) Q30: c1·t + ... + c6·t^6. */
 static const int32_t EXP2_POLY[6] = { -744261006, 257939207, -59584173, 10288817, -1372013, 118259 };

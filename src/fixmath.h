@@ -58,26 +58,29 @@ uint32_t dhpsf_atan2_bam(int32_t y, int32_t x);
 void dhpsf_sincos_q30(uint32_t angle, int32_t *c, int32_t *s);
 
 /* 1/den for den in [1, 2^31]: returns y in Q30 and *k with
- * 1/den = y · 2^k / 2^62 (y in (2^30, 2^31]), relative error < 2^-28.
- * A linear seed (48/17 − 32/17·x) and three Newton steps (4, 8, 16, 30
- * bits): multiplies only, where a 64-bit division would cost a library call
- * on 32-bit ARM (__aeabi_ldivmod) and tens of cycles elsewhere. Inline: it
- * runs once per spectrum sample in the Wiener gain. */
+ * 1/den = y · 2^k / 2^62 (y in (2^30, 2^31]), relative error < 2^-28
+ * (9.2e-10 measured by tools/fixmath/recip_seed.py, 2^-28 asserted by
+ * tests/unit/test_fixmath.c). A seed from a 128-entry table by the bits
+ * below the leading one (< 2^-8) and two Newton steps (2^-16, then the
+ * Q30 floor): multiplies only, where a 64-bit division would cost a library
+ * call on 32-bit ARM (__aeabi_ldivmod) and tens of cycles elsewhere. Inline:
+ * it runs once per spectrum sample in the Wiener gain. */
+extern const uint16_t dhpsf_recip_seed[128];
 static inline uint32_t dhpsf_recip_q30(uint32_t den, int *k)
 {
-    int sh = 0, i;
-    uint64_t x, y;
+    int sh = 0;
+    uint64_t x, y, xy;
 #if defined(__GNUC__) || defined(__clang__)
     sh = __builtin_clz(den);
 #else
     while (!(den << sh & 0x80000000u)) sh++;
 #endif
     x = (uint64_t)den << sh;                          /* x·2^-32 in [1/2, 1) */
-    y = 3031741621u - ((2021161080u * x) >> 32);      /* ≈ 1/x, Q30 */
-    for (i = 0; i < 3; i++) {
-        const uint64_t xy = (x * y) >> 32;            /* Q30, about 1 */
-        y = (y * (((uint64_t)2 << 30) - xy)) >> 30;
-    }
+    y = ((uint64_t)1 << 30) + ((uint64_t)dhpsf_recip_seed[(x >> 24) & 127] << 15);   /* ≈ 1/x, Q30 */
+    xy = (x * y) >> 32;                               /* Q30, about 1 */
+    y = (y * (((uint64_t)2 << 30) - xy)) >> 30;
+    xy = (x * y) >> 32;
+    y = (y * (((uint64_t)2 << 30) - xy)) >> 30;
     *k = sh;
     return (uint32_t)y;
 }
