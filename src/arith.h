@@ -34,9 +34,12 @@ typedef int64_t dhpsf_d;
 #define S_PX(i) ((int32_t)(i) * 65536)   /* i px (or lags), Q16 */
 #define S_ISNR_MAX DHPSF_ISNR_MAX_Q20
 #define S_ISNR_PRIOR DHPSF_ISNR_PRIOR_Q20
-/* v·w (w Q30) and v·wm·wn, each product rounded down to the sample's units */
+/* v·w (w Q30) and v·wm·wn, each product rounded down to the sample's units.
+ * Windows are at most 1 (2^30), so v·wm >> 30 fits an int32: the cast keeps
+ * the values and makes the second product 32×32 bits too (NEON's SMULL,
+ * vectorised; a 64×32 product is not) */
 #define S_WMUL(v, w) ((int32_t)(((int64_t)(v) * (w)) >> 30))
-#define S_WIN(v, wm, wn) ((int32_t)(((((int64_t)(v) * (wm)) >> 30) * (wn)) >> 30))
+#define S_WIN(v, wm, wn) ((int32_t)(((int64_t)S_WMUL((v), (wm)) * (wn)) >> 30))
 /* interpolation weights, Q16 · Q16 -> Q16 */
 #define S_FMUL(a, b) (((a) * (b)) >> 16)
 /* a / b for |a| <= |b|, b != 0, Q16 */
