@@ -3,7 +3,10 @@
  * check-cross runs this under qemu-arm) the sum must not wrap. Width 65536,
  * tile 1024x1024, RGB, 64 workers, annulus 5-200 px, smoothing 16, q 2, 4, 8:
  * dhpsf_config_check accepts them, and the true sizes (this test on 64 bits)
- * are 4.5, 5.0 and 6.1 GB (the fixed build: 4.2, 4.7, 5.8 GB; its q 2 fits). With a 32-bit size_t the query must say 0
+ * are 4.5, 5.0 and 6.1 GB (the fixed build: 4.2, 4.7, 5.8 GB, its q 2 fits,
+ * where it has no vector transforms, e.g. armhf; with them, aarch64 and
+ * x86-64 with SSE4.1, 4.5, 5.0, 6.1 GB like the float build: their plans'
+ * column blocks, 4.2 MB a worker at M = 1024). With a 32-bit size_t the query must say 0
  * (impossible, as for a bad configuration: dhpsf.h), not a wrapped size
  * (199,882,864 / 729,426,560 / 1,788,514,480 bytes) that dhpsf_init would then
  * accept and write past. With a 64-bit size_t it must be at least the sum of
@@ -17,6 +20,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "fft.h"
 #include "testutil.h"
 
 /* A lower bound of the workspace of cfg (restoration on), from the buffers it
@@ -92,8 +96,9 @@ static void test_size_does_not_wrap(void **state)
         snprintf(what, sizeof what, "width 65536, tile 1024, RGB, 64 workers, q %d", qs[i]);
         /* a valid configuration: the size, not the values, is the problem */
         if (sizeof(size_t) >= 8) assert_int_equal(dhpsf_config_check(&cfg, &tc.cal, NULL), DHPSF_OK);
-        /* measured on x86-64: float 4.50, 5.03, 6.09 GB; fixed 4.22 (under 4 GiB), 4.75, 5.81 GB */
-        wrong += check_size(what, &cfg, &tc.cal, !(tu_fixed() && qs[i] == 2));
+        /* measured on x86-64: float 4.50, 5.03, 6.09 GB; fixed 4.22 (under 4 GiB), 4.75, 5.81 GB,
+         * with the vector transforms (src/fft.h) 4.49, 5.02, 6.08 GB */
+        wrong += check_size(what, &cfg, &tc.cal, !(tu_fixed() && qs[i] == 2 && dhpsf_fft2_vec_variant(0) == NULL));
         /* whatever the size says, init into a small buffer refuses it */
         small = tu_xmalloc((size_t)1 << 20);
         assert_int_equal(dhpsf_init((void *)(((uintptr_t)small + 15) & ~(uintptr_t)15), ((size_t)1 << 20) - 16, &cfg,
