@@ -7,6 +7,15 @@
  * just below 2^30: spec2 = gain · spec · 2^wiener_exp. */
 #include "internal.h"
 
+/* The Wiener gain in NEON lanes on aarch64 (gain4), the same values as the
+ * scalar gain_bin bit for bit: the golden vectors hold both. */
+#if defined(__aarch64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(DHPSF_NO_VEC)
+#include <arm_neon.h>
+#define WIENER_NEON 1
+#else
+#define WIENER_NEON 0
+#endif
+
 /* Σ log2 |z|² per ring, Q24, bin by bin (no scratch needed) */
 void dhpsf_ring_log_sums(const dhpsf_cpx *spec, const unsigned char *ring, int total, int32_t *scratch, int64_t *sl)
 {
@@ -51,41 +60,135 @@ void dhpsf_wiener_phases(dhpsf_ctx *ctx, int32_t theta_q16, int32_t p_q16)
     s->gain_peak = 0;
 }
 
+/* g = h·2^22 / den, by the reciprocal (den <= 2^31: h² <= 2^60, 1/SNR <=
+ * 2^30), truncated towards zero like the division, saturated to int32 */
+static inline int32_t gain_of(int64_t h, int64_t den)
+{
+    int64_t g;
+    int dsh = 0, kr;
+    uint64_t y, ah = (uint64_t)(h < 0 ? -h : h);
+    /* a closed ring's 1/SNR (up to 2^40) exceeds the reciprocal's range:
+     * scale den and h down together */
+    while (den > 0x7fffffffLL) { den >>= 1; dsh++; }
+    ah >>= dsh;
+    y = dhpsf_recip_q30((uint32_t)den, &kr);
+    g = (int64_t)((ah * y) >> (40 - kr));
+    if (h < 0) g = -g;
+    return dhpsf_sat32(g);
+}
+
+/* One bin: its gain into f, the filtered sample's magnitude bound into the peak. */
+static inline void gain_bin(const dhpsf_ctx *ctx, int c, int k, int64_t cb, int64_t sb, int64_t gn,
+                            const dhpsf_cpx *in, int32_t *f, uint64_t *peak)
+{
+    const dhpsf_scratch *s = &ctx->s;
+    const int m = ctx->m;
+    const int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
+    const int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
+    const int64_t den = ((h * h) >> 30) +
+                        (ctx->inv_snr ? ctx->inv_snr : (int64_t)s->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
+    const int64_t pr = (int64_t)in[k].r * (f[k] = gain_of(h, den)), pi = (int64_t)in[k].i * f[k];
+    const uint64_t a = (uint64_t)(pr < 0 ? -pr : pr) | (uint64_t)(pi < 0 ? -pi : pi);
+    if (a > *peak) *peak = a;
+}
+
+#if WIENER_NEON
+/* Four bins of gain_bin in NEON lanes, the same integer steps: every
+ * intermediate gain_bin keeps in 64 bits but that fits 32 here (|cos|,
+ * |sin|, Ĥ0 <= 2^30 + CORDIC's few units, so d and h < 2^31; the
+ * reciprocal's y <= 2^31) is narrowed, the rest stays in 64-bit lanes. */
+static inline void gain4(const dhpsf_ctx *ctx, int c, int k, int32_t cos_b, int32_t sin_b, int32_t g_n,
+                        const dhpsf_cpx *in, int32_t *f, uint64x2_t *pk)
+{
+    const dhpsf_scratch *s = &ctx->s;
+    const int32x4_t ca = vld1q_s32(&s->cos_a[k]), sa = vld1q_s32(&s->sin_a[k]), gm = vld1q_s32(&ctx->g_m[k]);
+    const int32x4_t d = vcombine_s32(vshrn_n_s64(vmlsl_n_s32(vmull_n_s32(vget_low_s32(ca), cos_b), vget_low_s32(sa), sin_b), 30),
+                                     vshrn_n_s64(vmlsl_high_n_s32(vmull_high_n_s32(ca, cos_b), sa, sin_b), 30));
+    const int32x4_t gmn = vcombine_s32(vshrn_n_s64(vmull_n_s32(vget_low_s32(gm), g_n), 30),
+                                       vshrn_n_s64(vmull_high_n_s32(gm, g_n), 30));
+    const int32x4_t h = vcombine_s32(vshrn_n_s64(vmull_s32(vget_low_s32(gmn), vget_low_s32(d)), 30),
+                                     vshrn_n_s64(vmull_high_s32(gmn, d), 30));
+    int64x2_t il, ih, dl, dh;
+    uint32x4_t den, x, y, ah, gs, neg;
+    int32x4_t sh, fv;
+    int32x4x2_t z;
+    uint64x2_t al, ahh;
+    uint32_t lane[4];
+    int i;
+    if (ctx->inv_snr) {
+        il = ih = vdupq_n_s64(ctx->inv_snr);
+    } else {
+        int64_t t[4];
+        for (i = 0; i < 4; i++) t[i] = (int64_t)s->ring_isnr[ctx->ring_of[(size_t)c * ctx->m + k + i]] << 10;
+        il = vld1q_s64(t);
+        ih = vld1q_s64(t + 2);
+    }
+    dl = vaddq_s64(vshrq_n_s64(vmull_s32(vget_low_s32(h), vget_low_s32(h)), 30), il);
+    dh = vaddq_s64(vshrq_n_s64(vmull_high_s32(h, h), 30), ih);
+    /* gain_of's halving of den (and |h|) until den <= 2^31 − 1, as one
+     * shift: by the bit length of den >> 31 (den < 2^42) */
+    {
+        const uint32x4_t hi = vcombine_u32(vmovn_u64(vshrq_n_u64(vreinterpretq_u64_s64(dl), 31)),
+                                           vmovn_u64(vshrq_n_u64(vreinterpretq_u64_s64(dh), 31)));
+        const int32x4_t rsh = vsubq_s32(vreinterpretq_s32_u32(vclzq_u32(hi)), vdupq_n_s32(32));   /* −dsh */
+        den = vcombine_u32(vmovn_u64(vshlq_u64(vreinterpretq_u64_s64(dl), vmovl_s32(vget_low_s32(rsh)))),
+                           vmovn_u64(vshlq_u64(vreinterpretq_u64_s64(dh), vmovl_high_s32(rsh))));
+        ah = vshlq_u32(vreinterpretq_u32_s32(vabsq_s32(h)), rsh);
+    }
+    /* dhpsf_recip_q30, four at once (the seed a gather) */
+    sh = vreinterpretq_s32_u32(vclzq_u32(den));
+    x = vshlq_u32(den, sh);
+    vst1q_u32(lane, vshrq_n_u32(x, 24));
+    for (i = 0; i < 4; i++) lane[i] = (1u << 30) + ((uint32_t)dhpsf_recip_seed[lane[i] & 127] << 15);
+    y = vld1q_u32(lane);
+    for (i = 0; i < 2; i++) {
+        const uint32x4_t xy = vcombine_u32(vshrn_n_u64(vmull_u32(vget_low_u32(x), vget_low_u32(y)), 32),
+                                           vshrn_n_u64(vmull_high_u32(x, y), 32));
+        const uint32x4_t t = vsubq_u32(vdupq_n_u32(2u << 30), xy);
+        y = vcombine_u32(vshrn_n_u64(vmull_u32(vget_low_u32(y), vget_low_u32(t)), 30),
+                         vshrn_n_u64(vmull_high_u32(y, t), 30));
+    }
+    /* g = (|h|·y) >> (40 − sh), saturated to int32 with h's sign */
+    {
+        const int32x4_t rs = vsubq_s32(sh, vdupq_n_s32(40));   /* negative: a right shift */
+        const uint64x2_t gl = vshlq_u64(vmull_u32(vget_low_u32(ah), vget_low_u32(y)), vmovl_s32(vget_low_s32(rs)));
+        const uint64x2_t gh = vshlq_u64(vmull_high_u32(ah, y), vmovl_high_s32(rs));
+        neg = vreinterpretq_u32_s32(vshrq_n_s32(h, 31));
+        gs = vminq_u32(vcombine_u32(vqmovn_u64(gl), vqmovn_u64(gh)), vsubq_u32(vdupq_n_u32(0x7fffffffu), neg));
+        fv = vreinterpretq_s32_u32(vsubq_u32(veorq_u32(gs, neg), neg));
+    }
+    vst1q_s32(&f[k], fv);
+    z = vld2q_s32(&in[k].r);
+    al = vorrq_u64(vreinterpretq_u64_s64(vabsq_s64(vmull_s32(vget_low_s32(z.val[0]), vget_low_s32(fv)))),
+                   vreinterpretq_u64_s64(vabsq_s64(vmull_s32(vget_low_s32(z.val[1]), vget_low_s32(fv)))));
+    ahh = vorrq_u64(vreinterpretq_u64_s64(vabsq_s64(vmull_high_s32(z.val[0], fv))),
+                    vreinterpretq_u64_s64(vabsq_s64(vmull_high_s32(z.val[1], fv))));
+    pk[0] = vbslq_u64(vcgtq_u64(al, pk[0]), al, pk[0]);
+    pk[1] = vbslq_u64(vcgtq_u64(ahh, pk[1]), ahh, pk[1]);
+}
+#endif
+
 /* The gains of column c into s.logp (Q22), tracking the filtered spectrum's peak. */
 void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, int32_t g_n)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m;
-    const int64_t cb = cos_b, sb = sin_b, gn = g_n;
     const dhpsf_cpx *in = s->spec + (size_t)c * m;
     int32_t *f = s->logp + (size_t)c * m;
     uint64_t peak = s->gain_peak;
-    int k;
-    for (k = 0; k < m; k++) {
-        int64_t d = (s->cos_a[k] * cb - s->sin_a[k] * sb) >> 30;
-        int64_t h = (((gn * ctx->g_m[k]) >> 30) * d) >> 30;
-        int64_t den = ((h * h) >> 30) +
-                      (ctx->inv_snr ? ctx->inv_snr : (int64_t)s->ring_isnr[ctx->ring_of[(size_t)c * m + k]] << 10);
-        int64_t g, pr, pi;
-        int dsh = 0;
-        /* g = h·2^22 / den, by the reciprocal (den <= 2^31: h² <= 2^60,
-         * 1/SNR <= 2^30); truncated towards zero like the division */
-        int kr;
-        uint64_t y, ah = (uint64_t)(h < 0 ? -h : h);
-        /* a closed ring's 1/SNR (up to 2^40) exceeds the reciprocal's
-         * range: scale den and h down together */
-        while (den > 0x7fffffffLL) { den >>= 1; dsh++; }
-        ah >>= dsh;
-        y = dhpsf_recip_q30((uint32_t)den, &kr);
-        g = (int64_t)((ah * y) >> (40 - kr));
-        if (h < 0) g = -g;
-        uint64_t a;
-        f[k] = dhpsf_sat32(g);
-        pr = (int64_t)in[k].r * f[k];
-        pi = (int64_t)in[k].i * f[k];
-        a = (uint64_t)(pr < 0 ? -pr : pr) | (uint64_t)(pi < 0 ? -pi : pi);
-        if (a > peak) peak = a;
+    int k = 0;
+#if WIENER_NEON
+    {
+        uint64x2_t pk[2] = { vdupq_n_u64(0), vdupq_n_u64(0) };
+        uint64_t l[2];
+        for (; k + 4 <= m; k += 4) gain4(ctx, c, k, cos_b, sin_b, g_n, in, f, pk);
+        pk[0] = vbslq_u64(vcgtq_u64(pk[1], pk[0]), pk[1], pk[0]);
+        vst1q_u64(l, pk[0]);
+        if (l[0] > peak) peak = l[0];
+        if (l[1] > peak) peak = l[1];
     }
+#endif
+    for (; k < m; k++) gain_bin(ctx, c, k, cos_b, sin_b, g_n, in, f, &peak);
     s->gain_peak = peak;
 }
 
