@@ -206,7 +206,25 @@ void dhpsf_wiener_finish(dhpsf_ctx *ctx)
         const dhpsf_cpx *in = s->spec + (size_t)c * m;
         const int32_t *f = s->logp + (size_t)c * m;
         dhpsf_cpx *o = s->spec2 + (size_t)c * m;
-        for (k = 0; k < m; k++) {
+        k = 0;
+#if WIENER_NEON
+        {
+            /* SRSHL by −sh is shr_round's (v + 2^(sh−1)) >> sh (and its
+             * left shift for sh <= 0), SQXTN its sat32 */
+            const int64x2_t rs = vdupq_n_s64(-sh);
+            for (; k + 4 <= m; k += 4) {
+                const int32x4x2_t z = vld2q_s32(&in[k].r);
+                const int32x4_t g = vld1q_s32(&f[k]);
+                int32x4x2_t y;
+                y.val[0] = vcombine_s32(vqmovn_s64(vrshlq_s64(vmull_s32(vget_low_s32(z.val[0]), vget_low_s32(g)), rs)),
+                                        vqmovn_s64(vrshlq_s64(vmull_high_s32(z.val[0], g), rs)));
+                y.val[1] = vcombine_s32(vqmovn_s64(vrshlq_s64(vmull_s32(vget_low_s32(z.val[1]), vget_low_s32(g)), rs)),
+                                        vqmovn_s64(vrshlq_s64(vmull_high_s32(z.val[1], g), rs)));
+                vst2q_s32(&o[k].r, y);
+            }
+        }
+#endif
+        for (; k < m; k++) {
             o[k].r = dhpsf_sat32(dhpsf_shr_round((int64_t)in[k].r * f[k], sh));
             o[k].i = dhpsf_sat32(dhpsf_shr_round((int64_t)in[k].i * f[k], sh));
         }
