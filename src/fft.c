@@ -87,22 +87,40 @@ static void *plan_r(int nfft, int inverse, void *mem, size_t *len)
 #endif
 
 #if DHPSF_FFT_VEC_Q31
-/* The fixed build's one vector variant (fft_vec_neon_q31.c; on x86-64
- * fft_vec_sse41_q31.c, where the CPU has SSE4.1, else none: KissFFT). */
+/* The fixed build's vector variants this CPU runs: NEON on aarch64; on
+ * x86-64 SSE4.1 (4 lanes) and AVX2 (8), where the CPU has them (none:
+ * KissFFT). */
 const struct dhpsf_fft_vec_ops *dhpsf_fft2_vec_variant(int i)
 {
 #if defined(__x86_64__)
+    const dhpsf_fft_vec_ops *v[2];
+    int n = 0;
     __builtin_cpu_init();
-    if (!__builtin_cpu_supports("sse4.1")) return NULL;
-#endif
+    if (__builtin_cpu_supports("sse4.1")) v[n++] = &dhpsf_fft_vec_q31;
+    if (__builtin_cpu_supports("avx2")) v[n++] = &dhpsf_fft_vec_q31_v8;
+    return i >= 0 && i < n ? v[i] : NULL;
+#else
     return i == 0 ? &dhpsf_fft_vec_q31 : NULL;
+#endif
 }
 
-size_t dhpsf_fft2_vec_bytes(int m, int n) { return dhpsf_fft_vec_q31.bytes(m, n); }
+size_t dhpsf_fft2_vec_bytes(int m, int n)
+{
+    size_t a = dhpsf_fft_vec_q31.bytes(m, n);
+#if defined(__x86_64__)
+    if (dhpsf_fft_vec_q31_v8.bytes(m, n) > a) a = dhpsf_fft_vec_q31_v8.bytes(m, n);
+#endif
+    return a;
+}
 
+/* the widest variant whose lanes divide the tile */
 void dhpsf_fft2_vec_init(dhpsf_fft2 *f, void *mem)
 {
-    f->vops = dhpsf_fft2_vec_variant(0);
+    const dhpsf_fft_vec_ops *o;
+    int i;
+    f->vops = NULL;
+    for (i = 0; (o = dhpsf_fft2_vec_variant(i)) != NULL; i++)
+        if (f->m % o->lanes == 0 && f->n % o->lanes == 0 && (!f->vops || o->lanes > f->vops->lanes)) f->vops = o;
     if (f->vops) f->vops->init(f, mem);
 }
 #endif

@@ -28,9 +28,9 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
 #endif
 /* The fixed build's vectorised transforms (fft_vec_q31_tmpl.h): the same
  * operations as KissFFT's FIXED_POINT=32 code, lane by lane, so the results
- * are KissFFT's bit for bit. NEON on aarch64 (fft_vec_neon_q31.c), SSE4.1
- * on x86-64 where the CPU has it (fft_vec_sse41_q31.c). DHPSF_NO_VEC keeps
- * KissFFT. */
+ * are KissFFT's bit for bit. NEON on aarch64 (fft_vec_neon_q31.c); on
+ * x86-64 AVX2 (fft_vec_avx2_q31.c, 8 lanes) or SSE4.1 (fft_vec_sse41_q31.c)
+ * where the CPU has it. DHPSF_NO_VEC keeps KissFFT. */
 #if DHPSF_FIXED && !defined(DHPSF_NO_VEC) && (defined(__GNUC__) || defined(__clang__)) && \
     (defined(__aarch64__) || defined(__x86_64__))
 #define DHPSF_FFT_VEC_Q31 1
@@ -126,6 +126,9 @@ extern const dhpsf_fft_vec_ops dhpsf_fft_vec_v8;
 #endif
 #if DHPSF_FFT_VEC_Q31
 extern const dhpsf_fft_vec_ops dhpsf_fft_vec_q31;
+#if defined(__x86_64__)
+extern const dhpsf_fft_vec_ops dhpsf_fft_vec_q31_v8;   /* AVX2, 8 lanes */
+#endif
 #endif
 #if DHPSF_FFT_ANYVEC
 /* fft_vec_f32.c / the fixed build's file: work-area bytes of the widest

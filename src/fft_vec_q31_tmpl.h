@@ -1,6 +1,6 @@
 /* Body of the fixed build's vectorised transforms (fft.h), included by a
- * thin per-ISA file (fft_vec_neon_q31.c, fft_vec_sse41_q31.c) that defines
- * V (4), VEC(name), the vector type vi (V int32 lanes, GCC vector
+ * thin per-ISA file (fft_vec_neon_q31.c, fft_vec_sse41_q31.c,
+ * fft_vec_avx2_q31.c) that defines V (4 or 8; m and n multiples of V), VEC(name), the vector type vi (V int32 lanes, GCC vector
  * semantics for + - >> and [] ) and four primitives:
  *   vi   q_mulc(vi x, int32_t c)      KissFFT's sround(x·c): (x·c + 2^30) >> 31
  *   void q_cmul(vi ar, vi ai, int32_t wr, int32_t wi, vi *pr, vi *pi)
@@ -35,25 +35,54 @@ static void storeu(int32_t *p, vi v) { memcpy(p, &v, sizeof v); }
 /* r[i][j] -> r[j][i] */
 INLINE void transpose(vi *r)
 {
+#if V == 4
     const vi t0 = SHUF(r[0], r[1], 0, 4, 1, 5), t1 = SHUF(r[0], r[1], 2, 6, 3, 7);
     const vi t2 = SHUF(r[2], r[3], 0, 4, 1, 5), t3 = SHUF(r[2], r[3], 2, 6, 3, 7);
     r[0] = SHUF(t0, t2, 0, 1, 4, 5);
     r[1] = SHUF(t0, t2, 2, 3, 6, 7);
     r[2] = SHUF(t1, t3, 0, 1, 4, 5);
     r[3] = SHUF(t1, t3, 2, 3, 6, 7);
+#else
+    vi s[8], u[8];
+    int i;
+    for (i = 0; i < 8; i += 2) {
+        s[i] = SHUF(r[i], r[i + 1], 0, 8, 1, 9, 2, 10, 3, 11);
+        s[i + 1] = SHUF(r[i], r[i + 1], 4, 12, 5, 13, 6, 14, 7, 15);
+    }
+    for (i = 0; i < 8; i += 4) {
+        u[i] = SHUF(s[i], s[i + 2], 0, 1, 8, 9, 2, 3, 10, 11);
+        u[i + 1] = SHUF(s[i], s[i + 2], 4, 5, 12, 13, 6, 7, 14, 15);
+        u[i + 2] = SHUF(s[i + 1], s[i + 3], 0, 1, 8, 9, 2, 3, 10, 11);
+        u[i + 3] = SHUF(s[i + 1], s[i + 3], 4, 5, 12, 13, 6, 7, 14, 15);
+    }
+    for (i = 0; i < 4; i++) {
+        r[2 * i] = SHUF(u[i], u[i + 4], 0, 1, 2, 3, 8, 9, 10, 11);
+        r[2 * i + 1] = SHUF(u[i], u[i + 4], 4, 5, 6, 7, 12, 13, 14, 15);
+    }
+#endif
 }
 
 INLINE void store_cpx(int32_t *p, vi re, vi im)
 {
+#if V == 4
     storeu(p, SHUF(re, im, 0, 4, 1, 5));
     storeu(p + V, SHUF(re, im, 2, 6, 3, 7));
+#else
+    storeu(p, SHUF(re, im, 0, 8, 1, 9, 2, 10, 3, 11));
+    storeu(p + V, SHUF(re, im, 4, 12, 5, 13, 6, 14, 7, 15));
+#endif
 }
 
 INLINE void load_cpx(const int32_t *p, vi *re, vi *im)
 {
     const vi a = loadu(p), b = loadu(p + V);
+#if V == 4
     *re = SHUF(a, b, 0, 2, 4, 6);
     *im = SHUF(a, b, 1, 3, 5, 7);
+#else
+    *re = SHUF(a, b, 0, 2, 4, 6, 8, 10, 12, 14);
+    *im = SHUF(a, b, 1, 3, 5, 7, 9, 11, 13, 15);
+#endif
 }
 
 /* KissFFT's C_FIXDIV(c, 2) and (c, 4): sround(x · (SAMP_MAX / p)) */

@@ -1,5 +1,5 @@
 /* The fixed build's vectorised transforms (src/fft_vec_q31_tmpl.h: NEON on
- * aarch64, SSE4.1 on x86-64) against the scalar KissFFT Q31 path they
+ * aarch64, SSE4.1 and AVX2 on x86-64, every variant the CPU runs) against the scalar KissFFT Q31 path they
  * replace: forward 2-D, inverse 2-D and the partial cepstrum inverse on
  * every shape class, random and full-scale data. They are built to do
  * KissFFT's operations lane by lane, so the bound is bit for bit (maximum
@@ -96,7 +96,7 @@ static void fill(int32_t *tile, size_t count, int kind, tu_rng *g)
     }
 }
 
-static void check_shape(int m, int n, int r, int kind, int with_ref)
+static void check_shape(const dhpsf_fft_vec_ops *ops, int m, int n, int r, int kind, int with_ref)
 {
     const int nh = n / 2 + 1, w = 2 * r + 1;
     const size_t mn = (size_t)m * n, sn = (size_t)m * nh;
@@ -122,8 +122,9 @@ static void check_shape(int m, int n, int r, int kind, int with_ref)
     assert_true(bytes > 0);
     assert_int_equal(dhpsf_fft2_init(&f, m, n, (char *)mem + 16 - (uintptr_t)mem % 16, bytes), 0);
     assert_non_null(f.vec);
-    assert_ptr_equal(f.vops, dhpsf_fft2_vec_variant(0));
     vec = f.vec;
+    ops->init(&f, vec);
+    f.vops = ops;
     tu_rng_seed(&g, (uint64_t)(m * 7919 + n + kind));
     fill(tile, mn, kind, &g);
     dhpsf_fft2_forward(&f, tile, rowspec, sv);
@@ -158,8 +159,8 @@ static void check_shape(int m, int n, int r, int kind, int with_ref)
     dhpsf_fft2_inverse_sym_partial(&f, L, r, colbuf, rows, rowout, ck);
     f.vec = vec;
     e_sym = max_abs_diff(cv, ck, (size_t)w * w);
-    print_message("%4dx%-4d r=%2d %-10s vector - KissFFT max |diff|: forward %lld  inverse %lld  cepstrum %lld\n", m, n,
-                  r, kind == RANDOM ? "random" : kind == FULL_SCALE ? "full-scale" : "impulse", (long long)e_fwd,
+    print_message("%d lanes %4dx%-4d r=%2d %-10s vector - KissFFT max |diff|: forward %lld  inverse %lld  cepstrum %lld\n",
+                  ops->lanes, m, n, r, kind == RANDOM ? "random" : kind == FULL_SCALE ? "full-scale" : "impulse", (long long)e_fwd,
                   (long long)e_inv, (long long)e_sym);
     assert_int_equal(e_fwd, 0);
     assert_int_equal(e_inv, 0);
@@ -190,19 +191,27 @@ static void test_bit_exact(void **state)
         { 4, 4, 1 }, { 8, 16, 3 }, { 16, 8, 3 }, { 32, 32, 5 }, { 64, 32, 7 }, { 32, 64, 7 }, { 128, 128, 20 },
         { 256, 256, 22 }, { 256, 64, 13 }, { 512, 128, 40 }, { 1024, 32, 9 }, { 32, 1024, 9 },
     };
+    const dhpsf_fft_vec_ops *ops;
     size_t s;
-    int kind;
+    int kind, i;
     (void)state;
-    for (s = 0; s < sizeof shapes / sizeof shapes[0]; s++)
-        for (kind = RANDOM; kind <= IMPULSE; kind++) check_shape(shapes[s][0], shapes[s][1], shapes[s][2], kind, 0);
+    /* every variant this CPU runs, on the shapes its lanes divide */
+    for (i = 0; (ops = dhpsf_fft2_vec_variant(i)) != NULL; i++)
+        for (s = 0; s < sizeof shapes / sizeof shapes[0]; s++)
+            if (shapes[s][0] % ops->lanes == 0 && shapes[s][1] % ops->lanes == 0)
+                for (kind = RANDOM; kind <= IMPULSE; kind++)
+                    check_shape(ops, shapes[s][0], shapes[s][1], shapes[s][2], kind, 0);
+    assert_true(i >= 1);
 }
 
 static void test_accuracy(void **state)
 {
+    const dhpsf_fft_vec_ops *ops = dhpsf_fft2_vec_variant(0);
     (void)state;
-    check_shape(32, 32, 5, RANDOM, 1);
-    check_shape(64, 128, 7, RANDOM, 1);
-    check_shape(256, 256, 22, RANDOM, 1);
+    assert_non_null(ops);
+    check_shape(ops, 32, 32, 5, RANDOM, 1);
+    check_shape(ops, 64, 128, 7, RANDOM, 1);
+    check_shape(ops, 256, 256, 22, RANDOM, 1);
 }
 #else
 static void test_bit_exact(void **state)
