@@ -51,11 +51,18 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
  * CPU has AVX. Elementwise IEEE operations without FMA and sums kept in
  * order, so both give the same bits. (Not target_clones: GCC 12 exports its
  * ifunc whatever the visibility, tests/platform/test_abi.sh.) */
-#if DHPSF_FFT_AVX && (defined(__GNUC__) || defined(__clang__))
+#if (DHPSF_FFT_AVX || (DHPSF_FFT_VEC_Q31 && defined(__x86_64__))) && (defined(__GNUC__) || defined(__clang__))
 #define DHPSF_AVX_SPLIT 1
+#if DHPSF_FIXED
+/* the fixed build's loops need AVX2's integer lanes (VPMULDQ: 32×32→64
+ * products, four at once): AVX2, not AVX, in that build */
+#define DHPSF_TARGET_AVX __attribute__((target("avx2")))
+static inline int dhpsf_cpu_avx(void) { return __builtin_cpu_supports("avx2"); }
+#else
 #define DHPSF_TARGET_AVX __attribute__((target("avx")))
-#define DHPSF_BODY static inline __attribute__((always_inline))
 static inline int dhpsf_cpu_avx(void) { return __builtin_cpu_supports("avx"); }
+#endif
+#define DHPSF_BODY static inline __attribute__((always_inline))
 /* The exported `name` over `body` (a DHPSF_BODY function), params the
  * parenthesised parameter list, args the call's: the AVX build of the body
  * when the CPU has AVX, else the baseline. _VOID for a void body. */

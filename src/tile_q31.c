@@ -9,8 +9,10 @@
 #include <string.h>
 #include "internal.h"
 
-/* Removes μ·w, then scales the tile up to use the int32 range. */
-int32_t dhpsf_tile_finish(dhpsf_ctx *ctx, int64_t sum)
+/* Removes μ·w, then scales the tile up to use the int32 range. (Built for
+ * AVX2 besides on x86-64, DHPSF_AVX_SPLIT: its 32×32→64 products
+ * vectorise there.) */
+DHPSF_BODY int32_t tile_finish_body(dhpsf_ctx *ctx, int64_t sum)
 {
     const int m = ctx->m, n = ctx->n;
     const int32_t mu = (int32_t)((sum * 65536) / (ctx->wsum_q16 > 0 ? ctx->wsum_q16 : 1));
@@ -41,6 +43,8 @@ int32_t dhpsf_tile_finish(dhpsf_ctx *ctx, int64_t sum)
     ctx->s.in_shift = sh;
     return mu;
 }
+
+DHPSF_AVX_ENTRY(int32_t, dhpsf_tile_finish, tile_finish_body, (dhpsf_ctx *ctx, int64_t sum), (ctx, sum))
 
 /* The float tile of dhpsf_estimate_tile: scaled by its largest exponent so
  * the peak lands below 2^24, converted through its bits. */

@@ -192,8 +192,9 @@ void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, in
     s->gain_peak = peak;
 }
 
-/* The filtered spectrum block-scaled so its peak is just below 2^30. */
-void dhpsf_wiener_finish(dhpsf_ctx *ctx)
+/* The filtered spectrum block-scaled so its peak is just below 2^30.
+ * (AVX2 besides on x86-64, DHPSF_AVX_SPLIT.) */
+DHPSF_BODY void wiener_finish_body(dhpsf_ctx *ctx)
 {
     dhpsf_scratch *s = &ctx->s;
     const int m = ctx->m, nh = ctx->nh;
@@ -230,3 +231,5 @@ void dhpsf_wiener_finish(dhpsf_ctx *ctx)
         }
     }
 }
+
+DHPSF_AVX_ENTRY_VOID(dhpsf_wiener_finish, wiener_finish_body, (dhpsf_ctx *ctx), (ctx))
