@@ -15,6 +15,14 @@
 #else
 #define WIENER_NEON 0
 #endif
+/* and in AVX2 lanes on x86-64 CPUs with it (column_avx2; fft.h's
+ * DHPSF_AVX_SPLIT checks the CPU), bit for bit likewise */
+#if defined(__x86_64__) && DHPSF_AVX_SPLIT && !defined(DHPSF_NO_VEC)
+#include <immintrin.h>
+#define WIENER_AVX2 1
+#else
+#define WIENER_AVX2 0
+#endif
 
 /* Σ log2 |z|² per ring, Q24, bin by bin (no scratch needed) */
 void dhpsf_ring_log_sums(const dhpsf_cpx *spec, const unsigned char *ring, int total, int32_t *scratch, int64_t *sl)
@@ -168,6 +176,88 @@ static inline void gain4(const dhpsf_ctx *ctx, int c, int k, int32_t cos_b, int3
 }
 #endif
 
+#if WIENER_AVX2
+/* gain_bin for bins 0 .. m4−1 of column c, four at a time in 64-bit AVX2
+ * lanes, the same integer steps (see gain4): the 32×32 products by VPMULDQ /
+ * VPMULUDQ on each lane's low half; right shifts logical where the value is
+ * non-negative or only its low 32 bits are used after; the two bit lengths
+ * (the closed rings' halving, the reciprocal's CLZ) from the exponent of the
+ * exactly converted double; the seed pair gathered from the 16-bit table by
+ * its even index (no read past it). */
+__attribute__((target("avx2"))) static void column_avx2(const dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b,
+                                                        int32_t g_n, const dhpsf_cpx *in, int32_t *f, int m4,
+                                                        uint64_t *peak_io)
+{
+    const dhpsf_scratch *s = &ctx->s;
+    const __m256i cb = _mm256_set1_epi64x(cos_b), sb = _mm256_set1_epi64x(sin_b), gn = _mm256_set1_epi64x(g_n);
+    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL), zero = _mm256_setzero_si256();
+    const __m256d two52 = _mm256_set1_pd(4503599627370496.0);
+    const __m256i even = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+    __m256i pk = zero;
+    uint64_t l[4];
+    int k, i;
+    for (k = 0; k < m4; k += 4) {
+        const __m256i ca = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)(const void *)&s->cos_a[k]));
+        const __m256i sa = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)(const void *)&s->sin_a[k]));
+        const __m256i gm = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)(const void *)&ctx->g_m[k]));
+        const __m256i d = _mm256_srli_epi64(_mm256_sub_epi64(_mm256_mul_epi32(ca, cb), _mm256_mul_epi32(sa, sb)), 30);
+        const __m256i gmn = _mm256_srli_epi64(_mm256_mul_epi32(gn, gm), 30);
+        const __m256i h = _mm256_srli_epi64(_mm256_mul_epi32(gmn, d), 30);        /* h in the low halves */
+        const __m256i neg = _mm256_cmpgt_epi64(zero, _mm256_slli_epi64(h, 32));   /* h < 0 */
+        __m256i isnr, den, dsh, ah, sh, x, y, g, gs, fv, v, pr, pi, a;
+        __m128i idx32, pair;
+        if (ctx->inv_snr) {
+            isnr = _mm256_set1_epi64x(ctx->inv_snr);
+        } else {
+            const unsigned char *ro = ctx->ring_of + (size_t)c * ctx->m + k;
+            isnr = _mm256_setr_epi64x((int64_t)s->ring_isnr[ro[0]] << 10, (int64_t)s->ring_isnr[ro[1]] << 10,
+                                      (int64_t)s->ring_isnr[ro[2]] << 10, (int64_t)s->ring_isnr[ro[3]] << 10);
+        }
+        den = _mm256_add_epi64(_mm256_srli_epi64(_mm256_mul_epi32(h, h), 30), isnr);
+        /* dsh = bit length of den >> 31 (< 2^11) */
+        dsh = _mm256_srli_epi64(_mm256_castpd_si256(_mm256_sub_pd(
+                  _mm256_castsi256_pd(_mm256_or_si256(_mm256_srli_epi64(den, 31), magic)), two52)), 52);
+        dsh = _mm256_max_epi32(_mm256_sub_epi64(dsh, _mm256_set1_epi64x(1022)), zero);
+        den = _mm256_srlv_epi64(den, dsh);
+        ah = _mm256_srlv_epi64(_mm256_and_si256(_mm256_abs_epi32(h), _mm256_set1_epi64x(0xffffffffLL)), dsh);
+        /* sh = CLZ32(den) = 31 − floor(log2 den), den in [1, 2^31) */
+        sh = _mm256_sub_epi64(_mm256_set1_epi64x(1054), _mm256_srli_epi64(_mm256_castpd_si256(_mm256_sub_pd(
+                 _mm256_castsi256_pd(_mm256_or_si256(den, magic)), two52)), 52));
+        x = _mm256_sllv_epi64(den, sh);
+        idx32 = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(
+                    _mm256_and_si256(_mm256_srli_epi64(x, 24), _mm256_set1_epi64x(127)), even));
+        pair = _mm_i32gather_epi32((const int *)(const void *)dhpsf_recip_seed,
+                                   _mm_andnot_si128(_mm_set1_epi32(1), idx32), 2);
+        pair = _mm_and_si128(_mm_srlv_epi32(pair, _mm_slli_epi32(_mm_and_si128(idx32, _mm_set1_epi32(1)), 4)),
+                             _mm_set1_epi32(0xffff));
+        y = _mm256_add_epi64(_mm256_set1_epi64x((int64_t)1 << 30), _mm256_slli_epi64(_mm256_cvtepu32_epi64(pair), 15));
+        for (i = 0; i < 2; i++) {
+            const __m256i xy = _mm256_srli_epi64(_mm256_mul_epu32(x, y), 32);
+            y = _mm256_srli_epi64(_mm256_mul_epu32(y, _mm256_sub_epi64(_mm256_set1_epi64x((int64_t)2 << 30), xy)), 30);
+        }
+        g = _mm256_srlv_epi64(_mm256_mul_epu32(ah, y), _mm256_sub_epi64(_mm256_set1_epi64x(40), sh));
+        {
+            const __m256i lim = _mm256_sub_epi64(_mm256_set1_epi64x(0x7fffffffLL), neg);
+            gs = _mm256_blendv_epi8(g, lim, _mm256_cmpgt_epi64(g, lim));
+        }
+        fv = _mm256_sub_epi64(_mm256_xor_si256(gs, neg), neg);
+        _mm_storeu_si128((__m128i *)(void *)&f[k], _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(fv, even)));
+        v = _mm256_loadu_si256((const __m256i *)(const void *)&in[k]);
+        pr = _mm256_mul_epi32(v, fv);
+        pi = _mm256_mul_epi32(_mm256_srli_epi64(v, 32), fv);
+        {
+            const __m256i sr = _mm256_cmpgt_epi64(zero, pr), si = _mm256_cmpgt_epi64(zero, pi);
+            a = _mm256_or_si256(_mm256_sub_epi64(_mm256_xor_si256(pr, sr), sr),
+                                _mm256_sub_epi64(_mm256_xor_si256(pi, si), si));
+        }
+        pk = _mm256_blendv_epi8(pk, a, _mm256_cmpgt_epi64(a, pk));
+    }
+    _mm256_storeu_si256((__m256i *)(void *)l, pk);
+    for (i = 0; i < 4; i++)
+        if (l[i] > *peak_io) *peak_io = l[i];
+}
+#endif
+
 /* The gains of column c into s.logp (Q22), tracking the filtered spectrum's peak. */
 void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, int32_t g_n)
 {
@@ -186,6 +276,12 @@ void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, in
         vst1q_u64(l, pk[0]);
         if (l[0] > peak) peak = l[0];
         if (l[1] > peak) peak = l[1];
+    }
+#endif
+#if WIENER_AVX2
+    if (dhpsf_cpu_avx()) {
+        column_avx2(ctx, c, cos_b, sin_b, g_n, in, f, m & ~3, &peak);
+        k = m & ~3;
     }
 #endif
     for (; k < m; k++) gain_bin(ctx, c, k, cos_b, sin_b, g_n, in, f, &peak);
