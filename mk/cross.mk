@@ -121,14 +121,15 @@ $(foreach a,$(CROSS_ARCHES),$(eval $(call cross_arch,$(a))))
 # build's golden test on x86-64 and every architecture (bit for bit against the
 # committed tests/golden/fixed vectors, so bit-identical across architectures),
 # with test_wsize (the fixed build's workspace sizes on a 32-bit size_t) and
-# test_fft_q31 (the NEON / SSE4.1 Q31 transforms bit for bit against KissFFT's).
+# test_fft_q31, test_wiener_q31 (the vector Q31 transforms and Wiener gain bit for bit
+# against KissFFT and the scalar gain).
 check-cross: check-cross-deps
 	@$(MAKE) --no-print-directory -k -Otarget $(CROSS_ARCHES:%=check-cross-%) \
 	    $(if $(filter 1,$(FIXED)),,check-cross-fixed-golden)
 
 .PHONY: check-cross-fixed-golden check-cross-host
 check-cross-fixed-golden:
-	@$(MAKE) --no-print-directory -k -Otarget FIXED=1 B=$(B)/fixed CROSS_TESTS="test_golden test_wsize test_fft_q31" \
+	@$(MAKE) --no-print-directory -k -Otarget FIXED=1 B=$(B)/fixed CROSS_TESTS="test_golden test_wsize test_fft_q31 test_wiener_q31" \
 	    check-cross-host $(CROSS_ARCHES:%=check-cross-%)
 
 # the host's own build of the selected tests (native, same runner)

@@ -262,6 +262,10 @@ dhpsf_d dhpsf_ratio_of(dhpsf_d d);
 dhpsf_s dhpsf_ring_isnr(dhpsf_s g2, dhpsf_d r);
 void dhpsf_wiener_phases(dhpsf_ctx *ctx, dhpsf_s theta, dhpsf_s p);
 void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, dhpsf_s cos_b, dhpsf_s sin_b, dhpsf_s g_n);
+#if DHPSF_FIXED
+/* the scalar gains of column c: the reference of the vector ones (tests) */
+void dhpsf_wiener_column_scalar(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, int32_t g_n);
+#endif
 void dhpsf_wiener_finish(dhpsf_ctx *ctx);
 #if DHPSF_FIXED
 #define DHPSF_RATIO_ONE ((int64_t)1 << 30)   /* N/P = 1, Q30 */

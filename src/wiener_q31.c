@@ -288,6 +288,17 @@ void dhpsf_wiener_column(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, in
     s->gain_peak = peak;
 }
 
+void dhpsf_wiener_column_scalar(dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b, int32_t g_n)
+{
+    dhpsf_scratch *s = &ctx->s;
+    const dhpsf_cpx *in = s->spec + (size_t)c * ctx->m;
+    int32_t *f = s->logp + (size_t)c * ctx->m;
+    uint64_t peak = s->gain_peak;
+    int k;
+    for (k = 0; k < ctx->m; k++) gain_bin(ctx, c, k, cos_b, sin_b, g_n, in, f, &peak);
+    s->gain_peak = peak;
+}
+
 /* The filtered spectrum block-scaled so its peak is just below 2^30.
  * (AVX2 besides on x86-64, DHPSF_AVX_SPLIT.) */
 DHPSF_BODY void wiener_finish_body(dhpsf_ctx *ctx)
