@@ -181,17 +181,30 @@ static inline void gain4(const dhpsf_ctx *ctx, int c, int k, int32_t cos_b, int3
  * lanes, the same integer steps (see gain4): the 32×32 products by VPMULDQ /
  * VPMULUDQ on each lane's low half; right shifts logical where the value is
  * non-negative or only its low 32 bits are used after; the two bit lengths
- * (the closed rings' halving, the reciprocal's CLZ) from the exponent of the
- * exactly converted double; the seed pair gathered from the 16-bit table by
- * its even index (no read past it). */
+ * (the closed rings' halving, the reciprocal's CLZ) by an integer binary
+ * search (no floating point, as everywhere in this build); the seed pair
+ * gathered from the 16-bit table by its even index (no read past it). */
+__attribute__((target("avx2"))) static inline __m256i bitlen_avx2(__m256i v, int top)
+{
+    /* the bit length of each 64-bit lane v < 2^(2·top): top = 16 or 8 */
+    __m256i n = _mm256_setzero_si256();
+    int b;
+    for (b = top; b >= 1; b /= 2) {
+        const __m256i step = _mm256_and_si256(_mm256_cmpgt_epi64(v, _mm256_set1_epi64x(((int64_t)1 << b) - 1)),
+                                              _mm256_set1_epi64x(b));
+        v = _mm256_srlv_epi64(v, step);
+        n = _mm256_add_epi64(n, step);
+    }
+    return _mm256_add_epi64(n, v);   /* v is 0 or 1 now */
+}
+
 __attribute__((target("avx2"))) static void column_avx2(const dhpsf_ctx *ctx, int c, int32_t cos_b, int32_t sin_b,
                                                         int32_t g_n, const dhpsf_cpx *in, int32_t *f, int m4,
                                                         uint64_t *peak_io)
 {
     const dhpsf_scratch *s = &ctx->s;
     const __m256i cb = _mm256_set1_epi64x(cos_b), sb = _mm256_set1_epi64x(sin_b), gn = _mm256_set1_epi64x(g_n);
-    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL), zero = _mm256_setzero_si256();
-    const __m256d two52 = _mm256_set1_pd(4503599627370496.0);
+    const __m256i zero = _mm256_setzero_si256();
     const __m256i even = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
     __m256i pk = zero;
     uint64_t l[4];
@@ -215,14 +228,11 @@ __attribute__((target("avx2"))) static void column_avx2(const dhpsf_ctx *ctx, in
         }
         den = _mm256_add_epi64(_mm256_srli_epi64(_mm256_mul_epi32(h, h), 30), isnr);
         /* dsh = bit length of den >> 31 (< 2^11) */
-        dsh = _mm256_srli_epi64(_mm256_castpd_si256(_mm256_sub_pd(
-                  _mm256_castsi256_pd(_mm256_or_si256(_mm256_srli_epi64(den, 31), magic)), two52)), 52);
-        dsh = _mm256_max_epi32(_mm256_sub_epi64(dsh, _mm256_set1_epi64x(1022)), zero);
+        dsh = bitlen_avx2(_mm256_srli_epi64(den, 31), 8);
         den = _mm256_srlv_epi64(den, dsh);
         ah = _mm256_srlv_epi64(_mm256_and_si256(_mm256_abs_epi32(h), _mm256_set1_epi64x(0xffffffffLL)), dsh);
-        /* sh = CLZ32(den) = 31 − floor(log2 den), den in [1, 2^31) */
-        sh = _mm256_sub_epi64(_mm256_set1_epi64x(1054), _mm256_srli_epi64(_mm256_castpd_si256(_mm256_sub_pd(
-                 _mm256_castsi256_pd(_mm256_or_si256(den, magic)), two52)), 52));
+        /* sh = CLZ32(den) = 32 − its bit length, den in [1, 2^31) */
+        sh = _mm256_sub_epi64(_mm256_set1_epi64x(32), bitlen_avx2(den, 16));
         x = _mm256_sllv_epi64(den, sh);
         idx32 = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(
                     _mm256_and_si256(_mm256_srli_epi64(x, 24), _mm256_set1_epi64x(127)), even));
