@@ -3,9 +3,11 @@
  * check-cross runs this under qemu-arm) the sum must not wrap. Width 65536,
  * tile 1024x1024, RGB, 64 workers, annulus 5-200 px, smoothing 16, q 2, 4, 8:
  * dhpsf_config_check accepts them, and the true sizes (this test on 64 bits)
- * are 5.2, 5.5 and 6.5 GB (the fixed build: 4.9, 5.2, 6.2 GB; the spare slots
- * and longer input ring of more than one worker included, stream.c
- * "batches"). With a 32-bit size_t the query must say 0
+ * are 5.2, 5.5 and 6.5 GB (the fixed build: 4.9, 5.2, 6.2 GB without the
+ * vector transforms, e.g. armhf; with them, aarch64 and x86-64 with SSE4.1,
+ * about 0.3 GB more: their plans' column blocks, 4.2 MB a worker at M = 1024;
+ * the spare slots and longer input ring of more than one worker included,
+ * stream.c "batches"). With a 32-bit size_t the query must say 0
  * (impossible, as for a bad configuration: dhpsf.h), not a wrapped size
  * that dhpsf_init would then accept and write past. With a 64-bit size_t it must be at least the sum of
  * the buffers every such context needs, computed here in uint64_t. */
@@ -18,6 +20,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "fft.h"
 #include "testutil.h"
 
 /* A lower bound of the workspace of cfg (restoration on), from the buffers it
