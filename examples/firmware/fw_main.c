@@ -31,7 +31,14 @@
 #define Z_EXPECT_DMM 9835   /* 983.5 mm */
 #define Z_TOL_DMM 10
 
+/* what dhpsf_workspace_size asks for here fits 1 MiB on the firmware's
+ * target (0.93 MiB); the host build's vector transforms (src/fft.h: NEON,
+ * SSE4.1/AVX2) add their plan's work area, 88 KiB at M = 128 */
+#ifdef FW_HOST
+static uint64_t workspace[((1u << 20) + (128u << 10)) / 8];
+#else
 static uint64_t workspace[(1u << 20) / 8];
+#endif
 static uint8_t band_rows[BAND][W];
 
 /* The scene's texture: white noise from a hash of the position (periodic in
