@@ -90,9 +90,11 @@ static void fill(int32_t *tile, size_t count, int kind, tu_rng *g)
 {
     size_t i;
     for (i = 0; i < count; i++) {
-        if (kind == RANDOM) tile[i] = (int32_t)((tu_rng_uniform(g) - 0.5) * 2147483647.0);
-        else if (kind == FULL_SCALE) tile[i] = (tu_rng_u64(g) & 1) ? INT32_MAX : INT32_MIN + 1;
-        else tile[i] = i == 0 ? INT32_MAX : 0;
+        if (kind == RANDOM) tile[i] = (int32_t)((tu_rng_uniform(g) - 0.5) * 2147483646.0);
+        /* the pipeline's full scale: tiles peak just below 2^30 (tile_q31.c),
+         * the headroom KissFFT's stages need to stay clear of overflow */
+        else if (kind == FULL_SCALE) tile[i] = (tu_rng_u64(g) & 1) ? (1 << 30) - 1 : 1 - (1 << 30);
+        else tile[i] = i == 0 ? (1 << 30) - 1 : 0;
     }
 }
 
