@@ -30,8 +30,9 @@ typedef struct { dhpsf_s r, i; } dhpsf_cpx;   /* layout-compatible with kiss_fft
  * operations as KissFFT's FIXED_POINT=32 code, lane by lane, so the results
  * are KissFFT's bit for bit. NEON on aarch64 (fft_vec_neon_q31.c); on
  * x86-64 AVX2 (fft_vec_avx2_q31.c, 8 lanes) or SSE4.1 (fft_vec_sse41_q31.c)
- * where the CPU has it. DHPSF_NO_VEC keeps KissFFT. */
-#if DHPSF_FIXED && !defined(DHPSF_NO_VEC) && (defined(__GNUC__) || defined(__clang__)) && \
+ * where the CPU has it. Their lane shuffles need __builtin_shufflevector
+ * (Clang, GCC >= 12); DHPSF_NO_VEC keeps KissFFT. */
+#if DHPSF_FIXED && !defined(DHPSF_NO_VEC) && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 12)) && \
     (defined(__aarch64__) || defined(__x86_64__))
 #define DHPSF_FFT_VEC_Q31 1
 #else
