@@ -575,7 +575,9 @@ void check_median()
     for (int mi = 0; mi < 3; mi++) {
         dhpsf_config cfg{};
         cfg.width = W; cfg.tile_w = cfg.tile_h = 64; cfg.q = 4; cfg.depth_only = 1;
-        cfg.median = meds[mi]; cfg.conf_min = -1.0f;   // every tile with a peak
+        // every tile with a peak: no margin, texture or error-bar test (the
+        // σ limit would invalidate the outliers the median is to move)
+        cfg.median = meds[mi]; cfg.conf_min = -1.0f; cfg.tex_min = -1.0f; cfg.max_sigma_mm = -1.0f;
         CtxBox box;
         dhpsf_grid g;
         if (!make_ctx(box, cfg, &cal) || dhpsf_grid_for(box.ctx, H, &g) != DHPSF_OK) {
