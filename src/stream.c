@@ -126,13 +126,15 @@ static int depth_rank(const dhpsf_ctx *ctx, int k, int j)
     return p == np - 1 ? 0 : p + 1;
 }
 
-/* Depth row k's column at position pos of that order. */
+/* Depth row k's column at position pos of that order (ranks are below np). */
 static int depth_col(const dhpsf_ctx *ctx, int k, int pos)
 {
-    int r, j;
-    for (r = 0; ; r++)
+    int passes, r, j;
+    const int np = row_batches(ctx, &passes);
+    for (r = 0; r < np; r++)
         for (j = ctx->ax.kr0; j <= ctx->ax.kr1; j++)
             if (depth_rank(ctx, k, j) == r && pos-- == 0) return j;
+    return ctx->ax.kr0;   /* pos beyond the row: not reached */
 }
 
 /* Depth row k's jobs that may join batch b of the restoration row before. */
