@@ -134,7 +134,7 @@ void dhpsf_cepstrum_estimate(dhpsf_ctx *ctx, dhpsf_est *out, int locus)
             mk = locus ? ctx->locus[(v + r) * w + (u + r)] : LOCUS_BAND;
             if (mk == LOCUS_BAND && val > best) { best = val; bu = u; bv = v; }
         }
-    out->theta = S_UNDEF; out->p = S_UNDEF; out->conf = 0; out->z = S_UNDEF; out->sigma = 0; out->valid = 0; out->has_peak = 0;
+    out->theta = S_UNDEF; out->p = S_UNDEF; out->conf = 0; out->z = S_UNDEF; out->sigma = 0; out->sig0 = 0; out->valid = 0; out->has_peak = 0;
     /* s->flat: the fixed build found no texture above the rounding of the mean */
     if (nsel < 8 || s->flat || best == S_MIN) return;
     med = dhpsf_median(s->sel, nsel);

@@ -16,8 +16,8 @@ static int is_pow2(int v) { return v > 0 && (v & (v - 1)) == 0; }
 #define DHPSF_TEX_MIN_DEFAULT 1.0
 /* mm: the largest error bar a valid tile or pixel may carry. Chosen on the development cases
  * (eval/sigma_fit.py --sweep, docs/accuracy.md): the smallest limit whose pooled within ±2 mm
- * is within one point of no limit's (47.0 % against 48.0 %; 6 mm: 45.6 %, 4 mm: 41.2 %) */
-#define DHPSF_MAX_SIGMA_DEFAULT 8.0
+ * is within one point of no limit's (47.9 % against 48.5 %; 10 mm: 47.4 %, 8 mm: 47.0 %) */
+#define DHPSF_MAX_SIGMA_DEFAULT 12.0
 
 /* Reports the rejected member; `given` is the caller's value (0 = defaulted). */
 static dhpsf_err reject(dhpsf_problem *why, dhpsf_err code, const char *field, int given, const char *rule)

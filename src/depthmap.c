@@ -15,10 +15,18 @@
 #define DHPSF_DEPTH_BILINEAR 0
 #endif
 #ifndef DHPSF_AGREE_K2
-#define DHPSF_AGREE_K2 4   /* tiles agree within K2/2 times the sum of their σ */
+#define DHPSF_AGREE_K2 4   /* tiles agree within K2/2 times the sum of their own σ (sig0) */
+#endif
+#ifndef DHPSF_GROUP_EVIDENCE
+#define DHPSF_GROUP_EVIDENCE 0
+#endif
+#if DHPSF_GROUP_EVIDENCE
+#define GROUP_SCORE(w, t) ((w) / ((t)->sigma * (t)->sigma))
+#else
+#define GROUP_SCORE(w, t) (w)
 #endif
 #define AGREE(a, b) (DHPSF_DEPTH_BILINEAR || \
-                     2 * S_Z_TO_SIG(s_abs_diff((a)->z, (b)->z)) <= DHPSF_AGREE_K2 * ((dhpsf_w)(a)->sigma + (b)->sigma))
+                     2 * S_Z_TO_SIG(s_abs_diff((a)->z, (b)->z)) <= DHPSF_AGREE_K2 * ((dhpsf_w)(a)->sig0 + (b)->sig0))
 
 /* Final row r of the grid (0 = tile row ay.kr0), columns from 0 (= ax.kr0). */
 dhpsf_est *dhpsf_fin_row(dhpsf_ctx *ctx, int r)
@@ -165,7 +173,7 @@ void dhpsf_depth_row(dhpsf_ctx *ctx, int y)
             if (!(used >> i & 1u)) continue;
             if ((agree[i] & used) == used) { best = i; break; }
             for (k = 0; k < 4; k++)
-                if ((agree[i] & used) >> k & 1u) g += wgt[k];
+                if ((agree[i] & used) >> k & 1u) g += GROUP_SCORE(wgt[k], q[k]);
             if (g > best_w || (g == best_w && wgt[i] > wgt[best])) { best = i; best_w = g; }
         }
         group = agree[best] & used;

@@ -101,6 +101,9 @@ typedef struct {
 typedef struct {
     dhpsf_s theta, p, conf, z;
     dhpsf_s sigma;        /* 1-σ error bar of z: float mm, fixed Q16 mm; meaningful when valid */
+    dhpsf_s sig0;         /* its own part, without the neighbours' (same units): what the pixels'
+                             agreement test compares, since next to a depth edge the neighbours'
+                             part says "which surface", not how well this one was measured */
     int32_t valid, has_peak;
 } dhpsf_est;
 

@@ -45,7 +45,10 @@ void dhpsf_sigma_tile(const dhpsf_ctx *ctx, dhpsf_est *t)
 
 /* |z − (a + b)/2| of an opposite pair a, b of valid neighbours, the
  * smallest over the pairs; without a pair, the nearest single neighbour's
- * difference; 0 without any valid neighbour. z units. */
+ * difference; 0 without any valid neighbour. z units. (The smallest over
+ * pairs and single neighbours together made the outliers' term too small:
+ * the development fit then leaned on the margin and a floor, median σ
+ * 3.2 mm against 2.3 mm at the same coverage.) */
 static dhpsf_s off_plane(const dhpsf_est *nb[8], dhpsf_s z)
 {
     dhpsf_s best = 0;
@@ -76,6 +79,7 @@ int dhpsf_sigma_final(const dhpsf_ctx *ctx, int r, int j, dhpsf_est *t)
     const dhpsf_est *nb[8];
     int i;
     if (!t->valid) return 0;
+    t->sig0 = t->sigma;
     if (DHPSF_SIGMA_RAW) return 1;
     for (i = 0; i < 8; i++) {
         const int rr = r + dr[i], jj = j + dc[i];

@@ -229,7 +229,7 @@ typedef struct {
                              cycles/px, as the Wiener filter's); 0 → 1.0 (docs/accuracy.md);
                              negative → no texture test */
     float max_sigma_mm;   /* a tile, and a pixel, is valid only when its 1-σ error bar σ_z
-                             (dhpsf_tile.sigma_mm) is at most this, mm, (0, 1e6]; 0 → 8 mm
+                             (dhpsf_tile.sigma_mm) is at most this, mm, (0, 1e6]; 0 → 12 mm
                              (docs/accuracy.md: chosen on the development cases);
                              negative → −1 (resolved; no limit) */
 } dhpsf_config;

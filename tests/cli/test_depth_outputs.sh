@@ -8,7 +8,7 @@
 #    x and y by the pinhole model of the camera file, intensity = the
 #    restored image, confidence = the --conf PFM, sigma = the --sigma PFM;
 #  - dhpsf --sigma: float32 mm, the input's size, NaN exactly where the depth
-#    PFM is NaN, positive and at most the default max_sigma_mm (8) elsewhere; the
+#    PFM is NaN, positive and at most the default max_sigma_mm (12) elsewhere; the
 #    --tiles CSV's sigma_mm column NaN exactly on invalid tiles;
 #  - dhpsf-stream (fake V4L2 device) --z16 FILE --depth-png16 DIR --intrinsics:
 #    FILE.json and DIR/stream.json (depth scale, units, size, intrinsics, the
@@ -72,7 +72,7 @@ valid = np.isfinite(depth) & (depth > 0)
 assert valid.sum() > 0.3 * w * h, valid.sum()
 assert sig.shape == depth.shape, sig.shape
 assert (np.isnan(sig) == np.isnan(depth)).all(), "sigma NaN is not exactly depth NaN"
-assert (sig[valid] > 0).all() and (sig[valid] <= 8.0 + 1e-6).all(), "sigma outside (0, max_sigma_mm]"
+assert (sig[valid] > 0).all() and (sig[valid] <= 12.0 + 1e-6).all(), "sigma outside (0, max_sigma_mm]"
 tiles = np.genfromtxt(t + "/t.csv", delimiter=",", names=True)
 assert "sigma_mm" in tiles.dtype.names, tiles.dtype.names
 assert (np.isnan(tiles["sigma_mm"]) == (tiles["valid"] == 0)).all(), "tile sigma NaN is not exactly invalid"
