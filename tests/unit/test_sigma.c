@@ -247,7 +247,7 @@ static void test_config_max_sigma(void **state)
     tu_calib_default(&c);
     r = cfg;
     assert_int_equal(dhpsf_config_resolve(&r, &c.cal), DHPSF_OK);
-    assert_true(r.max_sigma_mm > 0.0f && r.max_sigma_mm <= 10.0f);   /* the documented default */
+    assert_true(r.max_sigma_mm == 12.0f);   /* the documented default (docs/accuracy.md) */
     r = cfg; r.max_sigma_mm = -3.0f;
     assert_int_equal(dhpsf_config_resolve(&r, &c.cal), DHPSF_OK);
     assert_true(r.max_sigma_mm == -1.0f);
