@@ -48,7 +48,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import run  # noqa: E402  (eval/run.py: scenes, calibrations, masks)
 
 CONF_FLOOR = 0.25
-MAX_SIGMA = 8.0   # src/config.c DHPSF_MAX_SIGMA_DEFAULT, for the coverage scale
+MAX_SIGMA = 8.0   # the limit when src/sigma.c's constants were fitted (the sweep then chose 12)
 
 
 def cal_table(path):

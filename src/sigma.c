@@ -46,9 +46,10 @@ void dhpsf_sigma_tile(const dhpsf_ctx *ctx, dhpsf_est *t)
 /* |z − (a + b)/2| of an opposite pair a, b of valid neighbours, the
  * smallest over the pairs; without a pair, the nearest single neighbour's
  * difference; 0 without any valid neighbour. z units. (The smallest over
- * pairs and single neighbours together made the outliers' term too small:
- * the development fit then leaned on the margin and a floor, median σ
- * 3.2 mm against 2.3 mm at the same coverage.) */
+ * pairs and single neighbours together, or with the singles only where fewer
+ * than two pairs exist, made the outliers' term too small: the development
+ * fit then leaned on the margin and a floor, median σ 3.2 and 3.0 mm
+ * against 2.3 mm at the same coverage.) */
 static dhpsf_s off_plane(const dhpsf_est *nb[8], dhpsf_s z)
 {
     dhpsf_s best = 0;
