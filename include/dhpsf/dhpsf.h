@@ -27,7 +27,7 @@ extern "C" {
 /* The one source of the version: the Makefile (SONAME libdhpsf.so.MAJOR),
  * the pkg-config file and `dhpsf --version` read these lines. */
 #define DHPSF_VERSION_MAJOR 0
-#define DHPSF_VERSION_MINOR 1
+#define DHPSF_VERSION_MINOR 2
 #define DHPSF_VERSION_PATCH 0
 
 /* Marks every public function. The library is compiled with

@@ -7,7 +7,7 @@
 #define PACKAGE "dhpsf"
 #endif
 #ifndef DHPSF_GST_VERSION
-#define DHPSF_GST_VERSION "0.1.0"
+#define DHPSF_GST_VERSION "0.2.0"
 #endif
 
 static gboolean plugin_init(GstPlugin *plugin)
