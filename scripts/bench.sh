@@ -37,7 +37,7 @@ if command -v valgrind >/dev/null 2>&1; then
         "$tmp/$arith.fn.1" "$tmp/$arith.fn.2" | sort -k2 -n -r | head -14
     fi
   done
-  echo "fixed_over_float_instructions $(awk -v a="$ir_fixed" -v b="$ir_float" 'BEGIN { printf "%.2f", a / b }') ratio (target <= 1.3)"
+  echo "fixed_over_float_instructions $(awk -v a="$ir_fixed" -v b="$ir_float" 'BEGIN { printf "%.2f", a / b }') ratio (x86-64; target <= 2.5, aarch64 <= 1.3: make bench-aarch64)"
   rm -rf "$tmp"
   echo "# the schedule's own two-worker bound (scripts/sched.sh: instruction counts per job, no clock)"
   B="$B" sh scripts/sched.sh

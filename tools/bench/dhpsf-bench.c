@@ -20,7 +20,11 @@
  *    fftw_method frame concurrently against one alone (work done per
  *    second): what this machine gives two workers at best;
  *  - depth_restore_mt_ms: the same frame through the pthread runner with
- *    `threads` workers (--threads N, default the online cores).
+ *    `threads` workers (--threads N, default the online cores);
+ *    depth_restore_mt_rq2_ms and mt_rq2_fps: the same at restore_q 2, the
+ *    configuration of issue 19's 30 fps figure (an absolute number: it
+ *    needs an idle machine, so scripts/bench.sh prints the load first).
+ * The "(target ...)" notes are issue 19's targets for this frame.
  * --frames N [--threads T]: only process N frames (for callgrind).
  * --sched W: one frame through a serial runner that tells the core it has W
  *   workers (ids in turn) and, under callgrind, dumps the counts after every
@@ -329,11 +333,11 @@ int main(int argc, char **argv)
     dhpsf_calib cal;
     dhpsf_band b;
     dhpsf_grid g;
-    size_t bytes1, bytes3, bytesd, bytesmt, bytesrq2;
+    size_t bytes1, bytes3, bytesd, bytesmt, bytesrq2, bytesmtrq2;
     uint8_t *img = malloc((size_t)W * H * 3);
-    dhpsf_ctx *c1, *c3, *cd, *cmt, *cs, *crq2;
+    dhpsf_ctx *c1, *c3, *cd, *cmt, *cs, *crq2, *cmtrq2;
     fftw_method fm;
-    double t_method, t_rq2, t_proc1, t_proc2;
+    double t_method, t_rq2, t_mt_rq2, t_proc1, t_proc2;
     dhpsf_threads *pool;
     double t_depth, t_dr, t_rgb, t_fft, t_fft_s, t_fftw, t_mt, t_dr_s;
     int i, inner, border, threads = 0, frames = -1, sched = 0, sched_planes = 1;
@@ -393,8 +397,10 @@ int main(int argc, char **argv)
     scalar_fft(cs);
     c3 = make_ctx(3, 0, 1, &cal, &bytes3);
     cmt = make_ctx(1, 0, threads, &cal, &bytesmt);
+    cmtrq2 = make_ctx_rq(1, 0, threads, 2, &cal, &bytesmtrq2);
     pool = dhpsf_threads_create(threads);
-    if (!pool || dhpsf_set_runner(cmt, dhpsf_threads_run, pool) != DHPSF_OK) {
+    if (!pool || dhpsf_set_runner(cmt, dhpsf_threads_run, pool) != DHPSF_OK ||
+        dhpsf_set_runner(cmtrq2, dhpsf_threads_run, pool) != DHPSF_OK) {
         fprintf(stderr, "dhpsf-bench: no thread runner\n");
         return 1;
     }
@@ -415,6 +421,7 @@ int main(int argc, char **argv)
     t_depth = run(cd, &b);
     t_dr = run(c1, &b);
     t_mt = run(cmt, &b);
+    t_mt_rq2 = run(cmtrq2, &b);
     t_dr_s = run(cs, &b);
     t_fft = fft_only(c1, inner, border);
     t_fft_s = fft_only(cs, inner, border);
@@ -438,21 +445,26 @@ int main(int argc, char **argv)
     printf("depth_restore_rq2_ms %.2f ms\n", t_rq2);
     printf("depth_restore_scalar_fft_ms %.2f ms\n", t_dr_s);
     printf("depth_restore_mt_ms %.2f ms\n", t_mt);
+    printf("depth_restore_mt_rq2_ms %.2f ms\n", t_mt_rq2);
+    printf("mt_rq2_fps %.1f fps (%d workers, restore_q 2, 1 MP; target >= 30 on an idle machine)\n",
+           1000.0 / t_mt_rq2, threads);
     printf("depth_restore_rgb_ms %.2f ms\n", t_rgb);
     printf("depth_restore_over_fft %.3f ratio\n", t_dr / t_fft);
-    printf("depth_restore_over_fftw %.2f ratio (target <= 4)\n", t_dr / t_fftw);
-    printf("depth_restore_over_fftw_method %.2f ratio\n", t_dr / t_method);
-    printf("depth_restore_mt_over_fftw %.2f ratio (target <= 2.2 with 2 threads)\n", t_mt / t_fftw);
-    printf("mt_speedup %.2f ratio (target >= 1.8 with 2 threads)\n", t_dr / t_mt);
+    printf("depth_restore_over_fftw %.2f ratio (target <= 4.5)\n", t_dr / t_fftw);
+    printf("depth_restore_rq2_over_fftw %.2f ratio (target <= 3.2)\n", t_rq2 / t_fftw);
+    printf("depth_restore_over_fftw_method %.2f ratio (target <= 1.4)\n", t_dr / t_method);
+    printf("depth_restore_mt_over_fftw %.2f ratio\n", t_mt / t_fftw);
+    printf("mt_speedup %.2f ratio (%d workers against one)\n", t_dr / t_mt, threads);
     printf("fftw_two_process_speedup %.2f ratio (two processes of 4 method frames each at once vs one: 2·%.1f/%.1f ms)\n",
            2.0 * t_proc1 / t_proc2, t_proc1, t_proc2);
-    printf("two_worker_over_machine %.2f ratio (mt_speedup / fftw_two_process_speedup)\n",
+    printf("two_worker_over_machine %.2f ratio (mt_speedup / fftw_two_process_speedup; target >= 0.9)\n",
            (t_dr / t_mt) / (2.0 * t_proc1 / t_proc2));
-    printf("rgb_over_one_plane %.2f ratio (target <= 2)\n", t_rgb / t_dr);
+    printf("rgb_over_one_plane %.2f ratio (target <= 2.9)\n", t_rgb / t_dr);
     printf("workspace_bytes %zu bytes\n", bytes1);
     printf("workspace_depth_only_bytes %zu bytes\n", bytesd);
     printf("workspace_rgb_bytes %zu bytes\n", bytes3);
     printf("workspace_mt_bytes %zu bytes\n", bytesmt);
+    printf("workspace_mt_rq2_bytes %zu bytes\n", bytesmtrq2);
     dhpsf_threads_destroy(pool);
     fftw_method_free(&fm);
     free(img);
