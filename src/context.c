@@ -165,6 +165,7 @@ static size_t layout(char *base, const dhpsf_config *cfg, const dhpsf_calib *cal
     FIELD(row_depth, float, cfg->width);
     FIELD(row_conf, float, cfg->width);
     FIELD(row_sigma, float, cfg->width);
+    FIELD(vcol, dhpsf_vcol, cols_cap);
     FIELD(irow_depth, uint16_t, cfg->width);
     FIELD(irow_conf, uint16_t, cfg->width);
     FIELD(irow_sigma, uint16_t, cfg->width);

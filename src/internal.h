@@ -112,6 +112,14 @@ typedef struct {
     int32_t valid, has_peak;
 } dhpsf_est;
 
+/* One grid column of a pixel row, interpolated vertically (depthmap.c):
+ * the confidence over all tiles, and the weight, z and σ sums over the
+ * valid ones. Fixed: Q16 row weights times the tile's values, unshifted
+ * (c, s Q32; z Q24; w Q16), so that the horizontal step rounds once. */
+typedef struct {
+    dhpsf_w c, w, z, s;
+} dhpsf_vcol;
+
 /* The calibration in the build's units: the caller's float arrays in the
  * float build; in the fixed build Q16 degrees, Q8 mm, Q16 px, converted once
  * at init into the workspace (ctx->qtab). */
@@ -181,6 +189,7 @@ struct dhpsf_ctx {
     dhpsf_s *zsel;             /* median scratch (median^2) */
     dhpsf_s *res_theta, *res_p, *res_z; /* cols_cap: restoration parameters of the latest depth row */
     float *row_depth, *row_conf, *row_sigma, *row_out; /* width: rows handed to the sink */
+    dhpsf_vcol *vcol;          /* cols_cap: dhpsf_depth_row's vertical step */
     /* Parallel batches (stream.c). A job on worker w runs the kernels on
      * views[w]: a copy of this context, refreshed before every batch, whose
      * s is wscratch[w] (wscratch[0] = s) and fft wfft[w]: KissFFT's real
