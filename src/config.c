@@ -80,9 +80,12 @@ static dhpsf_err resolve(dhpsf_config *c, const dhpsf_calib *cal, dhpsf_problem 
     if (real_is_zero(c->max_sigma_mm)) msig = REAL(DHPSF_MAX_SIGMA_DEFAULT);
     else if (msig < 0 && real_finite(c->max_sigma_mm)) msig = REAL(-1);
     if (c->restore_q == 0 || c->depth_only) c->restore_q = c->q;
-    /* 1: with the error bar and the pixels' hypotheses the 3x3 median no longer helps on the
-     * development cases (docs/accuracy.md, the σ model: 48.0 % within ±2 mm against 45.6 %) */
-    if (c->median == 0) c->median = 1;
+    /* with the error bar and the pixels' hypotheses, on the development cases
+     * (docs/accuracy.md): at M = 256 the 3x3 median costs (48.5 % within ±2 mm
+     * without, 46.2 % with), at M = 128 it still helps (41.6 % with, 39.8 %
+     * without): smaller windows give noisier tiles. Larger tiles than 256 were
+     * not measured and follow 256's. */
+    if (c->median == 0) c->median = (c->tile_w < 256 || c->tile_h < 256) ? 3 : 1;
     if (c->peak == 0) c->peak = DHPSF_PEAK_FIT;
     if (c->workers == 0) c->workers = 1;
     c->annulus_lo_px = real_put(lo);

@@ -210,7 +210,8 @@ typedef struct {
                              0 → max(M,N)/(2πσ), the calibrated lobe's own spectral width */
     float wiener_snr;     /* SNR of the Wiener filter, [1, 1e6]; 0 → the calibration's, else
                              measured per tile and frequency ring from the frame's noise */
-    int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 1 */
+    int median;           /* median filter size over the tile grid: 1 (off), 3, 5; 0 → 3 for
+                             tiles smaller than 256 in either direction, else 1 (docs/accuracy.md) */
     float conf_min;       /* tiles with confidence below are invalid, [0, 1e6]; 0 → calib or 1;
                              negative → −1 (resolved; every tile with a peak is valid) */
     int peak;             /* sub-pixel peak: DHPSF_PEAK_FIT (ours, default) or DHPSF_PEAK_COG

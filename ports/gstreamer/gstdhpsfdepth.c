@@ -876,7 +876,7 @@ static void gst_dhpsf_depth_class_init(GstDhpsfDepthClass *klass)
                            0.0f, 1e4f, 0.0f, rw));
     g_object_class_install_property(
         oc, PROP_MEDIAN,
-        g_param_spec_int("median", "Median", "Median filter over the depth tiles: 1 (off), 3 or 5; 0 = the default, 1", 0, 5, 0,
+        g_param_spec_int("median", "Median", "Median filter over the depth tiles: 1 (off), 3 or 5; 0 = 3 under 256 px tiles, else 1", 0, 5, 0,
                          rw));
     g_object_class_install_property(
         oc, PROP_MAX_SIGMA,

@@ -137,7 +137,8 @@ def test_defaults_are_the_calibrations(dhpsf_mod, scene):
     assert cfg["tile_w"] == cfg["tile_h"] == sug["tile"]
     assert cfg["q"] == sug["q"] and cfg["restore_q"] == cfg["q"]
     assert cfg["annulus"] == sug["annulus"] and cfg["smooth"] == sug["smooth"]
-    assert cfg["median"] == 1 and cfg["conf_min"] == 1.0 and cfg["tex_min"] == 1.0
+    assert cfg["median"] == (3 if sug["tile"] < 256 else 1)
+    assert cfg["conf_min"] == 1.0 and cfg["tex_min"] == 1.0
     assert cfg["peak"] == "fit" and cfg["depth_only"] is False
     # "none", as the CLI's: no such test
     off = dhpsf_mod.Processor(cal, 320, 256, conf_min="none", tex_min="none").config

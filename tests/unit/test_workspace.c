@@ -52,7 +52,7 @@ static void test_size_and_init(void **state)
         assert_int_equal(rc->tile_h, 64);
         assert_int_equal(rc->q, 4);
         assert_int_equal(rc->planes, 1);
-        assert_int_equal(rc->median, 1);
+        assert_int_equal(rc->median, 3);   /* tile 64: the median's default below 256 */
         assert_int_equal(rc->peak, DHPSF_PEAK_FIT);
         assert_true(rc->conf_min == 1.0f && rc->tex_min == 1.0f && rc->wiener_snr == 0.0f);   /* SNR 0: measured per tile */
         assert_true(fabsf(rc->annulus_lo_px - 0.85f * 6.5f) < 1e-4f && fabsf(rc->annulus_hi_px - 1.15f * 7.5f) < 1e-4f);
