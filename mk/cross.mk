@@ -154,9 +154,9 @@ $(BENCH_A64_PLUGIN): tools/qemu-insn/insncount.c
 $(B)/fixed/cross-aarch64-fixed/libdhpsf.a: FORCE-cross $(KISSFFT_DIR)/kiss_fft.c | check-cross-deps
 	@$(MAKE) --no-print-directory FIXED=1 B=$(B)/fixed $@
 
-$(B)/cross-aarch64$(CROSS_FIXED)/dhpsf-frames: tools/frames/dhpsf-frames.c $(B)/cross-aarch64$(CROSS_FIXED)/libdhpsf.a
+$(B)/cross-aarch64$(CROSS_FIXED)/dhpsf-frames: tools/frames/dhpsf-frames.c tools/bench/workload.h $(B)/cross-aarch64$(CROSS_FIXED)/libdhpsf.a
 	$(BENCH_A64_TRIPLE)-gcc $(BENCH_A64_CFLAGS) $(CROSS_LDFLAGS) -o $@ $< $(B)/cross-aarch64$(CROSS_FIXED)/libdhpsf.a -lm
-$(B)/fixed/cross-aarch64-fixed/dhpsf-frames: tools/frames/dhpsf-frames.c $(B)/fixed/cross-aarch64-fixed/libdhpsf.a
+$(B)/fixed/cross-aarch64-fixed/dhpsf-frames: tools/frames/dhpsf-frames.c tools/bench/workload.h $(B)/fixed/cross-aarch64-fixed/libdhpsf.a
 	$(BENCH_A64_TRIPLE)-gcc $(BENCH_A64_CFLAGS) $(CROSS_LDFLAGS) -o $@ $< $(B)/fixed/cross-aarch64-fixed/libdhpsf.a -lm
 
 bench-aarch64: check-cross-deps $(BENCH_A64_PLUGIN) $(B)/cross-aarch64/dhpsf-frames $(B)/fixed/cross-aarch64-fixed/dhpsf-frames

@@ -53,9 +53,8 @@
 #define CALLGRIND_DUMP_STATS_AT(s) ((void)(s))
 #endif
 
-#define W 1024
-#define H 1024
-#define TILE 256
+#include "workload.h"
+
 #define RUNS 5
 
 static double now(void)
@@ -65,12 +64,6 @@ static double now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static unsigned long long rng = 0x9e3779b97f4a7c15ull;
-static float urand(void)
-{
-    rng ^= rng << 13; rng ^= rng >> 7; rng ^= rng << 17;
-    return (float)((rng >> 11) * (1.0 / 9007199254740992.0));
-}
 
 static int restore_q;   /* 0: the depth grid */
 
@@ -329,7 +322,6 @@ static double fftw_procs_ms(fftw_method *fm, int procs, int frames)
 
 int main(int argc, char **argv)
 {
-    static float z[2] = { 950.0f, 1050.0f }, th[2] = { 5.0f, 175.0f }, pp[2] = { 6.5f, 7.5f };
     dhpsf_calib cal;
     dhpsf_band b;
     dhpsf_grid g;
@@ -351,11 +343,7 @@ int main(int argc, char **argv)
         else { fprintf(stderr, "usage: dhpsf-bench [--threads N] [--frames N] [--sched W [--planes 3]] [--restore-q R]\n"); return 2; }
     }
     if (threads <= 0) threads = dhpsf_threads_online_cores();
-    memset(&cal, 0, sizeof cal);
-    cal.n = 2; cal.z_mm = z; cal.theta_deg = th; cal.p_px = pp;
-    cal.sigma_px = 1.3f; cal.theta_min_deg = 5.0f; cal.theta_max_deg = 175.0f;
-    cal.p_min_px = 6.5f; cal.p_max_px = 7.5f;
-    for (i = 0; i < W * H * 3; i++) img[i] = (uint8_t)(40.0f + 170.0f * urand());
+    bench_workload(&cal, img);
 
     memset(&b, 0, sizeof b);
     b.width = W; b.rows = H; b.planes = 1; b.type = DHPSF_SAMPLE_U8;

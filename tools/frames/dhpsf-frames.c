@@ -9,21 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include "dhpsf/dhpsf.h"
-
-#define W 1024
-#define H 1024
-#define TILE 256
-
-static unsigned long long rng = 0x9e3779b97f4a7c15ull;
-static float urand(void)
-{
-    rng ^= rng << 13; rng ^= rng >> 7; rng ^= rng << 17;
-    return (float)((rng >> 11) * (1.0 / 9007199254740992.0));
-}
+#include "../bench/workload.h"
 
 int main(int argc, char **argv)
 {
-    static float z[2] = { 950.0f, 1050.0f }, th[2] = { 5.0f, 175.0f }, pp[2] = { 6.5f, 7.5f };
     dhpsf_calib cal;
     dhpsf_config cfg;
     dhpsf_band b;
@@ -36,12 +25,7 @@ int main(int argc, char **argv)
     if (argc == 3 && strcmp(argv[1], "--frames") == 0) frames = atoi(argv[2]);
     else if (argc != 1) { fprintf(stderr, "usage: dhpsf-frames [--frames N]\n"); return 2; }
     if (!img) return 1;
-    memset(&cal, 0, sizeof cal);
-    cal.n = 2; cal.z_mm = z; cal.theta_deg = th; cal.p_px = pp;
-    cal.sigma_px = 1.3f; cal.theta_min_deg = 5.0f; cal.theta_max_deg = 175.0f;
-    cal.p_min_px = 6.5f; cal.p_max_px = 7.5f;
-    /* the benchmark's image: the same draws in the same order */
-    for (i = 0; i < W * H * 3; i++) img[i] = (uint8_t)(40.0f + 170.0f * urand());
+    bench_workload(&cal, img);
     memset(&b, 0, sizeof b);
     b.width = W; b.rows = H; b.planes = 1; b.type = DHPSF_SAMPLE_U8;
     b.plane[0] = img; b.pixel_stride = 1; b.row_stride = W;
